@@ -1,0 +1,30 @@
+#include <cstdio>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+
+int main(int argc, char** argv) {
+  using namespace auvtune::cli;
+  if (argc < 2) {
+    print_usage();
+    return kExitBadInput;
+  }
+  const std::string command = argv[1];
+  const std::vector<std::string> args(argv + 2, argv + argc);
+  try {
+    if (command == "run") return run_command(args);
+    if (command == "compare") return compare_command(args);
+    if (command == "--help" || command == "-h" || command == "help") {
+      print_usage();
+      return kExitOk;
+    }
+    std::fprintf(stderr, "usage error: unknown command '%s'; valid: run, compare\n",
+                 command.c_str());
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return kExitFailure;
+  }
+}

@@ -1,0 +1,25 @@
+#include "config.hpp"
+
+#include <cmath>
+
+namespace auvtune::engine {
+
+std::vector<ScheduleRow> paper_table4_schedule() {
+  // Table 4: (t_start, u_d, phi_d, theta_d, psi_d), 5 s per row.
+  return {{0, 0.4, 0, 0, 0},    {5, 0.4, 0, -20, 20},  {10, 0.4, 0, -40, 30},
+          {15, 0.4, 0, -10, 10}, {20, 0.4, 0, 10, -5},  {25, 0.4, 0, 45, -20},
+          {30, 0.4, 0, 60, -35}, {35, 0.4, 0, 50, -25}, {40, 0.4, 0, 35, -15},
+          {45, 0.4, 0, 20, 0}};
+}
+
+int Config::control_ratio() const {
+  return static_cast<int>(std::lround(1.0 / (controllers.rate_hz * physics.dt_s)));
+}
+
+const char* to_string(ControllerKind k) { return k == ControllerKind::kPid ? "pid" : "adaptive"; }
+const char* to_string(ErrorFrame f) { return f == ErrorFrame::kBody ? "body" : "ned"; }
+const char* to_string(Regressor r) {
+  return r == Regressor::kReference ? "reference" : "desired";
+}
+
+}  // namespace auvtune::engine

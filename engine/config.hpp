@@ -1,0 +1,138 @@
+// Plain configuration structs: every field has its default inline, with unit and valid range in
+// the schema below (one place, as PX4's parameter files do). JSON keys drop the SI unit suffix
+// that the C++ names carry; non-SI units (degrees) keep it in the key too.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "so3.hpp"
+
+namespace auvtune::engine {
+
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+
+enum class ControllerKind { kPid, kAdaptive };
+// MODEL.md (34): body = vee(E - E^T) (default); ned = the printed vee(R R_d^T - R_d R^T).
+enum class ErrorFrame { kBody, kNed };
+// MODEL.md (39): reference = Slotine-Li reference rate w_r (default); desired = printed p_d, q_d, r_d.
+enum class Regressor { kReference, kDesired };
+
+struct VehicleConfig {
+  double mass_kg = 16.0;                              // M (Table 1)
+  Vec3 size_m{0.525, 0.406, 0.395};                   // collision box L x W x H
+  Vec3 inertia_kgm2{0.2568, 0.3841, 0.3716};          // diag(I), (38)
+  Vec3 damping_quadratic_Nms2{0.29, 0.531, 0.345};    // a_i of Table 3
+  Vec3 damping_linear_Nms{0.291, 0.373, 0.125};       // b_i of Table 3
+  Vec3 drag_linear_Nspm{5.0, 10.0, 10.0};             // D_l (assumption, MODEL.md)
+  Vec3 drag_quadratic_Ns2pm2{20.0, 40.0, 40.0};       // D_q (assumption, MODEL.md)
+  double surge_gain_Nspm = 40.0;                      // k_u of the surge force
+};
+
+struct PidGains {
+  Vec3 kp{60.0, 60.0, 45.0};
+  Vec3 kd{35.0, 35.0, 25.0};
+  Vec3 ki{10.0, 10.0, 5.0};
+  ErrorFrame error_frame = ErrorFrame::kBody;
+  Vec3 inertia_estimate_kgm2{0.2568, 0.3841, 0.3716};  // diag(I-hat) used by (36) and tau = I-hat T^u
+};
+
+struct AdaptiveGains {
+  Vec3 kd{20.0, 10.0, 10.0};             // K_D (Table 5)
+  Vec3 lambda{25.0, 20.0, 20.0};         // Lambda (Table 5)
+  Vec6 gamma = (Vec6() << 20, 20, 15, 15, 15, 15).finished();  // Gamma (Table 5)
+  Vec6 theta0 = Vec6::Zero();            // Theta-hat(0) = (Ixx, a_p, Iyy, a_q, Izz, a_r)
+  Vec6 theta_max = 4.0 * (Vec6() << 0.2568, 0.29, 0.3841, 0.531, 0.3716, 0.345).finished();
+  Regressor regressor = Regressor::kReference;
+};
+
+struct ControllersConfig {
+  double rate_hz = 1000.0;        // control rate; torque held between samples
+  double torque_limit_Nm = 50.0;  // per-axis saturation (thruster limit)
+  PidGains pid;
+  AdaptiveGains adaptive;
+};
+
+struct ContactConfig {
+  double stiffness_Npm = 2.0e5;         // normal spring per contact point
+  double damping_Nspm = 2.0e3;          // normal damper per contact point
+  double friction = 0.3;                // Coulomb coefficient
+  double friction_speed_mps = 1.0e-3;   // regularisation speed of the friction law
+  double margin_m = 0.02;               // gaps below this are tracked through the step
+};
+
+struct TankConfig {
+  Vec3 size_m{30.0, 10.0, 10.0};        // inner dimensions along N, E, D
+  Vec3 center_m{0.0, 0.0, 0.0};         // centre of the inner volume, NED
+  double wall_thickness_m = 1.0;
+  ContactConfig contact;
+};
+
+struct PhysicsConfig {
+  double dt_s = 1.0e-3;            // fixed RK4 step; the control period is a multiple of it
+  bool contacts = true;            // Bullet contact detection against the tank walls
+  double max_rate_radps = 100.0;   // |w| above this ends the run as diverged
+  double max_speed_mps = 100.0;    // |v| above this ends the run as diverged
+};
+
+struct InitialState {
+  Vec3 position_m{0.0, 0.0, 0.0};   // p_N
+  Vec3 euler_deg{0.0, 0.0, 0.0};    // (roll, pitch, yaw), ZYX
+  Vec3 velocity_mps{0.0, 0.0, 0.0}; // v_B
+  Vec3 rates_radps{0.0, 0.0, 0.0};  // w_B
+};
+
+struct ScheduleRow {
+  double t_s = 0.0;        // start time of the row
+  double u_mps = 0.0;      // desired surge speed
+  double phi_deg = 0.0;    // desired roll
+  double theta_deg = 0.0;  // desired pitch
+  double psi_deg = 0.0;    // desired yaw
+};
+
+struct SmoothingConfig {
+  bool enabled = false;      // minimum-jerk geodesic transition between rows
+  double duration_s = 1.0;   // T_s, at most the shortest segment
+};
+
+std::vector<ScheduleRow> paper_table4_schedule();
+
+struct ScenarioConfig {
+  std::string name = "paper-table4";
+  double duration_s = 50.0;
+  InitialState initial;
+  std::vector<ScheduleRow> schedule = paper_table4_schedule();
+  SmoothingConfig smoothing;
+};
+
+struct Config {
+  ControllerKind controller = ControllerKind::kPid;
+  VehicleConfig vehicle;
+  ControllersConfig controllers;
+  TankConfig tank;
+  PhysicsConfig physics;
+  ScenarioConfig scenario;
+
+  // Number of physics steps per control period.
+  int control_ratio() const;
+  double control_period_s() const { return physics.dt_s * control_ratio(); }
+};
+
+// Bad configuration, rejected at the boundary. `field` is the dotted path; what() is one line
+// naming the field, the value and the valid range.
+class ConfigError : public std::runtime_error {
+ public:
+  ConfigError(std::string field, const std::string& message)
+      : std::runtime_error(message), field_(std::move(field)) {}
+  const std::string& field() const { return field_; }
+
+ private:
+  std::string field_;
+};
+
+const char* to_string(ControllerKind k);
+const char* to_string(ErrorFrame f);
+const char* to_string(Regressor r);
+
+}  // namespace auvtune::engine

@@ -1,0 +1,50 @@
+// The one place where configuration is read from JSON and validated (STYLE.md 5 and 8): a
+// schema visitor gives every field its key, unit and valid range, and both the writer (the
+// resolved config) and the reader (with unknown-key, type, finiteness and range checks) walk it.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "../config.hpp"
+
+namespace auvtune::engine::io {
+
+using Json = nlohmann::ordered_json;
+
+Json to_json(const Config& c);
+// Throws ConfigError naming the first bad field.
+Config config_from_json(const Json& j);
+// Reads one controller's gain object ("pid" or "adaptive" shape) on top of `base`, all or nothing.
+PidGains pid_gains_from_json(const Json& j, const PidGains& base, const std::string& path);
+AdaptiveGains adaptive_gains_from_json(const Json& j, const AdaptiveGains& base,
+                                       const std::string& path);
+Json to_json(const PidGains& g);
+Json to_json(const AdaptiveGains& g);
+
+// Cross-field checks that no single field can make (schedule order, rates, start inside tank).
+void validate(const Config& c);
+
+// Deep-merges `patch` into `base`. Every key of the patch must already exist in base (the
+// defaults are the schema); arrays and scalars are replaced. `origin` names the source in errors.
+void merge_checked(Json& base, const Json& patch, const std::string& origin,
+                   const std::string& path = "");
+
+// Applies one "a.b.c=VALUE" override. VALUE is JSON; a bare word is taken as a string.
+void apply_set(Json& doc, const std::string& assignment);
+
+struct LoadRequest {
+  std::string config_dir;             // holds vehicle.json, controllers.json, ... scenarios/
+  std::string scenario = "paper-table4";  // a name under scenarios/, or a path to a file
+  std::vector<std::string> sets;      // --set overrides, applied last, in order
+};
+
+// Defaults <- config/{vehicle,controllers,tank,physics}.json <- scenario file <- --set.
+Json load_config_json(const LoadRequest& req);
+Config load_config(const LoadRequest& req);
+
+// Compile-time default: the source tree's config/ folder.
+std::string default_config_dir();
+
+}  // namespace auvtune::engine::io

@@ -1,0 +1,46 @@
+#include "pid_controller.hpp"
+
+namespace auvtune::engine {
+
+IntrinsicPid::IntrinsicPid(const PidGains& gains, double torque_limit_Nm)
+    : gains_(gains), torque_limit_Nm_(torque_limit_Nm) {}
+
+void IntrinsicPid::reset() {
+  omega_i_B_.setZero();
+  telemetry_ = {};
+}
+
+Vec3 IntrinsicPid::update(const RigidBodyState& x, const AttitudeSetpoint& sp, double dt_s) {
+  const Mat3 R = x.q_NB.toRotationMatrix();   // R_I^B of the paper: body to NED
+  const Mat3 R_d = sp.q_ND.toRotationMatrix();
+  const Mat3 E = R_d.transpose() * R;          // (33)
+  // (34): body form by default. The printed R R_d^T - R_d R^T is the same error seen from NED
+  // (R (E - E^T) R^T); fed to body torques it is wrong unless R_d = I (MODEL.md).
+  const Vec3 eta_E = gains_.error_frame == ErrorFrame::kBody
+                         ? vee(E - E.transpose())
+                         : vee(R * R_d.transpose() - R_d * R.transpose());
+  const Vec3& w = x.w_B_radps;
+  const Vec3 omega_e = w - E.transpose() * sp.w_D_radps;  // (35)
+
+  const Vec3& I_hat = gains_.inertia_estimate_kgm2;
+  const Vec3 T_u = -gains_.kp.cwiseProduct(eta_E) - gains_.kd.cwiseProduct(omega_e) -
+                   gains_.ki.cwiseProduct(omega_i_B_);  // (37)
+  const Vec3 tau_unsat = I_hat.cwiseProduct(T_u);       // tau_2 = I-hat T^u
+  const Vec3 tau = saturate(tau_unsat, torque_limit_Nm_);
+
+  telemetry_.attitude_error_B = eta_E;
+  telemetry_.rate_error_B = omega_e;
+  telemetry_.integrator_B = omega_i_B_;
+  telemetry_.tau_unsat_B_Nm = tau_unsat;
+  telemetry_.saturated = tau != tau_unsat;
+
+  // (36), forward Euler at the control period.
+  const Vec3 cross_term =
+      (I_hat.cwiseProduct(omega_i_B_).cross(w) + I_hat.cwiseProduct(w).cross(omega_i_B_))
+          .cwiseQuotient(I_hat);
+  const Vec3 d_omega_i = -0.5 * (w.cross(omega_i_B_) - cross_term) + eta_E;
+  omega_i_B_ += dt_s * d_omega_i;
+  return tau;
+}
+
+}  // namespace auvtune::engine

@@ -1,0 +1,28 @@
+// Intrinsic nonlinear PID on SO(3), MODEL.md (33)-(37).
+#pragma once
+
+#include "controller.hpp"
+
+namespace auvtune::engine {
+
+class IntrinsicPid final : public AttitudeController {
+ public:
+  IntrinsicPid(const PidGains& gains, double torque_limit_Nm);
+
+  ControllerKind kind() const override { return ControllerKind::kPid; }
+  void reset() override;
+  Vec3 update(const RigidBodyState& x, const AttitudeSetpoint& sp, double dt_s) override;
+  const ControllerTelemetry& telemetry() const override { return telemetry_; }
+
+  const PidGains& gains() const { return gains_; }
+  // Keeps the integrator: a gain change mid-run must not kick the vehicle.
+  void set_gains(const PidGains& gains) { gains_ = gains; }
+
+ private:
+  PidGains gains_;
+  double torque_limit_Nm_;
+  Vec3 omega_i_B_ = Vec3::Zero();  // intrinsic integrator state Omega_i, (36)
+  ControllerTelemetry telemetry_;
+};
+
+}  // namespace auvtune::engine

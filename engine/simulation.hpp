@@ -1,0 +1,76 @@
+// One simulation run: a const model (the resolved Config) and the mutable state that the step
+// advances (STYLE.md 2, after MuJoCo's mjModel/mjData). The step never reads the clock; pacing
+// belongs to whoever calls it (STYLE.md 3).
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "controller.hpp"
+#include "setpoint_schedule.hpp"
+#include "tank_contacts.hpp"
+
+namespace auvtune::engine {
+
+// What the run looked like at one control sample (the row of the CSV).
+struct ControlSample {
+  long step = 0;                    // physics step index; t = step * dt
+  double t_s = 0.0;
+  RigidBodyState x;
+  Vec3 tau_B_Nm = Vec3::Zero();     // saturated torque, held until the next sample
+  Vec3 f_B_N = Vec3::Zero();        // surge force, held likewise
+  SetpointSample setpoint;
+  Vec3 euler_rad = Vec3::Zero();    // actual (roll, pitch, yaw)
+  Vec3 euler_d_rad = Vec3::Zero();  // desired (roll, pitch, yaw) of R_d(t)
+  double err_rad = 0.0;             // geodesic angle between R and R_d(t)
+  bool contact = false;             // some point penetrates a wall at this sample
+  bool saturated = false;
+};
+
+class Simulation {
+ public:
+  explicit Simulation(const Config& cfg);
+
+  const Config& config() const { return cfg_; }
+  const SetpointSchedule& schedule() const { return schedule_; }
+  AttitudeController& controller() { return *controller_; }
+  const RigidBodyState& state() const { return x_; }
+
+  // Advances one physics step of dt. At a control step it first samples the controller and
+  // returns the sample; otherwise returns nullptr. Does nothing once done() or faulted.
+  const ControlSample* step();
+
+  long steps_done() const { return step_; }
+  long steps_total() const { return steps_total_; }
+  double time_s() const { return step_ * cfg_.physics.dt_s; }
+  bool done() const { return step_ >= steps_total_ || fault_.has_value(); }
+  const std::optional<std::string>& fault() const { return fault_; }
+  double max_penetration_m() const { return max_penetration_m_; }
+  long contact_steps() const { return contact_steps_; }
+  const TankContacts* contacts() const { return tank_.get(); }
+
+  // Replaces the controller; the new one starts from reset (integrator 0, Theta-hat(0)).
+  void switch_controller(ControllerKind kind);
+
+ private:
+  Config cfg_;
+  SetpointSchedule schedule_;
+  std::unique_ptr<AttitudeController> controller_;
+  std::unique_ptr<TankContacts> tank_;
+  RigidBodyState x_;
+  ContactSet contact_set_;
+  BodyWrench actuator_;
+  ControlSample sample_;
+  int control_ratio_ = 1;
+  long step_ = 0;
+  long steps_total_ = 0;
+  double max_penetration_m_ = 0.0;
+  long contact_steps_ = 0;
+  std::optional<std::string> fault_;
+};
+
+// Initial state of a scenario (Euler angles converted at this edge).
+RigidBodyState initial_state(const ScenarioConfig& s);
+
+}  // namespace auvtune::engine

@@ -1,0 +1,81 @@
+#include "so3.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace auvtune::engine {
+
+Mat3 hat(const Vec3& a) {
+  Mat3 A;
+  A << 0.0, -a.z(), a.y(),  //
+      a.z(), 0.0, -a.x(),   //
+      -a.y(), a.x(), 0.0;
+  return A;
+}
+
+Vec3 vee(const Mat3& A) { return Vec3(A(2, 1), A(0, 2), A(1, 0)); }
+
+Quat quat_from_euler_zyx(double roll_rad, double pitch_rad, double yaw_rad) {
+  const double cr = std::cos(0.5 * roll_rad), sr = std::sin(0.5 * roll_rad);
+  const double cp = std::cos(0.5 * pitch_rad), sp = std::sin(0.5 * pitch_rad);
+  const double cy = std::cos(0.5 * yaw_rad), sy = std::sin(0.5 * yaw_rad);
+  // q = qz(yaw) (x) qy(pitch) (x) qx(roll), expanded.
+  return Quat(cr * cp * cy + sr * sp * sy,  //
+              sr * cp * cy - cr * sp * sy,  //
+              cr * sp * cy + sr * cp * sy,  //
+              cr * cp * sy - sr * sp * cy);
+}
+
+Mat3 rot_from_euler_zyx(double roll_rad, double pitch_rad, double yaw_rad) {
+  return quat_from_euler_zyx(roll_rad, pitch_rad, yaw_rad).toRotationMatrix();
+}
+
+Vec3 euler_zyx_from_rot(const Mat3& R) {
+  // R(2,0) = -sin(pitch); clamp guards against |R(2,0)| slightly above 1 from rounding.
+  const double pitch = -std::asin(std::clamp(R(2, 0), -1.0, 1.0));
+  const double roll = std::atan2(R(2, 1), R(2, 2));
+  const double yaw = std::atan2(R(1, 0), R(0, 0));
+  return Vec3(roll, pitch, yaw);
+}
+
+Vec3 euler_zyx_from_quat(const Quat& q_NB) {
+  return euler_zyx_from_rot(q_NB.normalized().toRotationMatrix());
+}
+
+Mat3 so3_exp(const Vec3& phi_rad) {
+  const double angle = phi_rad.norm();
+  if (angle < 1e-9) return Mat3::Identity() + hat(phi_rad);  // error O(angle^2)
+  return Eigen::AngleAxisd(angle, phi_rad / angle).toRotationMatrix();
+}
+
+Vec3 so3_log(const Mat3& R) {
+  Quat q(R);
+  q.normalize();
+  if (q.w() < 0.0) q.coeffs() = -q.coeffs();
+  const double s = q.vec().norm();
+  if (s < 1e-12) return 2.0 * q.vec() / q.w();  // small-angle branch: angle ~ 2 s / w
+  const double angle = 2.0 * std::atan2(s, q.w());
+  return angle / s * q.vec();
+}
+
+double wrap_pi(double a) {
+  const double two_pi = 2.0 * std::numbers::pi;
+  a = std::fmod(a + std::numbers::pi, two_pi);
+  if (a <= 0.0) a += two_pi;
+  return a - std::numbers::pi;
+}
+
+Quat quat_error_shortest(const Quat& q_a, const Quat& q_b) {
+  Quat e = q_a.conjugate() * q_b;
+  if (e.w() < 0.0) e.coeffs() = -e.coeffs();
+  return e;
+}
+
+double geodesic_angle(const Quat& q_a, const Quat& q_b) {
+  // 2 acos(|w|) written with atan2, which keeps full precision at small angles.
+  const Quat e = quat_error_shortest(q_a.normalized(), q_b.normalized());
+  return 2.0 * std::atan2(e.vec().norm(), e.w());
+}
+
+}  // namespace auvtune::engine

@@ -1,0 +1,109 @@
+#include "tank_contacts.hpp"
+
+#include <btBulletCollisionCommon.h>
+
+#include <vector>
+
+namespace auvtune::engine {
+namespace {
+btVector3 to_bt(const Vec3& v) { return btVector3(v.x(), v.y(), v.z()); }
+Vec3 to_eigen(const btVector3& v) { return Vec3(v.x(), v.y(), v.z()); }
+}  // namespace
+
+struct TankContacts::BulletWorld {
+  btDefaultCollisionConfiguration config;
+  btCollisionDispatcher dispatcher{&config};
+  btDbvtBroadphase broadphase;
+  btCollisionWorld world{&dispatcher, &broadphase, &config};
+  std::vector<std::unique_ptr<btBoxShape>> shapes;
+  std::vector<std::unique_ptr<btCollisionObject>> walls;
+  std::unique_ptr<btCollisionObject> vehicle;
+
+  ~BulletWorld() {
+    for (auto& w : walls) world.removeCollisionObject(w.get());
+    if (vehicle) world.removeCollisionObject(vehicle.get());
+  }
+};
+
+TankContacts::TankContacts(const TankConfig& tank, const VehicleConfig& vehicle)
+    : bt_(std::make_unique<BulletWorld>()), half_size_B_m_(0.5 * vehicle.size_m) {
+  const Vec3 half_inner = 0.5 * tank.size_m;
+  const double t = tank.wall_thickness_m;
+  for (int axis = 0; axis < 3; ++axis) {
+    for (int side : {-1, 1}) {
+      // Each wall overlaps its neighbours at the edges so that corners are closed.
+      Vec3 half = half_inner + Vec3::Constant(t);
+      half[axis] = 0.5 * t;
+      Vec3 centre = tank.center_m;
+      centre[axis] += side * (half_inner[axis] + 0.5 * t);
+      auto shape = std::make_unique<btBoxShape>(to_bt(half));
+      auto obj = std::make_unique<btCollisionObject>();
+      obj->setCollisionShape(shape.get());
+      obj->setWorldTransform(btTransform(btQuaternion::getIdentity(), to_bt(centre)));
+      obj->setCollisionFlags(btCollisionObject::CF_STATIC_OBJECT);
+      // Static walls never move: keep them out of the per-step AABB update.
+      obj->setActivationState(ISLAND_SLEEPING);
+      bt_->world.addCollisionObject(obj.get());
+      bt_->shapes.push_back(std::move(shape));
+      bt_->walls.push_back(std::move(obj));
+    }
+  }
+  // The box-box detector uses the full half extents (margin included), so corners are sharp.
+  auto box = std::make_unique<btBoxShape>(to_bt(half_size_B_m_));
+  bt_->vehicle = std::make_unique<btCollisionObject>();
+  bt_->vehicle->setCollisionShape(box.get());
+  bt_->vehicle->setCollisionFlags(btCollisionObject::CF_KINEMATIC_OBJECT);
+  bt_->vehicle->setActivationState(DISABLE_DEACTIVATION);
+  bt_->world.addCollisionObject(bt_->vehicle.get());
+  bt_->shapes.push_back(std::move(box));
+  bt_->world.setForceUpdateAllAabbs(false);
+
+  const Vec3 margin = Vec3::Constant(tank.contact.margin_m);
+  inner_lo_N_m_ = tank.center_m - half_inner + margin;
+  inner_hi_N_m_ = tank.center_m + half_inner - margin;
+}
+
+TankContacts::~TankContacts() = default;
+
+double TankContacts::detect(const RigidBodyState& x, ContactSet& out) {
+  out.count = 0;
+  const Mat3 R_NB = x.q_NB.toRotationMatrix();
+  // Interior test: the vehicle's world AABB inside the shrunk inner volume touches no wall.
+  // This is the exact bounding box of the rotated box, so it never hides a contact.
+  const Vec3 half_N = R_NB.cwiseAbs() * half_size_B_m_;
+  if (((x.p_N_m - half_N).array() > inner_lo_N_m_.array()).all() &&
+      ((x.p_N_m + half_N).array() < inner_hi_N_m_.array()).all()) {
+    return 0.0;
+  }
+  ++bullet_queries_;
+  const Quat q = x.q_NB.normalized();
+  bt_->vehicle->setWorldTransform(
+      btTransform(btQuaternion(q.x(), q.y(), q.z(), q.w()), to_bt(x.p_N_m)));
+  bt_->world.performDiscreteCollisionDetection();
+
+  double deepest = 0.0;
+  btDispatcher* dispatcher = bt_->world.getDispatcher();
+  for (int m = 0; m < dispatcher->getNumManifolds(); ++m) {
+    const btPersistentManifold* manifold = dispatcher->getManifoldByIndexInternal(m);
+    const bool vehicle_is_a = manifold->getBody0() == bt_->vehicle.get();
+    if (!vehicle_is_a && manifold->getBody1() != bt_->vehicle.get()) continue;
+    for (int i = 0; i < manifold->getNumContacts() && out.count < ContactSet::kMaxPoints; ++i) {
+      const btManifoldPoint& pt = manifold->getContactPoint(i);
+      // m_normalWorldOnB points from B towards A; we want it pointing away from the wall.
+      const Vec3 n = to_eigen(pt.m_normalWorldOnB) * (vehicle_is_a ? 1.0 : -1.0);
+      const Vec3 p_vehicle = to_eigen(vehicle_is_a ? pt.getPositionWorldOnA()
+                                                   : pt.getPositionWorldOnB());
+      ContactPoint& c = out.points[out.count++];
+      c.n_N = n.normalized();
+      c.p0_N_m = p_vehicle;
+      c.r_B_m = R_NB.transpose() * (p_vehicle - x.p_N_m);
+      // Persistent manifolds keep points that have separated (distance > 0) until they pass
+      // the breaking threshold; they enter as gaps and push only if they close within the step.
+      c.depth0_m = -pt.getDistance();
+      deepest = std::max(deepest, c.depth0_m);
+    }
+  }
+  return deepest;
+}
+
+}  // namespace auvtune::engine

@@ -1,0 +1,21 @@
+include(GoogleTest)
+
+# One test binary per engine layer, mirroring the source files (STYLE.md 9).
+set(AUVTUNE_TESTS
+  test_so3
+  test_dynamics
+  test_controllers
+  test_reference_figures
+  test_tank
+  test_config
+  test_cli)
+
+foreach(name IN LISTS AUVTUNE_TESTS)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE auvtune_io GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    AUVTUNE_BINARY="$<TARGET_FILE:auvtune>"
+    AUVTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endforeach()
+add_dependencies(test_cli auvtune)
