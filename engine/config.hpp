@@ -55,8 +55,8 @@ struct ControllersConfig {
 };
 
 struct ContactConfig {
-  double stiffness_Npm = 2.0e5;         // normal spring per contact point
-  double damping_Nspm = 2.0e3;          // normal damper per contact point
+  double stiffness_Npm = 5.0e5;         // normal spring per contact point
+  double damping_Nspm = 3.0e3;          // normal damper per contact point
   double friction = 0.3;                // Coulomb coefficient
   double friction_speed_mps = 1.0e-3;   // regularisation speed of the friction law
   double margin_m = 0.02;               // gaps below this are tracked through the step

@@ -23,13 +23,20 @@ RigidBodyState unpack(const Packed& s) {
   return x;
 }
 
-Packed derivative(const VehicleConfig& veh, const Packed& s, const BodyWrench& actuator,
-                  const ContactSet* contacts, const ContactConfig& cp) {
+// R(q / |q|) without the square root: every entry of R is quadratic in q.
+Mat3 rotation_of_unnormalised(const Quat& q) {
+  return q.toRotationMatrix() * (1.0 / q.squaredNorm()) +
+         Mat3::Identity() * (1.0 - 1.0 / q.squaredNorm());
+}
+
+Packed derivative(const VehicleConfig& veh, const Vec3& inv_I, const Packed& s,
+                  const BodyWrench& actuator, const ContactSet* contacts,
+                  const ContactConfig& cp) {
   const Vec3 v = s.segment<3>(3);
   const Vec3 w = s.segment<3>(10);
   const Quat q(s[6], s[7], s[8], s[9]);
   // Stage quaternions drift off the unit sphere by O(dt^5); R uses the normalised one.
-  const Mat3 R_NB = q.normalized().toRotationMatrix();
+  const Mat3 R_NB = rotation_of_unnormalised(q);
 
   Vec3 force = actuator.f_B_N + drag_force_B(veh, v);
   Vec3 torque = actuator.tau_B_Nm + disturbance_torque_B(veh, w);
@@ -53,7 +60,7 @@ Packed derivative(const VehicleConfig& veh, const Packed& s, const BodyWrench& a
   d[7] = 0.5 * (q.w() * w.x() + q.y() * w.z() - q.z() * w.y());
   d[8] = 0.5 * (q.w() * w.y() + q.z() * w.x() - q.x() * w.z());
   d[9] = 0.5 * (q.w() * w.z() + q.x() * w.y() - q.y() * w.x());
-  d.segment<3>(10) = (torque - w.cross(I.cwiseProduct(w))).cwiseQuotient(I);  // (5)
+  d.segment<3>(10) = (torque - w.cross(I.cwiseProduct(w))).cwiseProduct(inv_I);  // (5)
   return d;
 }
 
@@ -101,11 +108,12 @@ BodyWrench contact_wrench_B(const ContactSet& contacts, const ContactConfig& cp,
 RigidBodyState rk4_step(const VehicleConfig& veh, const RigidBodyState& x,
                         const BodyWrench& actuator, const ContactSet* contacts,
                         const ContactConfig& cp, double h) {
+  const Vec3 inv_I = veh.inertia_kgm2.cwiseInverse();
   const Packed s0 = pack(x);
-  const Packed k1 = derivative(veh, s0, actuator, contacts, cp);
-  const Packed k2 = derivative(veh, s0 + 0.5 * h * k1, actuator, contacts, cp);
-  const Packed k3 = derivative(veh, s0 + 0.5 * h * k2, actuator, contacts, cp);
-  const Packed k4 = derivative(veh, s0 + h * k3, actuator, contacts, cp);
+  const Packed k1 = derivative(veh, inv_I, s0, actuator, contacts, cp);
+  const Packed k2 = derivative(veh, inv_I, s0 + 0.5 * h * k1, actuator, contacts, cp);
+  const Packed k3 = derivative(veh, inv_I, s0 + 0.5 * h * k2, actuator, contacts, cp);
+  const Packed k4 = derivative(veh, inv_I, s0 + h * k3, actuator, contacts, cp);
   RigidBodyState out = unpack(s0 + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4));
   out.q_NB.normalize();
   return out;

@@ -11,16 +11,18 @@ void IntrinsicPid::reset() {
 }
 
 Vec3 IntrinsicPid::update(const RigidBodyState& x, const AttitudeSetpoint& sp, double dt_s) {
-  const Mat3 R = x.q_NB.toRotationMatrix();   // R_I^B of the paper: body to NED
-  const Mat3 R_d = sp.q_ND.toRotationMatrix();
-  const Mat3 E = R_d.transpose() * R;          // (33)
-  // (34): body form by default. The printed R R_d^T - R_d R^T is the same error seen from NED
-  // (R (E - E^T) R^T); fed to body torques it is wrong unless R_d = I (MODEL.md).
-  const Vec3 eta_E = gains_.error_frame == ErrorFrame::kBody
-                         ? vee(E - E.transpose())
-                         : vee(R * R_d.transpose() - R_d * R.transpose());
+  // (33) E = R_d^T R is the rotation of q_e = q_d^* (x) q. With R(q) = (w^2 - v.v) I + 2 v v^T
+  // + 2 w [v]x, the body-frame gradient (34) vee(E - E^T) is 4 w_e v_e: no matrices needed,
+  // and it is the same for q_e and -q_e.
+  const Quat q_e = sp.q_ND.conjugate() * x.q_NB;
+  Vec3 eta_E = 4.0 * q_e.w() * q_e.vec();
+  if (gains_.error_frame == ErrorFrame::kNed) {
+    // The printed R R_d^T - R_d R^T is the same error seen from NED, R (E - E^T) R^T; fed to
+    // body torques it is wrong unless R_d = I (MODEL.md).
+    eta_E = x.q_NB * eta_E;
+  }
   const Vec3& w = x.w_B_radps;
-  const Vec3 omega_e = w - E.transpose() * sp.w_D_radps;  // (35)
+  const Vec3 omega_e = w - q_e.conjugate() * sp.w_D_radps;  // (35), E^T w_d
 
   const Vec3& I_hat = gains_.inertia_estimate_kgm2;
   const Vec3 T_u = -gains_.kp.cwiseProduct(eta_E) - gains_.kd.cwiseProduct(omega_e) -

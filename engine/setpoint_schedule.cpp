@@ -20,6 +20,7 @@ SetpointSchedule::SetpointSchedule(std::vector<ScheduleRow> rows, SmoothingConfi
         quat_from_euler_zyx(r.phi_deg * kDegToRad, r.theta_deg * kDegToRad, r.psi_deg * kDegToRad);
     q_from_.push_back(from);
     q_target_.push_back(target);
+    euler_target_rad_.push_back(euler_zyx_from_quat(target));
     xi_.push_back(so3_log(from.toRotationMatrix().transpose() * target.toRotationMatrix()));
     from = target;
   }
@@ -43,6 +44,7 @@ SetpointSample SetpointSchedule::at(double t_s) const {
   s.u_d_mps = rows_[s.segment].u_mps;
   s.q_target_ND = q_target_[s.segment];
   s.attitude.q_ND = s.q_target_ND;
+  s.euler_d_rad = euler_target_rad_[s.segment];
   if (!smoothing_.enabled) return s;  // raw step: w_d = 0, dw_d = 0
 
   const double T = smoothing_.duration_s;
@@ -60,6 +62,7 @@ SetpointSample SetpointSchedule::at(double t_s) const {
   s.attitude.q_ND.normalize();
   s.attitude.w_D_radps = sd * xi;
   s.attitude.dw_D_radps2 = sdd * xi;
+  s.euler_d_rad = euler_zyx_from_quat(s.attitude.q_ND);
   return s;
 }
 

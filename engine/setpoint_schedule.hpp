@@ -13,6 +13,7 @@ struct SetpointSample {
   double u_d_mps = 0.0;            // desired surge speed
   AttitudeSetpoint attitude;       // R_d(t), w_d, dw_d (in the desired frame)
   Quat q_target_ND;                // the row's attitude, where the segment ends up
+  Vec3 euler_d_rad = Vec3::Zero();  // (roll, pitch, yaw) of R_d(t), for display and the CSV
 };
 
 class SetpointSchedule {
@@ -34,6 +35,7 @@ class SetpointSchedule {
   SmoothingConfig smoothing_;
   Vec3 start_euler_rad_;
   std::vector<Quat> q_target_;  // per row
+  std::vector<Vec3> euler_target_rad_;  // per row, canonical angles of q_target_
   std::vector<Quat> q_from_;    // per row: the attitude the transition starts from
   std::vector<Vec3> xi_;        // per row: vee(log(R_d0^T R_d1))
 };

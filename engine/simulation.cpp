@@ -44,7 +44,7 @@ const ControlSample* Simulation::step() {
   const double t = step_ * dt;  // from the step count, never a running sum (MODEL.md)
 
   double depth = 0.0;
-  if (tank_) depth = tank_->detect(x_, contact_set_);
+  if (tank_) depth = tank_->detect(x_, contact_set_, dt);
   max_penetration_m_ = std::max(max_penetration_m_, depth);
   if (depth > 0.0) ++contact_steps_;
 
@@ -60,7 +60,7 @@ const ControlSample* Simulation::step() {
     sample_.tau_B_Nm = actuator_.tau_B_Nm;
     sample_.f_B_N = actuator_.f_B_N;
     sample_.euler_rad = euler_zyx_from_quat(x_.q_NB);
-    sample_.euler_d_rad = euler_zyx_from_quat(sample_.setpoint.attitude.q_ND);
+    sample_.euler_d_rad = sample_.setpoint.euler_d_rad;
     sample_.err_rad = geodesic_angle(x_.q_NB, sample_.setpoint.attitude.q_ND);
     sample_.contact = depth > 0.0;
     sample_.saturated = controller_->telemetry().saturated;

@@ -40,7 +40,13 @@ Vec3 euler_zyx_from_rot(const Mat3& R) {
 }
 
 Vec3 euler_zyx_from_quat(const Quat& q_NB) {
-  return euler_zyx_from_rot(q_NB.normalized().toRotationMatrix());
+  // The entries R21, R22, R20, R10, R00 written in q directly (a hot path of every sample).
+  const Quat q = q_NB.normalized();
+  const double w = q.w(), x = q.x(), y = q.y(), z = q.z();
+  const double pitch = -std::asin(std::clamp(2.0 * (x * z - w * y), -1.0, 1.0));
+  const double roll = std::atan2(2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y));
+  const double yaw = std::atan2(2.0 * (x * y + w * z), 1.0 - 2.0 * (y * y + z * z));
+  return Vec3(roll, pitch, yaw);
 }
 
 Mat3 so3_exp(const Vec3& phi_rad) {
@@ -61,6 +67,10 @@ Vec3 so3_log(const Mat3& R) {
 
 double wrap_pi(double a) {
   const double two_pi = 2.0 * std::numbers::pi;
+  // Differences of wrapped angles lie within one turn: no fmod needed there.
+  if (a > -std::numbers::pi && a <= std::numbers::pi) return a;
+  if (a > std::numbers::pi && a <= 3.0 * std::numbers::pi) return a - two_pi;
+  if (a > -3.0 * std::numbers::pi && a <= -std::numbers::pi) return a + two_pi;
   a = std::fmod(a + std::numbers::pi, two_pi);
   if (a <= 0.0) a += two_pi;
   return a - std::numbers::pi;

@@ -8,10 +8,19 @@ namespace auvtune::engine {
 namespace {
 btVector3 to_bt(const Vec3& v) { return btVector3(v.x(), v.y(), v.z()); }
 Vec3 to_eigen(const btVector3& v) { return Vec3(v.x(), v.y(), v.z()); }
+
+// One vehicle against six walls needs a handful of manifolds and algorithms; Bullet's default
+// pools (4096 of each) cost more to allocate and clear than a whole 50 s run's detection.
+btDefaultCollisionConstructionInfo small_pools() {
+  btDefaultCollisionConstructionInfo info;
+  info.m_defaultMaxPersistentManifoldPoolSize = 64;
+  info.m_defaultMaxCollisionAlgorithmPoolSize = 64;
+  return info;
+}
 }  // namespace
 
 struct TankContacts::BulletWorld {
-  btDefaultCollisionConfiguration config;
+  btDefaultCollisionConfiguration config{small_pools()};
   btCollisionDispatcher dispatcher{&config};
   btDbvtBroadphase broadphase;
   btCollisionWorld world{&dispatcher, &broadphase, &config};
@@ -65,20 +74,31 @@ TankContacts::TankContacts(const TankConfig& tank, const VehicleConfig& vehicle)
 
 TankContacts::~TankContacts() = default;
 
-double TankContacts::detect(const RigidBodyState& x, ContactSet& out) {
+double TankContacts::detect(const RigidBodyState& x, ContactSet& out, double dt_s) {
   out.count = 0;
   const Mat3 R_NB = x.q_NB.toRotationMatrix();
-  // Interior test: the vehicle's world AABB inside the shrunk inner volume touches no wall.
-  // This is the exact bounding box of the rotated box, so it never hides a contact.
-  const Vec3 half_N = R_NB.cwiseAbs() * half_size_B_m_;
-  if (((x.p_N_m - half_N).array() > inner_lo_N_m_.array()).all() &&
-      ((x.p_N_m + half_N).array() < inner_hi_N_m_.array()).all()) {
-    return 0.0;
-  }
+  // Bullet is asked about the pose one step ahead (speculative contacts): a point that will
+  // enter a wall during this step is found before it does, enters as a gap, and starts pushing
+  // the moment it closes. Detecting only at the current pose lets a point sink up to v dt
+  // with no force, which a spring then returns as energy that was never put in.
+  const Vec3 p_pred = x.p_N_m + R_NB * x.v_B_mps * dt_s;
+  // First order in dt for the attitude (q + 1/2 q (x) [0, w dt]) is ample for a look-ahead.
+  Quat dq(1.0, 0.5 * dt_s * x.w_B_radps.x(), 0.5 * dt_s * x.w_B_radps.y(),
+          0.5 * dt_s * x.w_B_radps.z());
+  const Mat3 R_pred = (x.q_NB * dq).normalized().toRotationMatrix();
+
+  // Interior test: both poses' world AABBs inside the shrunk inner volume touch no wall.
+  // These are the exact bounding boxes of the rotated box, so the test never hides a contact.
+  auto inside = [&](const Vec3& p, const Mat3& R) {
+    const Vec3 half_N = R.cwiseAbs() * half_size_B_m_;
+    return ((p - half_N).array() > inner_lo_N_m_.array()).all() &&
+           ((p + half_N).array() < inner_hi_N_m_.array()).all();
+  };
+  if (inside(x.p_N_m, R_NB) && inside(p_pred, R_pred)) return 0.0;
   ++bullet_queries_;
-  const Quat q = x.q_NB.normalized();
+  const Quat qb(R_pred);
   bt_->vehicle->setWorldTransform(
-      btTransform(btQuaternion(q.x(), q.y(), q.z(), q.w()), to_bt(x.p_N_m)));
+      btTransform(btQuaternion(qb.x(), qb.y(), qb.z(), qb.w()), to_bt(p_pred)));
   bt_->world.performDiscreteCollisionDetection();
 
   double deepest = 0.0;
@@ -90,16 +110,17 @@ double TankContacts::detect(const RigidBodyState& x, ContactSet& out) {
     for (int i = 0; i < manifold->getNumContacts() && out.count < ContactSet::kMaxPoints; ++i) {
       const btManifoldPoint& pt = manifold->getContactPoint(i);
       // m_normalWorldOnB points from B towards A; we want it pointing away from the wall.
-      const Vec3 n = to_eigen(pt.m_normalWorldOnB) * (vehicle_is_a ? 1.0 : -1.0);
-      const Vec3 p_vehicle = to_eigen(vehicle_is_a ? pt.getPositionWorldOnA()
+      const Vec3 n = (to_eigen(pt.m_normalWorldOnB) * (vehicle_is_a ? 1.0 : -1.0)).normalized();
+      const Vec3 p_at_pred = to_eigen(vehicle_is_a ? pt.getPositionWorldOnA()
                                                    : pt.getPositionWorldOnB());
       ContactPoint& c = out.points[out.count++];
-      c.n_N = n.normalized();
-      c.p0_N_m = p_vehicle;
-      c.r_B_m = R_NB.transpose() * (p_vehicle - x.p_N_m);
-      // Persistent manifolds keep points that have separated (distance > 0) until they pass
-      // the breaking threshold; they enter as gaps and push only if they close within the step.
-      c.depth0_m = -pt.getDistance();
+      c.n_N = n;
+      c.r_B_m = R_pred.transpose() * (p_at_pred - p_pred);
+      c.p0_N_m = x.p_N_m + R_NB * c.r_B_m;  // the same vehicle point, now
+      // Penetration at the predicted pose, carried back along the normal to the current one.
+      // Persistent manifolds also keep points that have separated (distance > 0) until they
+      // pass the breaking threshold; those are gaps and push only if they close.
+      c.depth0_m = -pt.getDistance() + n.dot(p_at_pred - c.p0_N_m);
       deepest = std::max(deepest, c.depth0_m);
     }
   }

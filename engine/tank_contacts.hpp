@@ -18,9 +18,9 @@ class TankContacts {
   TankContacts(const TankContacts&) = delete;
   TankContacts& operator=(const TankContacts&) = delete;
 
-  // Fills `out` with the manifold points of the vehicle against the walls at state x.
-  // Returns the deepest penetration found (0 when nothing penetrates).
-  double detect(const RigidBodyState& x, ContactSet& out);
+  // Fills `out` with the manifold points of the vehicle against the walls for the step of
+  // length dt_s that starts at state x. Returns the deepest penetration at x (0 if none).
+  double detect(const RigidBodyState& x, ContactSet& out, double dt_s);
 
   // How many detections reached Bullet (the rest ended in the interior test).
   long bullet_queries() const { return bullet_queries_; }
