@@ -127,6 +127,13 @@ std::string settling_cell(const engine::SegmentMetrics& s, bool two_pct) {
   return fmt_opt(two_pct ? s.settling_2pct_s : s.settling_5pct_s);
 }
 
+// Refuses an unwritable --json before the run, not after it.
+bool json_target_ok(const Options& o) {
+  if (!o.json || std::ofstream(*o.json, std::ios::app)) return true;
+  std::fprintf(stderr, "usage error: --json %s cannot be written\n", o.json->c_str());
+  return false;
+}
+
 int report_config_error(const ConfigError& e) {
   std::fprintf(stderr, "%s\n", e.what());
   return kExitBadInput;
@@ -153,13 +160,13 @@ int run_command(const std::vector<std::string>& args) {
     resolved = engine::io::load_config_json(o.load);
     cfg = engine::io::config_from_json(resolved);
   } catch (const UsageError& e) {
-    std::fprintf(stderr, "usage error: %s\n", e.what());
-    print_usage();
+    std::fprintf(stderr, "usage error: %s (auvtune --help shows the usage)\n", e.what());
     return kExitBadInput;
   } catch (const ConfigError& e) {
     return report_config_error(e);
   }
 
+  if (!json_target_ok(o)) return kExitBadInput;
   std::optional<engine::io::CsvWriter> csv;
   if (o.csv) {
     try {
@@ -220,13 +227,13 @@ int compare_command(const std::vector<std::string>& args) {
     o = parse(args, false);
     base = engine::io::load_config(o.load);
   } catch (const UsageError& e) {
-    std::fprintf(stderr, "usage error: %s\n", e.what());
-    print_usage();
+    std::fprintf(stderr, "usage error: %s (auvtune --help shows the usage)\n", e.what());
     return kExitBadInput;
   } catch (const ConfigError& e) {
     return report_config_error(e);
   }
 
+  if (!json_target_ok(o)) return kExitBadInput;
   Config pid_cfg = base, ad_cfg = base;
   pid_cfg.controller = engine::ControllerKind::kPid;
   ad_cfg.controller = engine::ControllerKind::kAdaptive;

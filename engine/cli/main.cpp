@@ -20,7 +20,7 @@ int main(int argc, char** argv) {
       print_usage();
       return kExitOk;
     }
-    std::fprintf(stderr, "usage error: unknown command '%s'; valid: run, compare\n",
+    std::fprintf(stderr, "usage error: unknown command '%s'; valid: run, compare, help\n",
                  command.c_str());
     return kExitBadInput;
   } catch (const std::exception& e) {

@@ -91,6 +91,10 @@ size_t edit_distance(const std::string& a, const std::string& b) {
 // A string that spells a non-finite number ("nan", "-inf", "Infinity"): JSON cannot carry
 // those, so --set and hand-written files that try get a message about finiteness, not type.
 bool spells_non_finite(const std::string& s) {
+  // A numeral beyond double's range ("1e400") is infinite too.
+  char* end = nullptr;
+  const double x = std::strtod(s.c_str(), &end);
+  if (!s.empty() && end == s.c_str() + s.size() && !std::isfinite(x)) return true;
   std::string t;
   for (char c : s) t += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   if (!t.empty() && (t[0] == '+' || t[0] == '-')) t = t.substr(1);
@@ -251,7 +255,7 @@ void visit(V& v, AdaptiveGains& g) {
 
 template <class V>
 void visit(V& v, ControllersConfig& c) {
-  v.num("rate_hz", c.rate_hz, above(0, 1e5), "Hz");
+  v.num("rate_hz", c.rate_hz, closed(1, 1e5), "Hz");
   v.num("torque_limit", c.torque_limit_Nm, above(0, 1e4), "N m");
   v.object("pid", c.pid);
   v.object("adaptive", c.adaptive);
@@ -276,7 +280,7 @@ void visit(V& v, TankConfig& c) {
 
 template <class V>
 void visit(V& v, PhysicsConfig& c) {
-  v.num("dt", c.dt_s, above(0, 0.01), "s");
+  v.num("dt", c.dt_s, closed(1e-6, 0.01), "s");
   v.flag("contacts", c.contacts);
   v.num("max_rate", c.max_rate_radps, above(0, 1e6), "rad/s");
   v.num("max_speed", c.max_speed_mps, above(0, 1e6), "m/s");
@@ -308,7 +312,7 @@ void visit(V& v, SmoothingConfig& c) {
 template <class V>
 void visit(V& v, ScenarioConfig& c) {
   v.text("name", c.name);
-  v.num("duration", c.duration_s, above(0, 1e6), "s");
+  v.num("duration", c.duration_s, above(0, 1e5), "s");
   v.object("initial", c.initial);
   v.rows("schedule", c.schedule);
   v.object("smoothing", c.smoothing);
@@ -387,11 +391,13 @@ T read(const Json& j, T value, const std::string& path) {
 }
 
 Json parse_file(const std::filesystem::path& file) {
+  if (!std::filesystem::is_regular_file(file))
+    throw ConfigError(file.string(), "config error: " + file.string() + " is not a file");
   std::ifstream in(file);
   if (!in) throw ConfigError(file.string(), "config error: cannot read " + file.string());
   try {
     return Json::parse(in);
-  } catch (const Json::parse_error& e) {
+  } catch (const std::exception& e) {  // parse errors, number overflow, read errors
     throw ConfigError(file.string(), "config error: " + file.string() + " is not valid JSON: " +
                                          e.what());
   }
@@ -468,6 +474,13 @@ void validate(const Config& c) {
     fail("scenario.initial.euler_deg[1]", "= " + fmt_num(s.initial.euler_deg[1]) +
                                               " is out of range; valid: [-90, 90] deg");
   }
+  const double steps = s.duration_s / c.physics.dt_s;
+  if (steps > 1e9) {
+    fail("scenario.duration", "= " + fmt_num(s.duration_s) + " s at physics.dt = " +
+                                  fmt_num(c.physics.dt_s) + " s is " + fmt_num(steps) +
+                                  " steps; valid: at most 1e9 steps (duration <= " +
+                                  fmt_num(1e9 * c.physics.dt_s) + " s)");
+  }
   const double period = 1.0 / c.controllers.rate_hz;
   const double ratio = period / c.physics.dt_s;
   if (ratio < 1.0 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-6) {
@@ -526,26 +539,38 @@ void apply_set(Json& doc, const std::string& assignment) {
     throw ConfigError("--set", "config error: --set " + assignment +
                                    " is not PATH=VALUE; valid: e.g. --set physics.dt=0.0005");
   }
-  const std::string path = assignment.substr(0, eq);
+  // Error messages name rows as schedule[2]; accept that spelling as well as schedule.2.
+  std::string path;
+  for (char c : assignment.substr(0, eq)) {
+    if (c == '[') path += '.';
+    else if (c != ']') path += c;
+  }
   const std::string text = assignment.substr(eq + 1);
   Json* node = &doc;
   std::string walked;
   std::stringstream parts(path);
   for (std::string key; std::getline(parts, key, '.');) {
     if (node->is_array()) {
-      const bool digits = !key.empty() && std::all_of(key.begin(), key.end(), ::isdigit);
+      const bool digits = !key.empty() && key.size() <= 9 &&
+                          std::all_of(key.begin(), key.end(), ::isdigit);
       const size_t index = digits ? std::stoul(key) : node->size();
       if (index >= node->size()) {
-        fail(join(walked, key), "is not an index of " + walked + "; valid: 0 to " +
-                                    std::to_string(node->size() - 1));
+        fail(walked + "[" + key + "]",
+             node->empty() ? "does not exist; " + walked + " is an empty list"
+                           : "is not an index of " + walked + "; valid: 0 to " +
+                                 std::to_string(node->size() - 1));
       }
       node = &(*node)[index];
+      walked += "[" + key + "]";
+      continue;
     } else if (node->is_object() && node->contains(key)) {
       node = &(*node)[key];
+    } else if (!node->is_object()) {
+      fail(join(walked, key), "does not exist: " + walked + " = " + show(*node) +
+                                  " is a value, not an object");
     } else {
       std::vector<std::string> known;
-      if (node->is_object())
-        for (auto k = node->begin(); k != node->end(); ++k) known.push_back(k.key());
+      for (auto k = node->begin(); k != node->end(); ++k) known.push_back(k.key());
       fail_unknown_key(walked, key, known, "--set");
     }
     walked = join(walked, key);
@@ -553,8 +578,10 @@ void apply_set(Json& doc, const std::string& assignment) {
   Json value;
   try {
     value = Json::parse(text);
-  } catch (const Json::parse_error&) {
-    value = text;  // bare word, e.g. --set controllers.pid.error_frame=ned
+  } catch (const Json::exception&) {
+    // A bare word (--set controllers.pid.error_frame=ned), or a numeral out of double's range,
+    // which the reader then reports as not finite, with the field's valid range.
+    value = text;
   }
   *node = value;
 }
