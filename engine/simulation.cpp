@@ -1,5 +1,8 @@
 #include "simulation.hpp"
 
+#include "adaptive_controller.hpp"
+#include "pid_controller.hpp"
+
 #include <cmath>
 #include <numbers>
 #include <sstream>
@@ -36,6 +39,24 @@ Simulation::Simulation(const Config& cfg)
 void Simulation::switch_controller(ControllerKind kind) {
   controller_ = make_controller(kind, cfg_.controllers);
   cfg_.controller = kind;
+}
+
+void Simulation::set_pid_gains(const PidGains& g) {
+  cfg_.controllers.pid = g;
+  if (auto* pid = dynamic_cast<IntrinsicPid*>(controller_.get())) pid->set_gains(g);
+}
+
+void Simulation::set_adaptive_gains(const AdaptiveGains& g) {
+  cfg_.controllers.adaptive = g;
+  if (auto* ad = dynamic_cast<VehicleFixedAdaptive*>(controller_.get())) ad->set_gains(g);
+}
+
+void Simulation::replace_schedule(std::vector<ScheduleRow> rows, SmoothingConfig smoothing) {
+  const double t0 = time_s();
+  const Quat q_from = schedule_.at(t0).attitude.q_ND;
+  for (auto& r : rows) r.t_s += t0;
+  schedule_ = SetpointSchedule(std::move(rows), smoothing, q_from);
+  cfg_.scenario.smoothing = smoothing;
 }
 
 const ControlSample* Simulation::step() {

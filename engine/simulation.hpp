@@ -3,6 +3,7 @@
 // belongs to whoever calls it (STYLE.md 3).
 #pragma once
 
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -52,6 +53,15 @@ class Simulation {
 
   // Replaces the controller; the new one starts from reset (integrator 0, Theta-hat(0)).
   void switch_controller(ControllerKind kind);
+  // New gains for one controller. The running controller keeps its states (a gain change must
+  // not kick the vehicle); the config records them for the next switch or reset.
+  void set_pid_gains(const PidGains& g);
+  void set_adaptive_gains(const AdaptiveGains& g);
+  // Replaces the schedule from now on: row times count from the current time, and the first
+  // move starts from the current desired attitude. Metrics recorders must be recreated.
+  void replace_schedule(std::vector<ScheduleRow> rows, SmoothingConfig smoothing);
+  // A live run has no end: done() only on a fault.
+  void set_unbounded() { steps_total_ = std::numeric_limits<long>::max(); }
 
  private:
   Config cfg_;

@@ -31,22 +31,31 @@ Mat3 rot_from_euler_zyx(double roll_rad, double pitch_rad, double yaw_rad) {
   return quat_from_euler_zyx(roll_rad, pitch_rad, yaw_rad).toRotationMatrix();
 }
 
+namespace {
+// ZYX angles from the entries of R that carry them. Pitch from atan2 keeps full precision near
+// +-90 deg (asin does not); at the lock itself roll and yaw are not separable, so roll = 0
+// and yaw takes the whole rotation about the vertical (R01 = -sin(yaw), R11 = cos(yaw)).
+Vec3 euler_from_entries(double r00, double r10, double r20, double r21, double r22, double r01,
+                        double r11) {
+  const double cos_pitch = std::hypot(r00, r10);
+  const double pitch = std::atan2(-r20, cos_pitch);
+  if (cos_pitch < 1e-12) return Vec3(0.0, pitch, std::atan2(-r01, r11));
+  return Vec3(std::atan2(r21, r22), pitch, std::atan2(r10, r00));
+}
+}  // namespace
+
 Vec3 euler_zyx_from_rot(const Mat3& R) {
-  // R(2,0) = -sin(pitch); clamp guards against |R(2,0)| slightly above 1 from rounding.
-  const double pitch = -std::asin(std::clamp(R(2, 0), -1.0, 1.0));
-  const double roll = std::atan2(R(2, 1), R(2, 2));
-  const double yaw = std::atan2(R(1, 0), R(0, 0));
-  return Vec3(roll, pitch, yaw);
+  return euler_from_entries(R(0, 0), R(1, 0), R(2, 0), R(2, 1), R(2, 2), R(0, 1), R(1, 1));
 }
 
 Vec3 euler_zyx_from_quat(const Quat& q_NB) {
-  // The entries R21, R22, R20, R10, R00 written in q directly (a hot path of every sample).
+  // The entries written in q directly (a hot path of every sample).
   const Quat q = q_NB.normalized();
   const double w = q.w(), x = q.x(), y = q.y(), z = q.z();
-  const double pitch = -std::asin(std::clamp(2.0 * (x * z - w * y), -1.0, 1.0));
-  const double roll = std::atan2(2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y));
-  const double yaw = std::atan2(2.0 * (x * y + w * z), 1.0 - 2.0 * (y * y + z * z));
-  return Vec3(roll, pitch, yaw);
+  return euler_from_entries(1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z),
+                            2.0 * (x * z - w * y), 2.0 * (y * z + w * x),
+                            1.0 - 2.0 * (x * x + y * y), 2.0 * (x * y - w * z),
+                            1.0 - 2.0 * (x * x + z * z));
 }
 
 Mat3 so3_exp(const Vec3& phi_rad) {

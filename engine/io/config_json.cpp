@@ -436,39 +436,80 @@ AdaptiveGains adaptive_gains_from_json(const Json& j, const AdaptiveGains& base,
   return g;
 }
 
+std::vector<ScheduleRow> schedule_from_json(const Json& j, const std::string& path) {
+  // The rows visitor expects an object holding the list; wrap it so the path reads naturally.
+  std::vector<ScheduleRow> rows;
+  const auto dot = path.rfind('.');
+  const std::string parent = dot == std::string::npos ? "" : path.substr(0, dot);
+  const std::string key = dot == std::string::npos ? path : path.substr(dot + 1);
+  Json holder = Json::object();
+  holder[key] = j;
+  Reader r(holder, parent);
+  r.rows(key.c_str(), rows);
+  return rows;
+}
+
+SmoothingConfig smoothing_from_json(const Json& j, const SmoothingConfig& base,
+                                    const std::string& path) {
+  return read(j, base, path);
+}
+
+ScheduleRow schedule_row_from_json(const Json& j, const ScheduleRow& base, const std::string& path) {
+  return read(j, base, path);
+}
+
+Json to_json(const std::vector<ScheduleRow>& rows) {
+  std::vector<ScheduleRow> copy = rows;
+  Json holder;
+  Writer w(holder);
+  w.rows("rows", copy);
+  return holder["rows"];
+}
+
+Json to_json(const SmoothingConfig& s) {
+  SmoothingConfig copy = s;
+  return write(copy);
+}
+
 Config config_from_json(const Json& j) {
   Config c = read(j, Config{}, "");
   validate(c);
   return c;
 }
 
-void validate(const Config& c) {
-  const auto& s = c.scenario;
-  if (s.schedule.front().t_s != 0.0) {
-    fail("scenario.schedule[0].t", "= " + fmt_num(s.schedule.front().t_s) +
-                                       " must be 0; valid: the first row starts the run at 0 s");
+void validate_schedule(const std::vector<ScheduleRow>& rows, const SmoothingConfig& smoothing,
+                       double end_s, const std::string& path) {
+  const std::string p = path.empty() ? "schedule" : path;
+  if (rows.front().t_s != 0.0) {
+    fail(p + "[0].t", "= " + fmt_num(rows.front().t_s) +
+                          " must be 0; valid: the first row starts at 0 s");
   }
-  for (size_t i = 1; i < s.schedule.size(); ++i) {
-    if (!(s.schedule[i].t_s > s.schedule[i - 1].t_s)) {
-      fail("scenario.schedule[" + std::to_string(i) + "].t",
-           "= " + fmt_num(s.schedule[i].t_s) + " is not after the previous row (" +
-               fmt_num(s.schedule[i - 1].t_s) + " s); valid: strictly increasing start times");
+  for (size_t i = 1; i < rows.size(); ++i) {
+    if (!(rows[i].t_s > rows[i - 1].t_s)) {
+      fail(p + "[" + std::to_string(i) + "].t",
+           "= " + fmt_num(rows[i].t_s) + " is not after the previous row (" +
+               fmt_num(rows[i - 1].t_s) + " s); valid: strictly increasing start times");
     }
   }
+  if (!smoothing.enabled) return;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const double end = i + 1 < rows.size() ? rows[i + 1].t_s : end_s;
+    if (smoothing.duration_s > end - rows[i].t_s + 1e-9) {
+      const std::string sp = path.empty() ? "smoothing" : path.substr(0, path.rfind('.') + 1) + "smoothing";
+      fail(sp + ".duration", "= " + fmt_num(smoothing.duration_s) + " is longer than segment " +
+                                 std::to_string(i) + "; valid: (0, " +
+                                 fmt_num(end - rows[i].t_s) + "] s");
+    }
+  }
+}
+
+void validate(const Config& c) {
+  const auto& s = c.scenario;
+  validate_schedule(s.schedule, s.smoothing, s.duration_s, "scenario.schedule");
   if (!(s.schedule.back().t_s < s.duration_s)) {
     fail("scenario.duration", "= " + fmt_num(s.duration_s) +
                                   " ends before the last schedule row; valid: > " +
                                   fmt_num(s.schedule.back().t_s) + " s");
-  }
-  if (s.smoothing.enabled) {
-    for (size_t i = 0; i < s.schedule.size(); ++i) {
-      const double end = i + 1 < s.schedule.size() ? s.schedule[i + 1].t_s : s.duration_s;
-      if (s.smoothing.duration_s > end - s.schedule[i].t_s + 1e-9) {
-        fail("scenario.smoothing.duration",
-             "= " + fmt_num(s.smoothing.duration_s) + " is longer than segment " +
-                 std::to_string(i) + "; valid: (0, " + fmt_num(end - s.schedule[i].t_s) + "] s");
-      }
-    }
   }
   if (std::abs(s.initial.euler_deg[1]) > 90.0) {
     fail("scenario.initial.euler_deg[1]", "= " + fmt_num(s.initial.euler_deg[1]) +

@@ -23,6 +23,20 @@ AdaptiveGains adaptive_gains_from_json(const Json& j, const AdaptiveGains& base,
 Json to_json(const PidGains& g);
 Json to_json(const AdaptiveGains& g);
 
+// A schedule (list of rows) and its smoothing, read with the same schema and checks as the
+// scenario's (`path` prefixes the field names in errors).
+std::vector<ScheduleRow> schedule_from_json(const Json& j, const std::string& path);
+SmoothingConfig smoothing_from_json(const Json& j, const SmoothingConfig& base,
+                                    const std::string& path);
+// One row on top of `base` (keys left out keep their value).
+ScheduleRow schedule_row_from_json(const Json& j, const ScheduleRow& base, const std::string& path);
+Json to_json(const std::vector<ScheduleRow>& rows);
+Json to_json(const SmoothingConfig& s);
+// Row order: the first row at 0, strictly increasing; smoothing no longer than a segment
+// (the last one ends at end_s).
+void validate_schedule(const std::vector<ScheduleRow>& rows, const SmoothingConfig& smoothing,
+                       double end_s, const std::string& path);
+
 // Cross-field checks that no single field can make (schedule order, rates, start inside tank).
 void validate(const Config& c);
 
