@@ -23,10 +23,12 @@ RigidBodyState unpack(const Packed& s) {
   return x;
 }
 
-// R(q / |q|) without the square root: every entry of R is quadratic in q.
-Mat3 rotation_of_unnormalised(const Quat& q) {
-  return q.toRotationMatrix() * (1.0 / q.squaredNorm()) +
-         Mat3::Identity() * (1.0 - 1.0 / q.squaredNorm());
+// R(q / |q|) v for a quaternion slightly off the unit sphere (RK4 stages drift by O(dt^5)):
+// v + k (w (u x v) + u x (u x v)) with k = 2 / |q|^2 needs no square root and no matrix.
+Vec3 rotate_unnormalised(double qw, const Vec3& u, const Vec3& v) {
+  const double k = 2.0 / (qw * qw + u.squaredNorm());
+  const Vec3 uxv = u.cross(v);
+  return v + k * (qw * uxv + u.cross(uxv));
 }
 
 Packed derivative(const VehicleConfig& veh, const Vec3& inv_I, const Packed& s,
@@ -34,9 +36,8 @@ Packed derivative(const VehicleConfig& veh, const Vec3& inv_I, const Packed& s,
                   const ContactConfig& cp) {
   const Vec3 v = s.segment<3>(3);
   const Vec3 w = s.segment<3>(10);
-  const Quat q(s[6], s[7], s[8], s[9]);
-  // Stage quaternions drift off the unit sphere by O(dt^5); R uses the normalised one.
-  const Mat3 R_NB = rotation_of_unnormalised(q);
+  const double qw = s[6];
+  const Vec3 qv = s.segment<3>(7);
 
   Vec3 force = actuator.f_B_N + drag_force_B(veh, v);
   Vec3 torque = actuator.tau_B_Nm + disturbance_torque_B(veh, w);
@@ -44,7 +45,7 @@ Packed derivative(const VehicleConfig& veh, const Vec3& inv_I, const Packed& s,
     RigidBodyState x;
     x.p_N_m = s.segment<3>(0);
     x.v_B_mps = v;
-    x.q_NB = q.normalized();
+    x.q_NB = Quat(qw, qv.x(), qv.y(), qv.z()).normalized();
     x.w_B_radps = w;
     const BodyWrench c = contact_wrench_B(*contacts, cp, x);
     force += c.f_B_N;
@@ -53,13 +54,11 @@ Packed derivative(const VehicleConfig& veh, const Vec3& inv_I, const Packed& s,
 
   const Vec3& I = veh.inertia_kgm2;
   Packed d;
-  d.segment<3>(0) = R_NB * v;                                   // dp_N/dt = R v
+  d.segment<3>(0) = rotate_unnormalised(qw, qv, v);             // dp_N/dt = R v
   d.segment<3>(3) = force / veh.mass_kg - w.cross(v);           // (4), X-bar = 0
-  // dq/dt = 1/2 q (x) [0, w]
-  d[6] = -0.5 * (q.x() * w.x() + q.y() * w.y() + q.z() * w.z());
-  d[7] = 0.5 * (q.w() * w.x() + q.y() * w.z() - q.z() * w.y());
-  d[8] = 0.5 * (q.w() * w.y() + q.z() * w.x() - q.x() * w.z());
-  d[9] = 0.5 * (q.w() * w.z() + q.x() * w.y() - q.y() * w.x());
+  // dq/dt = 1/2 q (x) [0, w]: scalar -1/2 u.w, vector 1/2 (qw w + u x w)
+  d[6] = -0.5 * qv.dot(w);
+  d.segment<3>(7) = 0.5 * (qw * w + qv.cross(w));
   d.segment<3>(10) = (torque - w.cross(I.cwiseProduct(w))).cwiseProduct(inv_I);  // (5)
   return d;
 }

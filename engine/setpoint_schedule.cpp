@@ -27,9 +27,17 @@ SetpointSchedule::SetpointSchedule(std::vector<ScheduleRow> rows, SmoothingConfi
 }
 
 int SetpointSchedule::segment_at(double t_s) const {
+  // Runs ask in increasing time: the last answer, or the next row, is almost always right.
+  const int n = static_cast<int>(rows_.size());
+  const int k = last_segment_;
+  if (k < n && t_s + kRowTimeTolerance_s >= rows_[k].t_s &&
+      (k + 1 == n || t_s + kRowTimeTolerance_s < rows_[k + 1].t_s)) {
+    return k;
+  }
   const auto it = std::upper_bound(rows_.begin(), rows_.end(), t_s + kRowTimeTolerance_s,
                                    [](double t, const ScheduleRow& r) { return t < r.t_s; });
-  return std::max(0, static_cast<int>(it - rows_.begin()) - 1);
+  last_segment_ = std::max(0, static_cast<int>(it - rows_.begin()) - 1);
+  return last_segment_;
 }
 
 Vec3 SetpointSchedule::target_euler_rad(int k) const {

@@ -38,6 +38,7 @@ class SetpointSchedule {
   std::vector<Vec3> euler_target_rad_;  // per row, canonical angles of q_target_
   std::vector<Quat> q_from_;    // per row: the attitude the transition starts from
   std::vector<Vec3> xi_;        // per row: vee(log(R_d0^T R_d1))
+  mutable int last_segment_ = 0;  // lookup hint; changes no result
 };
 
 }  // namespace auvtune::engine

@@ -37,7 +37,7 @@ namespace {
 // and yaw takes the whole rotation about the vertical (R01 = -sin(yaw), R11 = cos(yaw)).
 Vec3 euler_from_entries(double r00, double r10, double r20, double r21, double r22, double r01,
                         double r11) {
-  const double cos_pitch = std::hypot(r00, r10);
+  const double cos_pitch = std::sqrt(r00 * r00 + r10 * r10);  // |.| <= 1: no hypot needed
   const double pitch = std::atan2(-r20, cos_pitch);
   if (cos_pitch < 1e-12) return Vec3(0.0, pitch, std::atan2(-r01, r11));
   return Vec3(std::atan2(r21, r22), pitch, std::atan2(r10, r00));

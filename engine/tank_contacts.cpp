@@ -70,31 +70,36 @@ TankContacts::TankContacts(const TankConfig& tank, const VehicleConfig& vehicle)
   const Vec3 margin = Vec3::Constant(tank.contact.margin_m);
   inner_lo_N_m_ = tank.center_m - half_inner + margin;
   inner_hi_N_m_ = tank.center_m + half_inner - margin;
+  bound_radius_m_ = half_size_B_m_.norm();
 }
 
 TankContacts::~TankContacts() = default;
 
 double TankContacts::detect(const RigidBodyState& x, ContactSet& out, double dt_s) {
   out.count = 0;
+  // How far any point of the box can move in this step (L1 norms bound the L2 ones).
+  const double reach_m = (x.v_B_mps.lpNorm<1>() + x.w_B_radps.lpNorm<1>() * bound_radius_m_) * dt_s;
+  // Cheapest interior test first: the bounding sphere, no rotation needed.
+  const double clearance_m = std::min((x.p_N_m - inner_lo_N_m_).minCoeff(),
+                                      (inner_hi_N_m_ - x.p_N_m).minCoeff());
+  if (clearance_m > bound_radius_m_ + reach_m) return 0.0;
   const Mat3 R_NB = x.q_NB.toRotationMatrix();
+  // Interior test: the exact world AABB of the rotated box, grown by how far any of its points
+  // can move in this step, inside the inner volume shrunk by the margin, touches no wall.
+  const Vec3 half_N = R_NB.cwiseAbs() * half_size_B_m_;
+  if (((x.p_N_m - half_N).array() - reach_m > inner_lo_N_m_.array()).all() &&
+      ((x.p_N_m + half_N).array() + reach_m < inner_hi_N_m_.array()).all()) {
+    return 0.0;
+  }
   // Bullet is asked about the pose one step ahead (speculative contacts): a point that will
   // enter a wall during this step is found before it does, enters as a gap, and starts pushing
   // the moment it closes. Detecting only at the current pose lets a point sink up to v dt
   // with no force, which a spring then returns as energy that was never put in.
   const Vec3 p_pred = x.p_N_m + R_NB * x.v_B_mps * dt_s;
   // First order in dt for the attitude (q + 1/2 q (x) [0, w dt]) is ample for a look-ahead.
-  Quat dq(1.0, 0.5 * dt_s * x.w_B_radps.x(), 0.5 * dt_s * x.w_B_radps.y(),
-          0.5 * dt_s * x.w_B_radps.z());
+  const Quat dq(1.0, 0.5 * dt_s * x.w_B_radps.x(), 0.5 * dt_s * x.w_B_radps.y(),
+                0.5 * dt_s * x.w_B_radps.z());
   const Mat3 R_pred = (x.q_NB * dq).normalized().toRotationMatrix();
-
-  // Interior test: both poses' world AABBs inside the shrunk inner volume touch no wall.
-  // These are the exact bounding boxes of the rotated box, so the test never hides a contact.
-  auto inside = [&](const Vec3& p, const Mat3& R) {
-    const Vec3 half_N = R.cwiseAbs() * half_size_B_m_;
-    return ((p - half_N).array() > inner_lo_N_m_.array()).all() &&
-           ((p + half_N).array() < inner_hi_N_m_.array()).all();
-  };
-  if (inside(x.p_N_m, R_NB) && inside(p_pred, R_pred)) return 0.0;
   ++bullet_queries_;
   const Quat qb(R_pred);
   bt_->vehicle->setWorldTransform(

@@ -30,6 +30,7 @@ class TankContacts {
   std::unique_ptr<BulletWorld> bt_;
   Vec3 inner_lo_N_m_, inner_hi_N_m_;  // the tank's inner volume, shrunk by the margin
   Vec3 half_size_B_m_;
+  double bound_radius_m_ = 0.0;  // radius of the sphere around the box
   long bullet_queries_ = 0;
 };
 
