@@ -16,8 +16,11 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
+# Beast and Asio are header-only in Debian's libboost1.81-dev.
+find_package(Boost 1.81 REQUIRED CONFIG)
 
 add_subdirectory(engine)
+add_subdirectory(server)
 
 include(CTest)
 if(BUILD_TESTING)

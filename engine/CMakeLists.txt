@@ -22,6 +22,8 @@ add_library(auvtune_io STATIC
 target_link_libraries(auvtune_io PUBLIC auvtune_engine nlohmann_json::nlohmann_json)
 target_compile_definitions(auvtune_io PRIVATE AUVTUNE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 
-add_executable(auvtune cli/main.cpp cli/commands.cpp)
-target_link_libraries(auvtune PRIVATE auvtune_io)
-set_target_properties(auvtune PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+# `auvtune run` and `auvtune compare`; the executable itself is built in server/, which adds
+# `auvtune serve` on top.
+add_library(auvtune_cli STATIC cli/commands.cpp)
+target_include_directories(auvtune_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli)
+target_link_libraries(auvtune_cli PUBLIC auvtune_io)

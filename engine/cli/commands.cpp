@@ -147,6 +147,9 @@ void print_usage() {
       "  auvtune run --scenario NAME|FILE [--controller pid|adaptive] [--set PATH=JSON]...\n"
       "              [--csv FILE] [--json FILE] [--every N] [--config-dir DIR]\n"
       "  auvtune compare --scenario NAME|FILE [--set PATH=JSON]... [--json FILE]\n"
+      "  auvtune serve [--host ADDR] [--port N] [--data DIR] [--scenario NAME|FILE]\n"
+      "                [--allow-host NAME]... [--allow-origin ORIGIN]... [--stream-rate HZ]\n"
+      "                [--workers N] [--web DIR]\n"
       "exit codes: 0 ok, 2 bad input, 3 the run diverged (partial results written)\n",
       stderr);
 }

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "serve_command.hpp"
 
 int main(int argc, char** argv) {
   using namespace auvtune::cli;
@@ -16,11 +17,12 @@ int main(int argc, char** argv) {
   try {
     if (command == "run") return run_command(args);
     if (command == "compare") return compare_command(args);
+    if (command == "serve") return auvtune::server::serve_command(args);
     if (command == "--help" || command == "-h" || command == "help") {
       print_usage();
       return kExitOk;
     }
-    std::fprintf(stderr, "usage error: unknown command '%s'; valid: run, compare, help\n",
+    std::fprintf(stderr, "usage error: unknown command '%s'; valid: run, compare, serve, help\n",
                  command.c_str());
     return kExitBadInput;
   } catch (const std::exception& e) {

@@ -1,0 +1,32 @@
+# server/: the live server and scripted experiments (namespace auvtune::server).
+find_package(Threads REQUIRED)
+
+# Experiments: validation, worker pool and crash-safe persistence; no sockets, so it is tested
+# (and usable) without the HTTP layer.
+add_library(auvtune_experiments STATIC
+  atomic_file.cpp
+  experiment_store.cpp)
+target_include_directories(auvtune_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(auvtune_experiments PUBLIC auvtune_io Threads::Threads)
+
+# The live server: simulation thread, HTTP/WebSocket front (Boost.Beast, header-only).
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/openapi.json AUVTUNE_OPENAPI_JSON)
+string(REPLACE "@OPENAPI_JSON@" "${AUVTUNE_OPENAPI_JSON}" AUVTUNE_OPENAPI_CPP_TEXT
+       "#include \"openapi.hpp\"\n\nnamespace auvtune::server {\nconst char* openapi_document() {\n  return R\"OPENAPI_JSON(@OPENAPI_JSON@)OPENAPI_JSON\";\n}\n}  // namespace auvtune::server\n")
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/openapi.cpp CONTENT "${AUVTUNE_OPENAPI_CPP_TEXT}")
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/openapi.json)
+
+add_library(auvtune_server STATIC
+  live_sim.cpp
+  http_server.cpp
+  serve_command.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/openapi.cpp)
+target_include_directories(auvtune_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(auvtune_server PUBLIC auvtune_experiments Boost::headers Threads::Threads)
+target_compile_definitions(auvtune_server PRIVATE
+  AUVTUNE_WEB_DIR="${PROJECT_SOURCE_DIR}/web/dist"
+  BOOST_BEAST_USE_STD_STRING_VIEW)
+
+add_executable(auvtune main.cpp)
+target_link_libraries(auvtune PRIVATE auvtune_cli auvtune_server)
+set_target_properties(auvtune PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

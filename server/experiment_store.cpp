@@ -1,0 +1,765 @@
+#include "experiment_store.hpp"
+
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <fstream>
+#include <random>
+#include <stdexcept>
+
+#include "atomic_file.hpp"
+#include "io/csv_writer.hpp"
+#include "io/results_json.hpp"
+#include "runner.hpp"
+
+namespace auvtune::server {
+
+namespace fs = std::filesystem;
+using engine::ConfigError;
+using Json = engine::io::Json;
+
+// What a worker needs to run one experiment; built at submit, so a run never fails validation.
+struct ExperimentStore::Job {
+  engine::Config cfg;
+  long every = 1;         // a CSV row every `every` control samples
+  double rate_hz = 0.0;   // the resulting timeseries rate
+};
+
+namespace {
+
+constexpr const char* kStatusFile = "status.json";
+constexpr const char* kRequestFile = "request.json";
+constexpr const char* kConfigFile = "config.json";
+constexpr const char* kResultFile = "result.json";
+constexpr const char* kCsvFile = "timeseries.csv";
+constexpr const char* kCsvPartFile = "timeseries.csv.part";
+constexpr const char* kTrashPrefix = ".trash-";
+constexpr double kDefaultTimeseriesHz = 100.0;
+constexpr int kIdHexDigits = 12;
+
+// Thrown out of the sample callback to stop a run when the store shuts down: run_to_end has no
+// cancellation of its own, and unwinding through it is clean (RAII all the way).
+struct Abandoned {};
+
+bool is_final(ExperimentStatus s) {
+  return s != ExperimentStatus::kQueued && s != ExperimentStatus::kRunning;
+}
+
+std::optional<ExperimentStatus> status_from_string(const std::string& s) {
+  for (auto st : {ExperimentStatus::kQueued, ExperimentStatus::kRunning, ExperimentStatus::kDone,
+                  ExperimentStatus::kFailed, ExperimentStatus::kDiverged,
+                  ExperimentStatus::kInterrupted}) {
+    if (s == to_string(st)) return st;
+  }
+  return std::nullopt;
+}
+
+// RFC 3339 UTC with microseconds: sorts as text in time order, which is how folders recovered
+// at start-up are put back in creation order.
+std::string rfc3339(std::chrono::system_clock::time_point tp) {
+  using namespace std::chrono;
+  const auto secs = floor<seconds>(tp);
+  const int us = static_cast<int>(duration_cast<microseconds>(tp - secs).count());  // [0, 1e6)
+  const std::time_t t = system_clock::to_time_t(secs);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char date[40];
+  std::strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%S", &tm);
+  char out[64];
+  std::snprintf(out, sizeof out, "%s.%06dZ", date, us);
+  return out;
+}
+
+std::string now_rfc3339() { return rfc3339(std::chrono::system_clock::now()); }
+
+// Random, not sequential: ids in URLs should not reveal how many experiments exist or let a
+// client guess a neighbour's. random_device reads the kernel's CSPRNG on Linux.
+std::string new_id() {
+  std::random_device rd;
+  const uint64_t bits = (static_cast<uint64_t>(rd()) << 32) ^ rd();
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string id = "e";
+  for (int i = 0; i < kIdHexDigits; ++i) id += kHex[(bits >> (4 * i)) & 0xf];
+  return id;
+}
+
+std::string random_suffix() { return new_id().substr(1); }
+
+// Only folders named like our ids are ours; anything else in experiments/ is left alone.
+bool looks_like_id(const std::string& s) {
+  if (s.size() != 1 + kIdHexDigits || s[0] != 'e') return false;
+  return std::all_of(s.begin() + 1, s.end(),
+                     [](char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'); });
+}
+
+std::optional<Json> read_json(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) return std::nullopt;
+  try {
+    return Json::parse(in);
+  } catch (const Json::exception&) {
+    return std::nullopt;
+  }
+}
+
+Json string_or_null(const Json& obj, const char* key) {
+  if (obj.is_object() && obj.contains(key) && obj[key].is_string()) return obj[key];
+  return nullptr;
+}
+
+std::string show(const Json& v) {
+  std::string s = v.dump(-1, ' ', false, Json::error_handler_t::replace);
+  if (s.size() > 60) s = s.substr(0, 57) + "...";
+  return s;
+}
+
+std::string fmt_num(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.12g", x);
+  return buf;
+}
+
+[[noreturn]] void fail(const std::string& field, const std::string& what) {
+  throw ConfigError(field, "config error: " + field + " " + what);
+}
+
+// Parsed JSON cannot hold NaN or infinity, but a body built in code can, and dump() would turn
+// them into null, so the client would be told "not a number" for the wrong reason.
+// `path` is the config path; the error's field is "overrides." + path, its message names the
+// config path as the engine's own messages do.
+void check_finite(const Json& v, const std::string& path) {
+  if (v.is_number_float() && !std::isfinite(v.get<double>())) {
+    throw ConfigError("overrides." + path, "config error: " + path + " = " +
+                                               fmt_num(v.get<double>()) +
+                                               " is not a finite number; valid: a finite number");
+  } else if (v.is_array()) {
+    for (size_t i = 0; i < v.size(); ++i) check_finite(v[i], path + "[" + std::to_string(i) + "]");
+  } else if (v.is_object()) {
+    for (auto it = v.begin(); it != v.end(); ++it) check_finite(it.value(), path + "." + it.key());
+  }
+}
+
+// "a.b[2]" and "a.b.2" name the same field (apply_set accepts both spellings).
+std::string normalize_path(const std::string& p) {
+  std::string out;
+  for (char c : p) {
+    if (c == '[') out += '.';
+    else if (c != ']') out += c;
+  }
+  return out;
+}
+
+// True when one path is the other or lies under it, on segment boundaries.
+bool paths_related(const std::string& a, const std::string& b) {
+  const std::string& shorter = a.size() <= b.size() ? a : b;
+  const std::string& longer = a.size() <= b.size() ? b : a;
+  return longer.compare(0, shorter.size(), shorter) == 0 &&
+         (longer.size() == shorter.size() || longer[shorter.size()] == '.');
+}
+
+// The engine's messages speak of --set (the CLI's flag); here the same text came from
+// "overrides".
+std::string as_override_message(std::string msg) {
+  const std::string from = " in --set", to = " in overrides";
+  for (size_t pos = msg.find(from); pos != std::string::npos; pos = msg.find(from, pos + to.size()))
+    msg.replace(pos, from.size(), to);
+  return msg;
+}
+
+// Finds the scenario file by listing the folder, so the path opened comes from the directory
+// listing, never from the client's string (which could be "../../etc/passwd").
+std::optional<fs::path> find_scenario(const fs::path& dir, const std::string& name,
+                                      std::string* available) {
+  std::vector<std::string> names;
+  std::optional<fs::path> found;
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    if (it->path().extension() != ".json" || !it->is_regular_file(ec)) continue;
+    const std::string stem = it->path().stem().string();
+    names.push_back(stem);
+    if (stem == name) found = it->path();
+  }
+  std::sort(names.begin(), names.end());
+  for (const auto& n : names) *available += (available->empty() ? "" : ", ") + n;
+  return found;
+}
+
+struct Prepared {
+  std::string request_text;  // the body, as request.json holds it
+  std::string scenario;
+  engine::Config cfg;
+  long every = 1;
+  double rate_hz = 0.0;
+};
+
+// All of submit's validation: nothing is written until this has returned.
+Prepared prepare(const Json& body, const std::string& config_dir) {
+  if (!body.is_object()) {
+    throw ConfigError("", "config error: the experiment request = " + show(body) +
+                              " is not a JSON object");
+  }
+  static const std::vector<std::string> kKeys = {"scenario", "controller", "overrides",
+                                                 "timeseries_rate_hz"};
+  for (auto it = body.begin(); it != body.end(); ++it) {
+    if (std::find(kKeys.begin(), kKeys.end(), it.key()) == kKeys.end()) {
+      fail(it.key(), "is an unknown key of the experiment request; valid keys: scenario, "
+                     "controller, overrides, timeseries_rate_hz");
+    }
+  }
+  Prepared p;
+  try {
+    p.request_text = body.dump(2) + "\n";
+  } catch (const Json::exception&) {
+    throw ConfigError("", "config error: the experiment request holds a string that is not UTF-8");
+  }
+
+  if (!body.contains("scenario")) fail("scenario", "is missing; valid: a scenario name");
+  const Json& scen = body["scenario"];
+  std::string available;
+  const fs::path scenarios_dir = fs::path(config_dir) / "scenarios";
+  std::optional<fs::path> scenario_file;
+  if (scen.is_string()) scenario_file = find_scenario(scenarios_dir, scen.get<std::string>(), &available);
+  if (!scenario_file) {
+    if (available.empty()) find_scenario(scenarios_dir, "", &available);
+    fail("scenario", "= " + show(scen) + " is not a scenario; valid: one of " + available);
+  }
+  p.scenario = scen.get<std::string>();
+
+  std::optional<std::string> controller;
+  if (body.contains("controller")) {
+    const Json& c = body["controller"];
+    if (!c.is_string() || (c.get<std::string>() != "pid" && c.get<std::string>() != "adaptive"))
+      fail("controller", "= " + show(c) + " is not a controller; valid: pid, adaptive");
+    controller = c.get<std::string>();
+  }
+
+  // A path to a file (it holds '/'), so load_config_json takes it as it is.
+  engine::io::LoadRequest req{config_dir, scenario_file->string(), {}};
+  Json doc = engine::io::load_config_json(req);
+
+  std::vector<std::string> override_paths;
+  if (body.contains("overrides")) {
+    const Json& ov = body["overrides"];
+    if (!ov.is_object())
+      fail("overrides", "= " + show(ov) + " is not an object; valid: {\"PATH\": VALUE, ...}");
+    for (auto it = ov.begin(); it != ov.end(); ++it) {
+      const std::string& path = it.key();
+      const std::string field = "overrides." + path;
+      // apply_set splits "PATH=VALUE" at the first '=': a key holding one would be misread.
+      if (path.empty() || path.find('=') != std::string::npos)
+        fail(field, "is not a config path; valid: e.g. controllers.pid.kp");
+      check_finite(it.value(), path);
+      try {
+        engine::io::apply_set(doc, path + "=" + it.value().dump());
+      } catch (const ConfigError& e) {
+        throw ConfigError("overrides." + e.field(), as_override_message(e.what()));
+      }
+      override_paths.push_back(normalize_path(path));
+    }
+  }
+  // Last, as `auvtune run --controller` does: the most specific thing the client said.
+  if (controller) doc["controller"] = *controller;
+
+  try {
+    p.cfg = engine::io::config_from_json(doc);
+  } catch (const ConfigError& e) {
+    // A value an override put there is the client's field; anything else (a cross-field check
+    // such as the control rate against physics.dt) keeps the engine's name.
+    const std::string f = normalize_path(e.field());
+    for (const auto& o : override_paths) {
+      if (paths_related(f, o)) throw ConfigError("overrides." + e.field(), e.what());
+    }
+    throw;
+  }
+
+  const double control_hz = 1.0 / p.cfg.control_period_s();
+  const std::string valid = "; valid: (0, " + fmt_num(control_hz) +
+                            "] Hz, the control rate divided by a whole number";
+  if (body.contains("timeseries_rate_hz")) {
+    const Json& v = body["timeseries_rate_hz"];
+    if (!v.is_number()) fail("timeseries_rate_hz", "= " + show(v) + " is not a number" + valid);
+    const double hz = v.get<double>();
+    if (!std::isfinite(hz)) fail("timeseries_rate_hz", "= " + fmt_num(hz) + " is not a finite number" + valid);
+    if (!(hz > 0.0 && hz <= control_hz * (1.0 + 1e-12)))
+      fail("timeseries_rate_hz", "= " + fmt_num(hz) + " is out of range" + valid);
+    const double ratio = control_hz / hz;
+    const long n = std::lround(ratio);
+    if (n < 1 || std::abs(ratio - static_cast<double>(n)) > 1e-9 * ratio)
+      fail("timeseries_rate_hz", "= " + fmt_num(hz) + " does not divide the control rate" + valid);
+    p.every = n;
+  } else {
+    // The default must not refuse a config whose control rate 100 Hz does not divide (250 Hz):
+    // take the largest rate not above 100 Hz that does.
+    p.every = std::max(1L, static_cast<long>(std::ceil(control_hz / kDefaultTimeseriesHz - 1e-9)));
+  }
+  p.rate_hz = control_hz / static_cast<double>(p.every);
+  return p;
+}
+
+// The engine report of `auvtune run --json` (engine_report in cli/commands.cpp is private to the
+// CLI); the same keys, so tools read both alike.
+Json engine_report(const engine::RunResult& r, double wall_s, const engine::Config& cfg) {
+  Json j;
+  j["steps"] = r.steps;
+  j["samples"] = r.samples;
+  j["wall_s"] = wall_s;
+  const double sim_s = static_cast<double>(r.steps) * cfg.physics.dt_s;
+  j["sim_s"] = sim_s;
+  j["realtime_factor"] = wall_s > 0 ? sim_s / wall_s : 0.0;
+  j["diverged"] = r.fault.has_value();
+  j["fault"] = r.fault ? Json(*r.fault) : Json(nullptr);
+  j["max_penetration_m"] = r.max_penetration_m;
+  j["contact_steps"] = r.contact_steps;
+  j["bullet_queries"] = r.bullet_queries;
+  j["theta_hat_final"] = Json::array();
+  for (int i = 0; i < 6; ++i) j["theta_hat_final"].push_back(r.theta_hat_final[i]);
+  return j;
+}
+
+// Temporaries of an interrupted write (".status.json.tmp-*", the CSV part) in a folder being
+// marked interrupted: nothing will ever finish them.
+void sweep_temporaries(const fs::path& dir) {
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name == kCsvPartFile || (name.size() > 1 && name[0] == '.' && name.find(".tmp-") != std::string::npos)) {
+      std::error_code rm;
+      fs::remove(it->path(), rm);
+    }
+  }
+}
+
+void log_error(const std::string& what) { std::fprintf(stderr, "experiments: %s\n", what.c_str()); }
+
+}  // namespace
+
+const char* to_string(ExperimentStatus s) {
+  switch (s) {
+    case ExperimentStatus::kQueued: return "queued";
+    case ExperimentStatus::kRunning: return "running";
+    case ExperimentStatus::kDone: return "done";
+    case ExperimentStatus::kFailed: return "failed";
+    case ExperimentStatus::kDiverged: return "diverged";
+    case ExperimentStatus::kInterrupted: return "interrupted";
+  }
+  return "unknown";
+}
+
+namespace {
+
+Json status_json(const std::string& id, ExperimentStatus status, const Json& scenario,
+                 const Json& controller, const std::string& created, const Json& started,
+                 const Json& finished, const Json& error) {
+  Json j;
+  j["id"] = id;
+  j["status"] = to_string(status);
+  j["scenario"] = scenario;
+  j["controller"] = controller;
+  j["created"] = created;
+  j["started"] = started;
+  j["finished"] = finished;
+  j["error"] = error;
+  return j;
+}
+
+}  // namespace
+
+ExperimentStore::ExperimentStore(fs::path data_dir, std::string config_dir, int workers)
+    : data_dir_(std::move(data_dir)),
+      experiments_dir_(data_dir_ / "experiments"),
+      config_dir_(std::move(config_dir)) {
+  if (workers < 0) throw std::invalid_argument("workers must be >= 0 (0: one per core)");
+  // A missing config folder is the server's misconfiguration; found now, it cannot pass for a
+  // client's bad scenario name later.
+  if (!fs::is_directory(fs::path(config_dir_) / "scenarios"))
+    throw std::runtime_error("config directory " + config_dir_ + " has no scenarios/ folder");
+  std::error_code ec;
+  fs::create_directories(experiments_dir_, ec);
+  if (ec) throw std::runtime_error("cannot create " + experiments_dir_.string() + ": " + ec.message());
+  fsync_directory(data_dir_);
+  load_existing();
+
+  const int n = workers > 0 ? workers : std::max(1u, std::thread::hardware_concurrency());
+  try {
+    for (int i = 0; i < n; ++i) workers_.emplace_back([this] { worker_main(); });
+  } catch (...) {
+    {
+      std::lock_guard lk(mu_);
+      stopping_ = true;
+    }
+    work_cv_.notify_all();
+    for (auto& t : workers_) t.join();
+    throw;
+  }
+}
+
+ExperimentStore::~ExperimentStore() {
+  {
+    std::lock_guard lk(mu_);
+    stopping_ = true;
+  }
+  work_cv_.notify_all();
+  for (auto& t : workers_) t.join();
+}
+
+void ExperimentStore::load_existing() {
+  std::vector<Entry> found;
+  std::error_code ec;
+  fs::directory_iterator it(experiments_dir_, ec), end;
+  if (ec) throw std::runtime_error("cannot read " + experiments_dir_.string() + ": " + ec.message());
+  for (; it != end; it.increment(ec)) {
+    if (ec) throw std::runtime_error("cannot read " + experiments_dir_.string() + ": " + ec.message());
+    const std::string name = it->path().filename().string();
+    std::error_code e2;
+    if (name.rfind(kTrashPrefix, 0) == 0) {
+      fs::remove_all(it->path(), e2);  // a removal cut short by a crash
+      continue;
+    }
+    if (!looks_like_id(name) || !it->is_directory(e2)) continue;
+
+    Entry e;
+    e.id = name;  // from our own listing, and shaped like an id
+    e.dir = experiments_dir_ / name;
+    const std::optional<Json> st = read_json(e.dir / kStatusFile);
+    std::optional<ExperimentStatus> status;
+    if (st && st->is_object()) {
+      const Json s = string_or_null(*st, "status");
+      if (s.is_string()) status = status_from_string(s.get<std::string>());
+      e.scenario = string_or_null(*st, "scenario");
+      e.controller = string_or_null(*st, "controller");
+      const Json created = string_or_null(*st, "created");
+      if (created.is_string()) e.created = created.get<std::string>();
+      e.started = string_or_null(*st, "started");
+      e.finished = string_or_null(*st, "finished");
+      e.error = string_or_null(*st, "error");
+    } else {
+      // Killed inside submit, before the first status.json: recover what the other files say.
+      if (const auto req = read_json(e.dir / kRequestFile)) e.scenario = string_or_null(*req, "scenario");
+      if (const auto cfg = read_json(e.dir / kConfigFile)) e.controller = string_or_null(*cfg, "controller");
+    }
+    if (e.created.empty()) {
+      const auto mtime = fs::last_write_time(e.dir, e2);
+      e.created = e2 ? rfc3339({}) : rfc3339(std::chrono::file_clock::to_sys(mtime));
+    }
+    if (status && is_final(*status)) {
+      e.status = *status;
+    } else {
+      e.status = ExperimentStatus::kInterrupted;
+      e.finished = nullptr;
+      sweep_temporaries(e.dir);
+      try {
+        write_file_atomic(e.dir / kStatusFile,
+                          status_json(e.id, e.status, e.scenario, e.controller, e.created,
+                                      e.started, e.finished, e.error).dump(2) + "\n");
+      } catch (const std::exception& ex) {
+        // Still listed as interrupted; the next start-up tries again.
+        log_error(ex.what());
+      }
+    }
+    found.push_back(std::move(e));
+  }
+  std::sort(found.begin(), found.end(), [](const Entry& a, const Entry& b) {
+    return a.created != b.created ? a.created < b.created : a.id < b.id;
+  });
+  std::lock_guard lk(mu_);
+  for (auto& e : found) {
+    e.seq = next_seq_++;
+    entries_.emplace(e.id, std::move(e));
+  }
+}
+
+std::string ExperimentStore::submit(const Json& body) {
+  Prepared p = prepare(body, config_dir_);
+
+  Entry e;
+  {
+    std::lock_guard lk(mu_);
+    if (stopping_) throw std::runtime_error("the experiment store is shutting down");
+    e.seq = next_seq_++;
+    e.created = now_rfc3339();
+  }
+  // create_directory is the uniqueness check: of two submits that drew the same id, one wins.
+  for (int attempt = 0;; ++attempt) {
+    if (attempt == 100) throw std::runtime_error("cannot find a free experiment id");
+    std::string id = new_id();
+    {
+      std::lock_guard lk(mu_);
+      if (entries_.count(id)) continue;
+    }
+    std::error_code ec;
+    if (fs::create_directory(experiments_dir_ / id, ec)) {
+      e.id = std::move(id);
+      break;
+    }
+    if (ec) throw std::runtime_error("cannot create " + (experiments_dir_ / id).string() + ": " + ec.message());
+  }
+  e.dir = experiments_dir_ / e.id;
+  e.status = ExperimentStatus::kQueued;
+  e.scenario = p.scenario;
+  e.controller = engine::to_string(p.cfg.controller);
+  try {
+    fsync_directory(experiments_dir_);  // the new folder's own entry
+    write_file_atomic(e.dir / kRequestFile, p.request_text);
+    write_file_atomic(e.dir / kConfigFile, engine::io::to_json(p.cfg).dump(2) + "\n");
+    write_file_atomic(e.dir / kStatusFile,
+                      status_json(e.id, e.status, e.scenario, e.controller, e.created, e.started,
+                                  e.finished, e.error).dump(2) + "\n");
+  } catch (const std::exception&) {
+    std::error_code ec;
+    fs::remove_all(e.dir, ec);
+    throw;
+  }
+
+  auto job = std::make_shared<Job>();
+  job->cfg = std::move(p.cfg);
+  job->every = p.every;
+  job->rate_hz = p.rate_hz;
+  e.job = std::move(job);
+  const std::string id = e.id;
+  {
+    std::lock_guard lk(mu_);
+    entries_.emplace(id, std::move(e));
+    ++queued_;
+  }
+  // Announced before a worker can see it, so no listener hears "running" before "queued"; it is
+  // already listed, so a client reacting to the event finds it.
+  emit(id, ExperimentStatus::kQueued);
+  {
+    std::lock_guard lk(mu_);
+    // Unless it was removed meanwhile (remove() took it out of the count then).
+    if (entries_.count(id)) queue_.push_back(id);
+  }
+  work_cv_.notify_one();
+  return id;
+}
+
+void ExperimentStore::worker_main() {
+  // Experiments take every core at full speed; a lower priority (nice +10, this thread only on
+  // Linux) keeps them from stealing CPU from the live simulation's real-time deadline.
+  errno = 0;
+  const int nice_now = ::getpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()));
+  if (errno == 0) ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), std::min(19, nice_now + 10));
+
+  for (;;) {
+    Entry snapshot;
+    std::shared_ptr<const Job> job;
+    {
+      std::unique_lock lk(mu_);
+      work_cv_.wait(lk, [&] { return stopping_ || !queue_.empty(); });
+      if (stopping_) return;
+      const std::string id = queue_.front();
+      queue_.pop_front();
+      auto it = entries_.find(id);
+      if (it == entries_.end()) continue;  // remove() dequeues, so this is only defensive
+      --queued_;
+      it->second.status = ExperimentStatus::kRunning;
+      it->second.started = now_rfc3339();
+      job = std::move(it->second.job);
+      ++running_;
+      snapshot = it->second;
+    }
+    run_one(std::move(snapshot), *job);
+  }
+}
+
+void ExperimentStore::run_one(Entry e, const Job& job) {
+  auto write_status = [&] {
+    write_file_atomic(e.dir / kStatusFile,
+                      status_json(e.id, e.status, e.scenario, e.controller, e.created, e.started,
+                                  e.finished, e.error).dump(2) + "\n");
+  };
+  const fs::path part = e.dir / kCsvPartFile;
+  try {
+    write_status();  // running
+    emit(e.id, ExperimentStatus::kRunning);
+    engine::io::CsvWriter csv(part.string());
+    long n = 0, rows = 0;
+    engine::Simulation sim(job.cfg);
+    const auto t0 = std::chrono::steady_clock::now();
+    const engine::RunResult r = engine::run_to_end(sim, [&](const engine::ControlSample& s) {
+      if (stopping_.load(std::memory_order_relaxed)) throw Abandoned{};
+      if (n++ % job.every == 0) {
+        csv.write(s);
+        ++rows;
+      }
+    });
+    const double wall_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!csv.close()) throw std::runtime_error("cannot write " + part.string() + " (disk full?)");
+    rename_atomic(part, e.dir / kCsvFile);
+
+    Json result;
+    result["metrics"] = engine::io::to_json(r.metrics);
+    result["engine"] = engine_report(r, wall_s, job.cfg);
+    result["timeseries"] = {{"rate_hz", job.rate_hz}, {"every", job.every}, {"rows", rows}};
+    write_file_atomic(e.dir / kResultFile, result.dump(2) + "\n");
+
+    e.status = r.fault ? ExperimentStatus::kDiverged : ExperimentStatus::kDone;
+    e.finished = now_rfc3339();
+    write_status();  // the completion record, last
+  } catch (const Abandoned&) {
+    std::error_code ec;
+    fs::remove(part, ec);
+    e.status = ExperimentStatus::kInterrupted;
+    try {
+      write_status();
+    } catch (const std::exception& ex) {
+      log_error(ex.what());  // status.json says running: the next start-up marks it interrupted
+    }
+  } catch (const std::exception& ex) {
+    std::error_code ec;
+    fs::remove(part, ec);
+    e.status = ExperimentStatus::kFailed;
+    e.finished = now_rfc3339();
+    e.error = ex.what();
+    log_error(e.id + " failed: " + ex.what());
+    try {
+      write_status();
+    } catch (const std::exception& ex2) {
+      log_error(ex2.what());
+    }
+  }
+  finish(e);
+  // Shutting down: nobody should hear about it (emit checks too, this just says why).
+  if (e.status != ExperimentStatus::kInterrupted) emit(e.id, e.status);
+}
+
+void ExperimentStore::finish(const Entry& e) {
+  {
+    std::lock_guard lk(mu_);
+    if (auto it = entries_.find(e.id); it != entries_.end()) {
+      it->second.status = e.status;
+      it->second.finished = e.finished;
+      it->second.error = e.error;
+    }
+    --running_;
+  }
+  idle_cv_.notify_all();
+}
+
+void ExperimentStore::emit(const std::string& id, ExperimentStatus status) {
+  Listener f;
+  {
+    std::lock_guard lk(mu_);
+    if (stopping_) return;
+    f = listener_;
+  }
+  if (!f) return;
+  const Json event = {{"event", "experiment"}, {"id", id}, {"status", to_string(status)}};
+  try {
+    f(event);
+  } catch (const std::exception& ex) {
+    log_error(std::string("listener threw: ") + ex.what());
+  } catch (...) {
+    log_error("listener threw");
+  }
+}
+
+Json ExperimentStore::list() const {
+  Json items = Json::array();
+  std::lock_guard lk(mu_);
+  std::vector<const Entry*> v;
+  v.reserve(entries_.size());
+  for (const auto& [id, e] : entries_) v.push_back(&e);
+  std::sort(v.begin(), v.end(), [](const Entry* a, const Entry* b) { return a->seq < b->seq; });
+  for (const Entry* e : v) {
+    items.push_back({{"id", e->id},
+                     {"status", to_string(e->status)},
+                     {"scenario", e->scenario},
+                     {"controller", e->controller},
+                     {"created", e->created},
+                     {"finished", e->finished}});
+  }
+  return {{"experiments", std::move(items)}};
+}
+
+std::optional<Json> ExperimentStore::get(const std::string& id) const {
+  Json j;
+  fs::path dir;
+  bool ended;
+  {
+    std::lock_guard lk(mu_);
+    const auto it = entries_.find(id);
+    if (it == entries_.end()) return std::nullopt;
+    const Entry& e = it->second;
+    j["id"] = e.id;
+    j["status"] = to_string(e.status);
+    j["scenario"] = e.scenario;
+    j["controller"] = e.controller;
+    j["created"] = e.created;
+    j["started"] = e.started;
+    j["finished"] = e.finished;
+    j["error"] = e.error;
+    dir = e.dir;
+    ended = is_final(e.status);
+  }
+  // Files are read without the lock: the documents of a finished run never change, and those of
+  // a queued or running one are complete before it was listed (request, config).
+  j["request"] = read_json(dir / kRequestFile).value_or(nullptr);
+  j["config"] = read_json(dir / kConfigFile).value_or(nullptr);
+  const std::optional<Json> result = ended ? read_json(dir / kResultFile) : std::nullopt;
+  for (const char* key : {"metrics", "engine", "timeseries"}) {
+    j[key] = result && result->is_object() && result->contains(key) ? (*result)[key] : Json(nullptr);
+  }
+  std::lock_guard lk(mu_);
+  if (!entries_.count(id)) return std::nullopt;  // removed while we read
+  return j;
+}
+
+std::optional<fs::path> ExperimentStore::timeseries_path(const std::string& id) const {
+  std::lock_guard lk(mu_);
+  const auto it = entries_.find(id);
+  if (it == entries_.end() || !is_final(it->second.status)) return std::nullopt;
+  fs::path p = it->second.dir / kCsvFile;
+  std::error_code ec;
+  if (!fs::is_regular_file(p, ec)) return std::nullopt;
+  return p;
+}
+
+ExperimentStore::RemoveResult ExperimentStore::remove(const std::string& id) {
+  fs::path trash;
+  {
+    std::lock_guard lk(mu_);
+    const auto it = entries_.find(id);
+    if (it == entries_.end()) return RemoveResult::kNotFound;
+    if (it->second.status == ExperimentStatus::kRunning) return RemoveResult::kRunning;
+    // One rename takes the whole folder away, so a crash mid-delete leaves it whole or gone;
+    // done under the lock so no worker can pick a queued run up meanwhile.
+    trash = experiments_dir_ / (kTrashPrefix + it->second.id + "-" + random_suffix());
+    std::error_code ec;
+    fs::rename(it->second.dir, trash, ec);
+    if (ec) throw std::runtime_error("cannot remove " + it->second.dir.string() + ": " + ec.message());
+    if (it->second.status == ExperimentStatus::kQueued) {
+      --queued_;
+      if (const auto q = std::find(queue_.begin(), queue_.end(), id); q != queue_.end())
+        queue_.erase(q);
+    }
+    entries_.erase(it);
+  }
+  idle_cv_.notify_all();  // the queue may have emptied
+  try {
+    fsync_directory(experiments_dir_);
+  } catch (const std::exception& ex) {
+    log_error(ex.what());  // at worst the folder comes back intact after a crash
+  }
+  std::error_code ec;
+  fs::remove_all(trash, ec);
+  if (ec) log_error("cannot delete " + trash.string() + ": " + ec.message() + " (swept at start-up)");
+  return RemoveResult::kRemoved;
+}
+
+void ExperimentStore::set_listener(Listener f) {
+  std::lock_guard lk(mu_);
+  listener_ = std::move(f);
+}
+
+bool ExperimentStore::wait_idle(std::chrono::milliseconds timeout) {
+  std::unique_lock lk(mu_);
+  return idle_cv_.wait_for(lk, timeout, [&] { return queued_ == 0 && running_ == 0; });
+}
+
+}  // namespace auvtune::server

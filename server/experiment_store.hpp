@@ -1,0 +1,140 @@
+// Scripted experiments (issue 3, REST "Experiments"; PROTOCOL.md "Experiments"): validated
+// synchronously at submit, queued, run at full speed on a worker pool apart from the live
+// simulation, and persisted under DATA/experiments/ID/ so that a kill -9 loses nothing finished.
+//
+// Folder of one experiment, each file written to a temporary name, fsynced, renamed, and the
+// folder fsynced (atomic_file.hpp):
+//   request.json     the request body as received
+//   config.json      the resolved config (io::to_json of the Config the run used)
+//   timeseries.csv   the `auvtune run` CSV at timeseries_rate_hz (streamed as timeseries.csv.part)
+//   result.json      {"metrics", "engine", "timeseries": {"rate_hz", "every", "rows"}}
+//   status.json      {"id", "status", "scenario", "controller", "created", "started",
+//                     "finished", "error"}: written at submit (queued), when a worker takes the
+//                    run (running), and LAST when it ends; done/diverged/failed there mean every
+//                    other file is complete.
+// At start-up every folder whose status.json says queued or running, or has none, is marked
+// interrupted. Removal renames the folder to .trash-* first, so a crash mid-delete leaves the
+// experiment either whole or gone (the trash is swept at the next start-up).
+//
+// Ids are random ("e" + 12 hex digits) and only ever looked up in the in-memory index: no file
+// system path is built from a client's string.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "io/config_json.hpp"
+
+namespace auvtune::server {
+
+enum class ExperimentStatus { kQueued, kRunning, kDone, kFailed, kDiverged, kInterrupted };
+const char* to_string(ExperimentStatus s);
+
+class ExperimentStore {
+ public:
+  using Json = engine::io::Json;
+  using Listener = std::function<void(const Json& event)>;
+
+  // data_dir: results go under data_dir/experiments/<id>/ (created if missing). config_dir: the
+  // project's config/ folder (vehicle.json, ..., scenarios/*.json). workers: size of the pool
+  // (0 = std::thread::hardware_concurrency()). Scans data_dir/experiments/ and marks unfinished
+  // runs interrupted. Throws std::runtime_error if either directory is unusable, or
+  // std::invalid_argument for workers < 0.
+  ExperimentStore(std::filesystem::path data_dir, std::string config_dir, int workers);
+  // Stops accepting work; running runs are abandoned at their next control sample and recorded
+  // as interrupted, queued ones stay queued on disk (so the next start-up shows them
+  // interrupted, as after a crash); joins the workers. No listener calls once stopping.
+  ~ExperimentStore();
+  ExperimentStore(const ExperimentStore&) = delete;
+  ExperimentStore& operator=(const ExperimentStore&) = delete;
+
+  // body: {"scenario": NAME, "controller": "pid"|"adaptive", "overrides": {"PATH": VALUE, ...},
+  // "timeseries_rate_hz": 100}. "scenario" is required and must be the stem of a file in
+  // config_dir/scenarios/; the rest are optional: the controller defaults to the one the config
+  // names, overrides use the paths of `auvtune run --set` and are applied in order, then the
+  // controller; timeseries_rate_hz must be in (0, control rate] and divide it whole (1000/N at
+  // 1 kHz); if absent it is 100 Hz, or the largest whole divisor of the control rate below that.
+  // Throws engine::ConfigError naming the field ("scenario", "controller", "timeseries_rate_hz",
+  // "overrides.<config path>", or the unknown key) and creates nothing. Throws
+  // std::runtime_error if the files cannot be written (nothing is left behind either).
+  // Returns the new id; the run is queued.
+  std::string submit(const Json& body);
+
+  // {"experiments": [{"id", "status", "scenario", "controller", "created", "finished"}, ...]}
+  // in order of creation. Times are RFC 3339 UTC strings; finished is null until it ends.
+  Json list() const;
+  // {"id", "status", "scenario", "controller", "created", "started", "finished", "error",
+  //  "request", "config", "metrics", "engine", "timeseries"}; metrics, engine and timeseries are
+  // null until the run has ended with a result (done, diverged; failed or interrupted only if the
+  // result was written). Empty if the id is not in the index.
+  std::optional<Json> get(const std::string& id) const;
+  // The CSV, once the run has ended and the file exists. The file can vanish if the experiment
+  // is removed concurrently; callers must treat a failed open as not found.
+  std::optional<std::filesystem::path> timeseries_path(const std::string& id) const;
+
+  enum class RemoveResult { kRemoved, kNotFound, kRunning };
+  // Queued: dequeued and removed. Running: refused (kRunning, HTTP 409). Otherwise the folder is
+  // deleted. Throws std::runtime_error if the folder cannot be moved away (nothing changes then).
+  RemoveResult remove(const std::string& id);
+
+  // Called on every status change, from the submitting thread (queued) or a worker thread,
+  // never with the store's lock held: {"event": "experiment", "id", "status"}. Exceptions it
+  // throws are swallowed (logged to stderr) so they cannot kill a worker.
+  void set_listener(Listener f);
+
+  // For tests: true once nothing is queued or running (files and in-memory status are final by
+  // then; the last listener call may still be in flight).
+  bool wait_idle(std::chrono::milliseconds timeout);
+
+ private:
+  struct Job;
+  struct Entry {
+    std::string id;
+    std::filesystem::path dir;  // experiments_dir_/id, id server-generated
+    long seq = 0;               // creation order
+    ExperimentStatus status = ExperimentStatus::kQueued;
+    Json scenario, controller;  // strings, or null when a recovered folder lacks them
+    std::string created;
+    Json started, finished, error;  // string or null
+    std::shared_ptr<const Job> job;  // set while queued
+  };
+
+  void load_existing();
+  void worker_main();
+  void run_one(Entry snapshot, const Job& job);
+  // Records the end of a run in memory (after status.json is on disk) and wakes wait_idle.
+  void finish(const Entry& snapshot);
+  void emit(const std::string& id, ExperimentStatus status);
+
+  const std::filesystem::path data_dir_;
+  const std::filesystem::path experiments_dir_;
+  const std::string config_dir_;
+
+  mutable std::mutex mu_;
+  std::condition_variable work_cv_;  // queue_ non-empty or stopping_
+  std::condition_variable idle_cv_;  // queued_ == 0 and running_ == 0
+  std::map<std::string, Entry> entries_;
+  std::deque<std::string> queue_;    // ids in run order; an entry joins it just after "queued"
+  int queued_ = 0;                   // entries with status queued (in queue_ or about to be)
+  int running_ = 0;
+  long next_seq_ = 0;
+  Listener listener_;
+  // Atomic so a running simulation can poll it at every sample without the lock; written with
+  // the lock held so the condition variables cannot miss it.
+  std::atomic<bool> stopping_{false};
+  std::vector<std::thread> workers_;
+};
+
+}  // namespace auvtune::server

@@ -1,0 +1,919 @@
+#include "http_server.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <boost/asio.hpp>
+#include <boost/asio/signal_set.hpp>
+#include <boost/beast.hpp>
+#include <boost/beast/websocket.hpp>
+#include <cstdio>
+#include <deque>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <random>
+#include <regex>
+#include <set>
+#include <sstream>
+
+#include "experiment_store.hpp"
+#include "live_sim.hpp"
+#include "openapi.hpp"
+
+namespace auvtune::server {
+namespace {
+
+namespace asio = boost::asio;
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+using tcp = asio::ip::tcp;
+using Request = http::request<http::string_body>;
+using Response = http::response<http::string_body>;
+
+constexpr int kProtocolVersion = 1;
+constexpr size_t kBodyLimit = 1 << 20;          // 1 MiB
+constexpr size_t kWsMessageLimit = 64 << 10;    // 64 KiB
+constexpr size_t kMaxQueuedStateBatches = 32;   // ~0.6 s of batches per client
+constexpr size_t kMaxQueuedControl = 1024;      // acks and events a client may owe
+constexpr const char* kCsp =
+    "default-src 'self'; connect-src 'self'; img-src 'self' data:; style-src 'self'; "
+    "script-src 'self'; object-src 'none'; base-uri 'none'; frame-ancestors 'none'";
+
+std::string random_hex(size_t bytes) {
+  std::random_device rd;  // /dev/urandom on Linux
+  std::string out;
+  static const char* hex = "0123456789abcdef";
+  for (size_t i = 0; i < bytes; ++i) {
+    const unsigned b = rd() & 0xff;
+    out += hex[b >> 4];
+    out += hex[b & 15];
+  }
+  return out;
+}
+
+bool constant_time_equal(const std::string& a, const std::string& b) {
+  unsigned diff = a.size() ^ b.size();
+  for (size_t i = 0; i < std::max(a.size(), b.size()); ++i)
+    diff |= static_cast<unsigned char>(i < a.size() ? a[i] : 0) ^
+            static_cast<unsigned char>(i < b.size() ? b[i] : 0);
+  return diff == 0;
+}
+
+bool is_loopback_host(const std::string& h) {
+  if (h == "localhost" || h == "::1" || h == "[::1]") return true;
+  boost::system::error_code ec;
+  const auto a = asio::ip::make_address(h, ec);
+  return !ec && a.is_loopback();
+}
+
+// "host:port", "[v6]:port" or "host" -> host (brackets kept off).
+std::string host_of(std::string_view hostport) {
+  std::string s(hostport);
+  if (!s.empty() && s[0] == '[') {
+    const auto end = s.find(']');
+    return end == std::string::npos ? s : s.substr(1, end - 1);
+  }
+  const auto colon = s.rfind(':');
+  return colon == std::string::npos ? s : s.substr(0, colon);
+}
+
+struct ErrorBody {
+  http::status status;
+  std::string code, message, field;
+};
+
+Json error_json(const std::string& code, const std::string& message, const std::string& field) {
+  return {{"error", {{"code", code}, {"message", message},
+                     {"field", field.empty() ? Json(nullptr) : Json(field)}}}};
+}
+
+void secure_headers(Response& res) {
+  res.set(http::field::server, "auvtune");
+  res.set("X-Content-Type-Options", "nosniff");
+  res.set("X-Frame-Options", "DENY");
+  res.set("Content-Security-Policy", kCsp);
+  res.set(http::field::cache_control, "no-store");
+}
+
+Response text_response(http::status st, std::string body, const std::string& type, unsigned version,
+                       bool keep_alive) {
+  Response res{st, version};
+  secure_headers(res);
+  res.set(http::field::content_type, type);
+  res.keep_alive(keep_alive);
+  res.body() = std::move(body);
+  res.prepare_payload();
+  return res;
+}
+
+Response json_response(http::status st, const Json& j, unsigned version, bool keep_alive) {
+  return text_response(st, j.dump(), "application/json", version, keep_alive);
+}
+
+std::string content_type_for(const std::filesystem::path& p) {
+  const std::string e = p.extension().string();
+  if (e == ".html") return "text/html; charset=utf-8";
+  if (e == ".js" || e == ".mjs") return "text/javascript; charset=utf-8";
+  if (e == ".css") return "text/css; charset=utf-8";
+  if (e == ".json" || e == ".map") return "application/json";
+  if (e == ".svg") return "image/svg+xml";
+  if (e == ".png") return "image/png";
+  if (e == ".ico") return "image/x-icon";
+  if (e == ".woff2") return "font/woff2";
+  if (e == ".txt") return "text/plain; charset=utf-8";
+  return "application/octet-stream";
+}
+
+struct StaticFile {
+  std::string body, type;
+};
+
+// The allowlist: every regular file under the web build output, read once at start-up. No
+// request ever reaches the filesystem through a path it spelled.
+std::map<std::string, StaticFile> load_static(const std::filesystem::path& root) {
+  std::map<std::string, StaticFile> files;
+  std::error_code ec;
+  if (root.empty() || !std::filesystem::is_directory(root, ec)) return files;
+  for (auto it = std::filesystem::recursive_directory_iterator(root, ec);
+       it != std::filesystem::recursive_directory_iterator(); it.increment(ec)) {
+    if (ec || !it->is_regular_file()) continue;
+    std::ifstream in(it->path(), std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    const std::string url = "/" + std::filesystem::relative(it->path(), root).generic_string();
+    files[url] = {ss.str(), content_type_for(it->path())};
+  }
+  return files;
+}
+
+// The HTTP side of a connection; a WebSocket upgrade hands the socket over.
+class HttpSessionBase : public std::enable_shared_from_this<HttpSessionBase> {
+ public:
+  virtual ~HttpSessionBase() = default;
+  virtual void send(Response res) = 0;
+  virtual std::string who() const = 0;
+  virtual asio::any_io_executor executor() = 0;
+};
+
+class WsSession;
+
+}  // namespace
+
+// ----------------------------------------------------------------------------------------------
+
+struct Server::Impl {
+  ServerOptions opt;
+  asio::io_context ioc{1};
+  tcp::acceptor acceptor{ioc};
+  asio::signal_set signals{ioc, SIGINT, SIGTERM};
+  std::string token;
+  std::set<std::string> allowed_origins;
+  std::map<std::string, StaticFile> static_files;
+  std::unique_ptr<ExperimentStore> experiments;
+  std::unique_ptr<LiveSim> live;
+  std::set<std::shared_ptr<WsSession>> clients;
+  size_t connections = 0;
+  long session_counter = 0;
+  std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+
+  struct Route {
+    http::verb method;
+    std::string pattern;
+    std::vector<std::string> parts;
+    std::function<void(std::shared_ptr<HttpSessionBase>, const Request&,
+                       std::map<std::string, std::string>&)>
+        handler;
+  };
+  std::vector<Route> routes;
+
+  explicit Impl(ServerOptions o);
+  void accept();
+  void add(http::verb m, std::string pattern, decltype(Route::handler) h);
+  void register_routes();
+  std::optional<ErrorBody> check(const Request& req, bool websocket) const;
+  void broadcast_batch(std::shared_ptr<const StateBatch> batch);
+  void broadcast_event(const Json& event);
+  Json hello(const std::string& session) const;
+};
+
+namespace {
+
+// Serialises a batch's columns, keeping every n-th sample (n = the client's decimation).
+std::shared_ptr<const std::string> batch_text(const StateBatch& b, int n) {
+  Json j;
+  j["type"] = "state";
+  j["seq"] = b.seq;
+  static const char* cols[] = {"t", "x", "y", "z", "u", "v", "w", "phi", "theta", "psi", "p",
+                               "q", "r", "tau_x", "tau_y", "tau_z", "phi_d", "theta_d",
+                               "psi_d", "err_deg", "qw", "qx", "qy", "qz", "contact"};
+  std::vector<Json> columns(std::size(cols), Json::array());
+  Json theta_hat = Json::array();
+  for (size_t i = 0; i < b.samples.size(); i += n) {
+    const Json s = sample_json(b.samples[i]);
+    for (size_t c = 0; c < std::size(cols); ++c) columns[c].push_back(s[cols[c]]);
+    if (b.adaptive) {
+      Json th = Json::array();
+      for (int k = 0; k < 6; ++k) th.push_back(b.theta_hat[i][k]);
+      theta_hat.push_back(std::move(th));
+    }
+  }
+  for (size_t c = 0; c < std::size(cols); ++c) j[cols[c]] = std::move(columns[c]);
+  if (b.adaptive) j["theta_hat"] = std::move(theta_hat);
+  j["segment"] = b.segment;
+  j["metrics"] = b.metrics;
+  return std::make_shared<const std::string>(j.dump());
+}
+
+class WsSession : public std::enable_shared_from_this<WsSession> {
+ public:
+  WsSession(tcp::socket socket, Server::Impl& srv, std::string id)
+      : ws_(std::move(socket)), srv_(srv), id_(std::move(id)) {}
+
+  const std::string& id() const { return id_; }
+  int decimation() const { return decimation_; }
+
+  void run(Request req, bool authed) {
+    authed_ = authed;
+    ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
+    ws_.read_message_max(kWsMessageLimit);
+    ws_.set_option(websocket::stream_base::decorator([](websocket::response_type& res) {
+      res.set(http::field::server, "auvtune");
+      res.set("X-Content-Type-Options", "nosniff");
+      res.set("X-Frame-Options", "DENY");
+    }));
+    ws_.async_accept(req, [self = shared_from_this()](beast::error_code ec) { self->on_accept(ec); });
+  }
+
+  // State batches are droppable: a full queue loses its oldest batch, counted and reported.
+  void send_state(std::shared_ptr<const std::string> text) {
+    if (!open_ || !authed_) return;
+    if (queued_states_ >= kMaxQueuedStateBatches) {
+      for (auto it = queue_.begin(); it != queue_.end(); ++it) {
+        if (it->droppable) {
+          queue_.erase(it);
+          --queued_states_;
+          ++dropped_;
+          drop_notice_ = true;
+          break;
+        }
+      }
+    }
+    queue_.push_back({std::move(text), true});
+    ++queued_states_;
+    pump();
+  }
+
+  // Acks, errors and events are never dropped; a client that lets too many pile up is closed.
+  void send_control(std::shared_ptr<const std::string> text) {
+    if (!open_) return;
+    if (queue_.size() - queued_states_ >= kMaxQueuedControl) {
+      close(websocket::close_code::policy_error);
+      return;
+    }
+    queue_.push_back({std::move(text), false});
+    pump();
+  }
+  void send_control(const Json& j) { send_control(std::make_shared<const std::string>(j.dump())); }
+
+ private:
+  struct Item {
+    std::shared_ptr<const std::string> text;
+    bool droppable;
+  };
+
+  void on_accept(beast::error_code ec) {
+    if (ec) return finish();
+    open_ = true;
+    srv_.clients.insert(shared_from_this());
+    if (authed_) send_control(srv_.hello(id_));
+    read();
+  }
+
+  void read() {
+    ws_.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, size_t) {
+      self->on_read(ec);
+    });
+  }
+
+  void on_read(beast::error_code ec) {
+    if (ec) return finish();  // closed, timed out, or a protocol violation Beast answered
+    const std::string text = beast::buffers_to_string(buffer_.data());
+    buffer_.consume(buffer_.size());
+    handle(text);
+    if (open_) read();
+  }
+
+  void reply_error(const Json& id, int status, const std::string& code, const std::string& msg,
+                   const std::string& field) {
+    Json e = error_json(code, msg, field);
+    e["type"] = "error";
+    e["id"] = id;
+    e["status"] = status;
+    send_control(e);
+  }
+
+  void handle(const std::string& text) {
+    Json m;
+    try {
+      m = Json::parse(text);
+    } catch (const std::exception&) {
+      return reply_error(nullptr, 400, "malformed", "the message is not JSON", "");
+    }
+    if (!m.is_object() || !m.contains("type") || !m["type"].is_string())
+      return reply_error(m.is_object() && m.contains("id") ? m["id"] : Json(nullptr), 400,
+                         "malformed", "a message is an object with a string \"type\"", "type");
+    const std::string type = m["type"];
+    const Json id = m.contains("id") ? m["id"] : Json(nullptr);
+    if (!authed_) {
+      if (type == "auth" && m.contains("token") && m["token"].is_string() &&
+          constant_time_equal(m["token"].get<std::string>(), srv_.token)) {
+        authed_ = true;
+        send_control(srv_.hello(id_));
+        return;
+      }
+      reply_error(id, 401, "unauthorized", "send {\"type\": \"auth\", \"token\": ...} first", "token");
+      return close(websocket::close_code::policy_error);
+    }
+    if (type == "stream") {
+      const Json& r = m.contains("rate_hz") ? m["rate_hz"] : Json();
+      const double max_rate = srv_.live->stream_rate_hz();
+      if (!r.is_number() || !std::isfinite(r.get<double>()) || r.get<double>() < 1.0 ||
+          r.get<double>() > max_rate) {
+        return reply_error(id, 422, "invalid",
+                           "rate_hz = " + r.dump() + " is out of range; valid: [1, " +
+                               std::to_string(static_cast<int>(max_rate)) + "] Hz",
+                           "rate_hz");
+      }
+      decimation_ = std::max(1, static_cast<int>(std::lround(max_rate / r.get<double>())));
+      return send_control(Json{{"type", "ack"}, {"id", id}, {"rate_hz", max_rate / decimation_}});
+    }
+    Json body = m;
+    body.erase("type");
+    body.erase("id");
+    if (type == "set_gains" && !body.contains("controller"))
+      return reply_error(id, 422, "invalid", "controller is missing; valid: pid, adaptive", "controller");
+    std::weak_ptr<WsSession> weak = shared_from_this();
+    asio::any_io_executor ex = ws_.get_executor();
+    srv_.live->post({type, body, id_, [weak, ex, id](CommandResult r) {
+                       asio::post(ex, [weak, id, r = std::move(r)] {
+                         auto self = weak.lock();
+                         if (!self) return;
+                         if (r.ok) {
+                           Json ack = r.body;
+                           ack["type"] = "ack";
+                           ack["id"] = id;
+                           self->send_control(ack);
+                         } else {
+                           self->reply_error(id, r.error.status, r.error.code, r.error.message,
+                                             r.error.field);
+                         }
+                       });
+                     }});
+  }
+
+  void pump() {
+    if (writing_ || queue_.empty() || !open_) return;
+    if (drop_notice_) {
+      drop_notice_ = false;
+      queue_.push_front({std::make_shared<const std::string>(
+                             Json{{"type", "dropped"}, {"count", dropped_}}.dump()),
+                         false});
+    }
+    inflight_ = std::move(queue_.front());
+    queue_.pop_front();
+    if (inflight_.droppable) --queued_states_;
+    writing_ = true;
+    ws_.text(true);
+    ws_.async_write(asio::buffer(*inflight_.text),
+                    [self = shared_from_this()](beast::error_code ec, size_t) {
+                      self->writing_ = false;
+                      self->inflight_ = {};
+                      if (ec) return self->finish();
+                      self->pump();
+                    });
+  }
+
+  void close(websocket::close_code code) {
+    if (!open_) return;
+    open_ = false;
+    queue_.clear();
+    queued_states_ = 0;
+    ws_.async_close(code, [self = shared_from_this()](beast::error_code) { self->finish(); });
+  }
+
+  void finish() {
+    open_ = false;
+    srv_.clients.erase(shared_from_this());
+    if (!counted_off_) {
+      counted_off_ = true;
+      --srv_.connections;
+    }
+  }
+
+  websocket::stream<beast::tcp_stream> ws_;
+  Server::Impl& srv_;
+  std::string id_;
+  beast::flat_buffer buffer_;
+  std::deque<Item> queue_;
+  Item inflight_;
+  size_t queued_states_ = 0;
+  long dropped_ = 0;
+  bool drop_notice_ = false;
+  bool writing_ = false;
+  bool open_ = false;
+  bool authed_ = false;
+  bool counted_off_ = false;
+  int decimation_ = 1;
+};
+
+class HttpSession : public HttpSessionBase {
+ public:
+  HttpSession(tcp::socket socket, Server::Impl& srv) : stream_(std::move(socket)), srv_(srv) {
+    beast::error_code ec;
+    const auto ep = stream_.socket().remote_endpoint(ec);
+    who_ = ec ? "rest" : "rest:" + ep.address().to_string() + ":" + std::to_string(ep.port());
+  }
+  ~HttpSession() override {
+    if (!handed_over_) --srv_.connections;
+  }
+
+  void start() { read(); }
+  std::string who() const override { return who_; }
+  asio::any_io_executor executor() override { return stream_.get_executor(); }
+
+  void send(Response res) override {
+    const bool keep = res.keep_alive();
+    auto sp = std::make_shared<Response>(std::move(res));
+    http::async_write(stream_, *sp,
+                      [self = std::static_pointer_cast<HttpSession>(shared_from_this()), sp, keep](
+                          beast::error_code ec, size_t) {
+                        if (ec) return;
+                        if (!keep) {
+                          beast::error_code ignored;
+                          self->stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+                          return;
+                        }
+                        self->read();
+                      });
+  }
+
+ private:
+  void read() {
+    parser_.emplace();
+    parser_->body_limit(kBodyLimit);
+    parser_->header_limit(16 << 10);
+    stream_.expires_after(std::chrono::seconds(30));
+    http::async_read(stream_, buffer_, *parser_,
+                     [self = std::static_pointer_cast<HttpSession>(shared_from_this())](
+                         beast::error_code ec, size_t) { self->on_read(ec); });
+  }
+
+  void on_read(beast::error_code ec) {
+    if (ec == http::error::body_limit) {
+      return send(json_response(http::status::payload_too_large,
+                                error_json("too_large", "the request body exceeds 1 MiB", ""), 11,
+                                false));
+    }
+    if (ec == http::error::header_limit) {
+      return send(json_response(http::status::request_header_fields_too_large,
+                                error_json("too_large", "the request headers exceed 16 KiB", ""), 11,
+                                false));
+    }
+    if (ec) {
+      if (ec != http::error::end_of_stream && ec != beast::error::timeout &&
+          ec != asio::error::connection_reset && ec != asio::error::eof) {
+        // A malformed request line or header: answer once, then hang up.
+        return send(json_response(http::status::bad_request,
+                                  error_json("malformed", "malformed HTTP request: " + ec.message(), ""),
+                                  11, false));
+      }
+      beast::error_code ignored;
+      stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+      return;
+    }
+    Request req = parser_->release();
+    if (websocket::is_upgrade(req)) return upgrade(std::move(req));
+    dispatch(std::move(req));
+  }
+
+  void upgrade(Request req) {
+    const std::string target(req.target());
+    const std::string path = target.substr(0, target.find('?'));
+    if (path != "/ws") {
+      return send(json_response(http::status::not_found, error_json("not_found", "no WebSocket at " + path, ""),
+                                req.version(), false));
+    }
+    if (auto err = srv_.check(req, true)) {
+      return send(json_response(err->status, error_json(err->code, err->message, err->field),
+                                req.version(), false));
+    }
+    bool authed = srv_.token.empty();
+    const auto q = target.find("?token=");
+    if (!authed && q != std::string::npos) {
+      std::string t = target.substr(q + 7);
+      t = t.substr(0, t.find('&'));
+      if (!constant_time_equal(t, srv_.token)) {
+        return send(json_response(http::status::unauthorized,
+                                  error_json("unauthorized", "wrong token", "token"), req.version(), false));
+      }
+      authed = true;
+    }
+    handed_over_ = true;
+    stream_.expires_never();
+    auto ws = std::make_shared<WsSession>(stream_.release_socket(), srv_,
+                                          "s-" + std::to_string(++srv_.session_counter) + "-" + random_hex(4));
+    ws->run(std::move(req), authed);
+  }
+
+  void dispatch(Request req) {
+    const unsigned version = req.version();
+    const bool keep = req.keep_alive();
+    auto reply = [&](http::status st, const Json& j) { send(json_response(st, j, version, keep)); };
+    if (auto err = srv_.check(req, false)) {
+      return reply(err->status, error_json(err->code, err->message, err->field));
+    }
+    std::string target(req.target());
+    const std::string path = target.substr(0, target.find('?'));
+
+    // API routes
+    std::vector<std::string> parts;
+    {
+      std::stringstream ss(path);
+      for (std::string p; std::getline(ss, p, '/');)
+        if (!p.empty()) parts.push_back(p);
+    }
+    std::string allow;
+    for (auto& r : srv_.routes) {
+      if (r.parts.size() != parts.size()) continue;
+      std::map<std::string, std::string> params;
+      bool match = true;
+      for (size_t i = 0; i < parts.size() && match; ++i) {
+        if (r.parts[i].front() == '{') params[r.parts[i].substr(1, r.parts[i].size() - 2)] = parts[i];
+        else match = r.parts[i] == parts[i];
+      }
+      if (!match) continue;
+      if (r.method != req.method()) {
+        allow += (allow.empty() ? "" : ", ") + std::string(http::to_string(r.method));
+        continue;
+      }
+      return r.handler(shared_from_this(), req, params);
+    }
+    if (!allow.empty()) {
+      Response res = json_response(http::status::method_not_allowed,
+                                   error_json("method_not_allowed",
+                                              std::string(req.method_string()) + " is not allowed on " +
+                                                  path + "; allowed: " + allow,
+                                              ""),
+                                   version, keep);
+      res.set(http::field::allow, allow);
+      return send(std::move(res));
+    }
+    // Static files, by the allowlist only.
+    if (req.method() == http::verb::get || req.method() == http::verb::head) {
+      const std::string key = path == "/" ? "/index.html" : path;
+      auto it = srv_.static_files.find(key);
+      if (it != srv_.static_files.end()) {
+        Response res = text_response(http::status::ok, it->second.body, it->second.type, version, keep);
+        if (req.method() == http::verb::head) res.body().clear();
+        return send(std::move(res));
+      }
+    }
+    reply(http::status::not_found, error_json("not_found", "nothing at " + path, ""));
+  }
+
+  beast::tcp_stream stream_;
+  Server::Impl& srv_;
+  beast::flat_buffer buffer_;
+  std::optional<http::request_parser<http::string_body>> parser_;
+  std::string who_;
+  bool handed_over_ = false;
+};
+
+// Parses a JSON body (empty means null); answers 400 itself and returns nullopt on failure.
+std::optional<Json> body_of(const std::shared_ptr<HttpSessionBase>& s, const Request& req) {
+  if (req.body().empty()) return Json(nullptr);
+  try {
+    return Json::parse(req.body());
+  } catch (const std::exception& e) {
+    s->send(json_response(http::status::bad_request,
+                          error_json("malformed", std::string("the body is not JSON: ") + e.what(), ""),
+                          req.version(), req.keep_alive()));
+    return std::nullopt;
+  }
+}
+
+}  // namespace
+
+// ----------------------------------------------------------------------------------------------
+
+Server::Impl::Impl(ServerOptions o) : opt(std::move(o)) {
+  boost::system::error_code ec;
+  const auto addr = asio::ip::make_address(opt.host, ec);
+  if (ec) throw std::runtime_error("--host " + opt.host + " is not an IP address");
+  const tcp::endpoint ep(addr, opt.port);
+  acceptor.open(ep.protocol());
+  acceptor.set_option(asio::socket_base::reuse_address(true));
+  acceptor.bind(ep, ec);
+  if (ec) throw std::runtime_error("cannot listen on " + opt.host + ":" + std::to_string(opt.port) + ": " + ec.message());
+  acceptor.listen(asio::socket_base::max_listen_connections);
+  const unsigned short port = acceptor.local_endpoint().port();
+
+  std::filesystem::create_directories(opt.data_dir);
+  if (!addr.is_loopback()) {
+    // Off loopback a token guards everything: 24 random bytes, shown once, kept 0600.
+    token = random_hex(24);
+    const auto file = opt.data_dir / "token";
+    const int fd = ::open(file.c_str(), O_CREAT | O_WRONLY | O_TRUNC, 0600);
+    if (fd < 0) throw std::runtime_error("cannot write " + file.string());
+    ::fchmod(fd, 0600);
+    const std::string line = token + "\n";
+    const bool ok = ::write(fd, line.data(), line.size()) == static_cast<ssize_t>(line.size());
+    ::fsync(fd);
+    ::close(fd);
+    if (!ok) throw std::runtime_error("cannot write " + file.string());
+    std::printf("auvtune: access token (also in %s): %s\n", file.c_str(), token.c_str());
+  }
+  for (const char* h : {"127.0.0.1", "localhost", "[::1]"})
+    allowed_origins.insert("http://" + std::string(h) + ":" + std::to_string(port));
+  if (!addr.is_loopback() && !addr.is_unspecified())
+    allowed_origins.insert("http://" + opt.host + ":" + std::to_string(port));
+  for (const auto& a : opt.allow_origins) allowed_origins.insert(a);
+  if (!addr.is_loopback() && !addr.is_unspecified()) opt.allow_hosts.push_back(opt.host);
+  static_files = load_static(opt.web_dir);
+
+  experiments = std::make_unique<ExperimentStore>(opt.data_dir, opt.config_dir, opt.workers);
+  experiments->set_listener([this](const Json& e) {
+    Json ev = e;
+    ev["type"] = "event";
+    asio::post(ioc, [this, ev] { broadcast_event(ev); });
+  });
+  engine::Config cfg = engine::io::load_config({opt.config_dir, opt.scenario, {}});
+  live = std::make_unique<LiveSim>(
+      cfg, opt.config_dir, opt.stream_rate_hz,
+      LiveSim::Hooks{[this](std::shared_ptr<const StateBatch> b) {
+                       asio::post(ioc, [this, b = std::move(b)] { broadcast_batch(b); });
+                     },
+                     [this](Json e) {
+                       asio::post(ioc, [this, e = std::move(e)] { broadcast_event(e); });
+                     }});
+  register_routes();
+}
+
+void Server::Impl::broadcast_batch(std::shared_ptr<const StateBatch> batch) {
+  std::map<int, std::shared_ptr<const std::string>> by_rate;  // serialise once per decimation
+  for (const auto& c : std::vector<std::shared_ptr<WsSession>>(clients.begin(), clients.end())) {
+    auto& text = by_rate[c->decimation()];
+    if (!text) text = batch_text(*batch, c->decimation());
+    c->send_state(text);
+  }
+}
+
+void Server::Impl::broadcast_event(const Json& event) {
+  auto text = std::make_shared<const std::string>(event.dump());
+  for (const auto& c : std::vector<std::shared_ptr<WsSession>>(clients.begin(), clients.end()))
+    c->send_control(text);
+}
+
+Json Server::Impl::hello(const std::string& session) const {
+  const Json cfg = live->config_json();
+  return {{"type", "hello"},
+          {"protocol", kProtocolVersion},
+          {"session", session},
+          {"capabilities", Json::array({"state", "events", "commands", "stream_rate", "experiments"})},
+          {"config", cfg},
+          {"controller", cfg["controller"]},
+          {"gains", {{"pid", cfg["controllers"]["pid"]}, {"adaptive", cfg["controllers"]["adaptive"]}}},
+          {"schedule", cfg["live"]},
+          {"stream_rate_hz", live->stream_rate_hz()},
+          {"scenarios", live->scenario_names()},
+          {"state", live->state_json()}};
+}
+
+std::optional<ErrorBody> Server::Impl::check(const Request& req, bool ws) const {
+  const std::string host = host_of(req[http::field::host]);
+  const bool host_ok = is_loopback_host(host) ||
+                       std::find(opt.allow_hosts.begin(), opt.allow_hosts.end(), host) != opt.allow_hosts.end();
+  if (!host_ok) {
+    return ErrorBody{http::status::bad_request, "bad_host",
+                     "Host " + std::string(req[http::field::host]) +
+                         " is not this server; valid: a loopback name or address, or one given with --allow-host",
+                     "Host"};
+  }
+  const bool changes_state = ws || req.method() == http::verb::put || req.method() == http::verb::post ||
+                             req.method() == http::verb::delete_ || req.method() == http::verb::patch;
+  const auto origin = req.find(http::field::origin);
+  if (changes_state && origin != req.end() && !allowed_origins.count(std::string(origin->value()))) {
+    return ErrorBody{http::status::forbidden, "bad_origin",
+                     "Origin " + std::string(origin->value()) + " may not change this server", "Origin"};
+  }
+  if (!ws && !token.empty()) {
+    const std::string auth(req[http::field::authorization]);
+    if (auth.rfind("Bearer ", 0) != 0 || !constant_time_equal(auth.substr(7), token)) {
+      return ErrorBody{http::status::unauthorized, "unauthorized",
+                       "this server needs Authorization: Bearer TOKEN (printed at start-up)", "Authorization"};
+    }
+  }
+  if (!ws && (req.method() == http::verb::put || req.method() == http::verb::post)) {
+    const std::string ct(req[http::field::content_type]);
+    if (ct.rfind("application/json", 0) != 0) {
+      return ErrorBody{http::status::unsupported_media_type, "unsupported_media_type",
+                       "Content-Type " + (ct.empty() ? std::string("(none)") : ct) +
+                           " is not accepted; valid: application/json",
+                       "Content-Type"};
+    }
+  }
+  return std::nullopt;
+}
+
+void Server::Impl::add(http::verb m, std::string pattern, decltype(Route::handler) h) {
+  Route r{m, pattern, {}, std::move(h)};
+  std::stringstream ss(pattern);
+  for (std::string p; std::getline(ss, p, '/');)
+    if (!p.empty()) r.parts.push_back(p);
+  routes.push_back(std::move(r));
+}
+
+void Server::Impl::register_routes() {
+  using P = std::map<std::string, std::string>;
+  using S = std::shared_ptr<HttpSessionBase>;
+  auto ok = [](const S& s, const Request& req, const Json& j, http::status st = http::status::ok) {
+    s->send(json_response(st, j, req.version(), req.keep_alive()));
+  };
+  auto err = [](const S& s, const Request& req, http::status st, const std::string& code,
+                const std::string& msg, const std::string& field = "") {
+    s->send(json_response(st, error_json(code, msg, field), req.version(), req.keep_alive()));
+  };
+  // A command for the simulation thread; the answer comes back on the I/O thread.
+  auto command = [this](const S& s, const Request& req, std::string type, Json body) {
+    const unsigned version = req.version();
+    const bool keep = req.keep_alive();
+    auto ex = s->executor();
+    live->post({std::move(type), std::move(body), s->who(), [s, ex, version, keep](CommandResult r) {
+                  asio::post(ex, [s, r = std::move(r), version, keep] {
+                    if (r.ok) {
+                      Json j = r.body;
+                      j["ok"] = true;
+                      s->send(json_response(http::status::ok, j, version, keep));
+                    } else {
+                      s->send(json_response(static_cast<http::status>(r.error.status),
+                                            error_json(r.error.code, r.error.message, r.error.field),
+                                            version, keep));
+                    }
+                  });
+                }});
+  };
+  auto with_body = [command](std::string type) {
+    return [command, type](S s, const Request& req, P&) {
+      if (auto b = body_of(s, req)) command(s, req, type, *b);
+    };
+  };
+
+  add(http::verb::get, "/api/health", [this, ok](S s, const Request& req, P&) {
+    const LiveStatus st = live->status();
+    ok(s, req, {{"status", "ok"}, {"protocol", kProtocolVersion}, {"version", "0.1.0"},
+                {"uptime_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count()},
+                {"clients", clients.size()},
+                {"sim", {{"t", st.t_s}, {"running", st.running},
+                         {"speed", st.speed == 0.0 ? Json("max") : Json(st.speed)},
+                         {"fault", st.fault ? Json(*st.fault) : Json(nullptr)},
+                         {"missed_deadlines", st.missed_deadlines}, {"max_lag_s", st.max_lag_s},
+                         {"steps", st.steps}}}});
+  });
+  add(http::verb::get, "/api/config", [this, ok](S s, const Request& req, P&) { ok(s, req, live->config_json()); });
+  add(http::verb::get, "/api/state", [this, ok](S s, const Request& req, P&) {
+    const LiveStatus st = live->status();
+    Json j = live->state_json();
+    j["status"] = {{"t", st.t_s}, {"running", st.running},
+                   {"speed", st.speed == 0.0 ? Json("max") : Json(st.speed)},
+                   {"fault", st.fault ? Json(*st.fault) : Json(nullptr)}};
+    ok(s, req, j);
+  });
+  add(http::verb::get, "/api/openapi.json", [ok](S s, const Request& req, P&) { ok(s, req, Json::parse(openapi_document())); });
+  add(http::verb::put, "/api/controller", with_body("set_controller"));
+  add(http::verb::put, "/api/gains/{controller}", [command, err](S s, const Request& req, P& p) {
+    auto b = body_of(s, req);
+    if (!b) return;
+    const std::string c = p["controller"];
+    if (c != "pid" && c != "adaptive")
+      return err(s, req, http::status::not_found, "not_found", "no controller " + c + "; valid: pid, adaptive",
+                 "controller");
+    if (!b->is_object())
+      return err(s, req, http::status::bad_request, "malformed", "the body must be an object {\"gains\": {...}}");
+    Json body = *b;
+    // Accept the gains object itself as well as {"gains": {...}}.
+    if (!body.contains("gains")) body = Json{{"gains", body}};
+    body["controller"] = c;
+    command(s, req, "set_gains", body);
+  });
+  add(http::verb::put, "/api/setpoint", with_body("set_setpoint"));
+  add(http::verb::put, "/api/schedule", with_body("set_schedule"));
+  add(http::verb::post, "/api/sim/pause", with_body("pause"));
+  add(http::verb::post, "/api/sim/resume", with_body("resume"));
+  add(http::verb::post, "/api/sim/step", with_body("step"));
+  add(http::verb::post, "/api/sim/reset", with_body("reset"));
+  add(http::verb::put, "/api/sim/speed", with_body("set_speed"));
+
+  add(http::verb::post, "/api/experiments", [this, ok, err](S s, const Request& req, P&) {
+    auto b = body_of(s, req);
+    if (!b) return;
+    try {
+      const std::string id = experiments->submit(*b);
+      ok(s, req, {{"id", id}, {"status", "queued"}}, http::status::accepted);
+    } catch (const engine::ConfigError& e) {
+      std::string msg = e.what();
+      if (msg.rfind("config error: ", 0) == 0) msg = msg.substr(14);
+      err(s, req, http::status::unprocessable_entity, "invalid", msg, e.field());
+    } catch (const std::exception& e) {
+      err(s, req, http::status::internal_server_error, "internal", e.what());
+    }
+  });
+  add(http::verb::get, "/api/experiments", [this, ok](S s, const Request& req, P&) { ok(s, req, experiments->list()); });
+  add(http::verb::get, "/api/experiments/{id}", [this, ok, err](S s, const Request& req, P& p) {
+    if (auto j = experiments->get(p["id"])) return ok(s, req, *j);
+    err(s, req, http::status::not_found, "not_found", "no experiment " + p["id"], "id");
+  });
+  add(http::verb::get, "/api/experiments/{id}/timeseries.csv", [this, err](S s, const Request& req, P& p) {
+    if (auto path = experiments->timeseries_path(p["id"])) {
+      std::ifstream in(*path, std::ios::binary);
+      if (in) {
+        std::stringstream ss;
+        ss << in.rdbuf();
+        return s->send(text_response(http::status::ok, ss.str(), "text/csv; charset=utf-8", req.version(),
+                                     req.keep_alive()));
+      }
+    }
+    err(s, req, http::status::not_found, "not_found", "no time series for experiment " + p["id"], "id");
+  });
+  add(http::verb::delete_, "/api/experiments/{id}", [this, ok, err](S s, const Request& req, P& p) {
+    try {
+      switch (experiments->remove(p["id"])) {
+        case ExperimentStore::RemoveResult::kRemoved: return ok(s, req, {{"ok", true}, {"id", p["id"]}});
+        case ExperimentStore::RemoveResult::kNotFound:
+          return err(s, req, http::status::not_found, "not_found", "no experiment " + p["id"], "id");
+        case ExperimentStore::RemoveResult::kRunning:
+          return err(s, req, http::status::conflict, "conflict", "experiment " + p["id"] + " is running", "id");
+      }
+    } catch (const std::exception& e) {
+      err(s, req, http::status::internal_server_error, "internal", e.what());
+    }
+  });
+}
+
+void Server::Impl::accept() {
+  acceptor.async_accept([this](beast::error_code ec, tcp::socket socket) {
+    if (ec) {
+      if (ec != asio::error::operation_aborted) accept();
+      return;
+    }
+    if (connections >= opt.max_connections) {
+      // Over the limit: a short answer, then close; the client may retry.
+      const std::string msg =
+          "HTTP/1.1 503 Service Unavailable\r\nContent-Type: application/json\r\nConnection: close\r\n"
+          "Content-Length: 84\r\n\r\n"
+          "{\"error\":{\"code\":\"busy\",\"message\":\"too many connections\",\"field\":null}}         ";
+      beast::error_code ignored;
+      asio::write(socket, asio::buffer(msg), ignored);
+      socket.close(ignored);
+    } else {
+      ++connections;
+      std::make_shared<HttpSession>(std::move(socket), *this)->start();
+    }
+    accept();
+  });
+}
+
+Server::Server(ServerOptions options) : impl_(std::make_unique<Impl>(std::move(options))) {}
+Server::~Server() {
+  stop();
+  if (impl_->live) impl_->live->stop();
+}
+
+void Server::run() {
+  impl_->signals.async_wait([this](beast::error_code, int) { stop(); });
+  impl_->accept();
+  impl_->live->start();
+  impl_->ioc.run();
+  impl_->live->stop();
+}
+
+void Server::stop() {
+  asio::post(impl_->ioc, [impl = impl_.get()] {
+    beast::error_code ignored;
+    impl->acceptor.close(ignored);
+    impl->ioc.stop();
+  });
+}
+
+unsigned short Server::port() const { return impl_->acceptor.local_endpoint().port(); }
+const std::string& Server::token() const { return impl_->token; }
+
+std::vector<RouteInfo> Server::routes() const {
+  std::vector<RouteInfo> out;
+  for (const auto& r : impl_->routes) out.push_back({std::string(http::to_string(r.method)), r.pattern});
+  return out;
+}
+
+}  // namespace auvtune::server

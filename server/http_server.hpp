@@ -1,0 +1,49 @@
+// The HTTP and WebSocket front of the live simulation (Boost.Beast on one I/O thread).
+// Requests are checked (Host, Origin, Content-Type, token, size) before any handler runs;
+// handlers only post commands to LiveSim and read its snapshots.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace auvtune::server {
+
+struct ServerOptions {
+  std::string host = "127.0.0.1";
+  unsigned short port = 8080;                // 0 picks a free port (tests)
+  std::filesystem::path data_dir = "data";
+  std::string scenario = "paper-table4";
+  std::vector<std::string> allow_hosts;      // extra Host names accepted
+  std::vector<std::string> allow_origins;    // extra Origins accepted, exact scheme://host:port
+  double stream_rate_hz = 1000.0;
+  int workers = 0;                           // experiment workers; 0 = one per core
+  std::filesystem::path web_dir;             // static files (the web build output)
+  std::string config_dir;
+  size_t max_connections = 256;
+};
+
+struct RouteInfo {
+  std::string method;
+  std::string pattern;  // /api/gains/{controller}
+};
+
+class Server {
+ public:
+  explicit Server(ServerOptions options);  // binds; throws std::runtime_error on failure
+  ~Server();
+  // Serves until stop() or SIGINT/SIGTERM.
+  void run();
+  void stop();
+  unsigned short port() const;
+  const std::string& token() const;  // empty when no token is required
+  std::vector<RouteInfo> routes() const;
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace auvtune::server

@@ -1,0 +1,448 @@
+#include "live_sim.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <numbers>
+
+#include "io/results_json.hpp"
+
+namespace auvtune::server {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+
+CommandError refuse(int status, std::string code, std::string message, std::string field = "") {
+  return {status, std::move(code), std::move(message), std::move(field)};
+}
+
+struct Refusal {
+  CommandError error;
+};
+
+[[noreturn]] void fail(int status, const std::string& code, const std::string& message,
+                       const std::string& field = "") {
+  throw Refusal{refuse(status, code, message, field)};
+}
+
+// Commands are documents: anything the command does not read is a mistake worth naming.
+void check_keys(const Json& body, std::initializer_list<const char*> allowed) {
+  if (body.is_null()) return;
+  if (!body.is_object()) fail(400, "malformed", "the request body must be a JSON object");
+  for (auto it = body.begin(); it != body.end(); ++it) {
+    if (std::find_if(allowed.begin(), allowed.end(),
+                     [&](const char* k) { return it.key() == k; }) == allowed.end()) {
+      std::string valid;
+      for (const char* k : allowed) valid += (valid.empty() ? "" : ", ") + std::string(k);
+      fail(422, "invalid",
+           "unknown key " + it.key() + (valid.empty() ? "; this command takes no body"
+                                                      : "; valid: " + valid),
+           it.key());
+    }
+  }
+}
+
+engine::ControllerKind controller_from(const Json& body, const char* key) {
+  if (!body.is_object() || !body.contains(key))
+    fail(422, "invalid", std::string(key) + " is missing; valid: pid, adaptive", key);
+  const Json& v = body[key];
+  if (v == "pid") return engine::ControllerKind::kPid;
+  if (v == "adaptive") return engine::ControllerKind::kAdaptive;
+  fail(422, "invalid", std::string(key) + " = " + v.dump() + " is not a controller; valid: pid, adaptive",
+       key);
+}
+
+}  // namespace
+
+Json sample_json(const engine::ControlSample& s) {
+  const engine::Vec3 e = s.euler_rad * kRadToDeg, ed = s.euler_d_rad * kRadToDeg;
+  return Json{{"t", s.t_s},
+              {"x", s.x.p_N_m.x()}, {"y", s.x.p_N_m.y()}, {"z", s.x.p_N_m.z()},
+              {"u", s.x.v_B_mps.x()}, {"v", s.x.v_B_mps.y()}, {"w", s.x.v_B_mps.z()},
+              {"phi", e.x()}, {"theta", e.y()}, {"psi", e.z()},
+              {"p", s.x.w_B_radps.x()}, {"q", s.x.w_B_radps.y()}, {"r", s.x.w_B_radps.z()},
+              {"tau_x", s.tau_B_Nm.x()}, {"tau_y", s.tau_B_Nm.y()}, {"tau_z", s.tau_B_Nm.z()},
+              {"phi_d", ed.x()}, {"theta_d", ed.y()}, {"psi_d", ed.z()},
+              {"err_deg", s.err_rad * kRadToDeg},
+              {"qw", s.x.q_NB.w()}, {"qx", s.x.q_NB.x()}, {"qy", s.x.q_NB.y()}, {"qz", s.x.q_NB.z()},
+              {"contact", s.contact ? 1 : 0},
+              {"segment", s.setpoint.segment}};
+}
+
+LiveSim::LiveSim(engine::Config cfg, std::string config_dir, double stream_rate_hz, Hooks hooks)
+    : config_dir_(std::move(config_dir)), stream_rate_hz_(stream_rate_hz), hooks_(std::move(hooks)) {
+  base_cfg_ = cfg;
+  rebuild(std::move(cfg));
+}
+
+LiveSim::~LiveSim() { stop(); }
+
+void LiveSim::start() { thread_ = std::thread([this] { run(); }); }
+
+void LiveSim::stop() {
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  wake_.notify_all();
+  if (thread_.joinable()) thread_.join();
+}
+
+void LiveSim::post(Command c) {
+  {
+    std::lock_guard lock(mutex_);
+    queue_.push_back(std::move(c));
+  }
+  wake_.notify_one();
+}
+
+std::vector<std::string> LiveSim::scenario_names() const {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(config_dir_ + "/scenarios", ec))
+    if (e.path().extension() == ".json") names.push_back(e.path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+void LiveSim::rebuild(engine::Config cfg) {
+  sim_ = std::make_unique<engine::Simulation>(cfg);
+  sim_->set_unbounded();
+  metrics_ = std::make_unique<engine::MetricsRecorder>(sim_->schedule(), cfg.scenario.duration_s,
+                                                       cfg.control_period_s());
+  decimation_ = std::max(1, static_cast<int>(std::lround(cfg.controllers.rate_hz / stream_rate_hz_)));
+  pending_ = std::make_shared<StateBatch>();
+  sample_count_ = 0;
+  last_segment_ = -1;
+  last_contact_ = false;
+  schedule_start_s_ = 0.0;
+  schedule_rows_ = cfg.scenario.schedule;
+  anchor_clock();
+  std::lock_guard lock(mutex_);
+  update_snapshots_locked();
+}
+
+void LiveSim::anchor_clock() {
+  anchor_wall_ = Clock::now();
+  anchor_step_ = sim_->steps_done();
+}
+
+Json LiveSim::config_json() const {
+  std::lock_guard lock(mutex_);
+  return config_snapshot_;
+}
+
+Json LiveSim::state_json() const {
+  std::lock_guard lock(mutex_);
+  return state_snapshot_;
+}
+
+LiveStatus LiveSim::status() const {
+  std::lock_guard lock(mutex_);
+  return status_snapshot_;
+}
+
+void LiveSim::update_snapshots_locked() {
+  const engine::Config& cfg = sim_->config();
+  Json c = engine::io::to_json(cfg);
+  c["live"] = {{"schedule_start_s", schedule_start_s_},
+               {"schedule", engine::io::to_json(schedule_rows_)},
+               {"smoothing", engine::io::to_json(cfg.scenario.smoothing)}};
+  config_snapshot_ = std::move(c);
+  status_snapshot_.t_s = sim_->time_s();
+  status_snapshot_.running = running_;
+  status_snapshot_.speed = speed_;
+  status_snapshot_.fault = sim_->fault();
+  status_snapshot_.missed_deadlines = missed_deadlines_;
+  status_snapshot_.steps = sim_->steps_done();
+  status_snapshot_.max_lag_s = max_lag_s_;
+}
+
+void LiveSim::emit(Json event) {
+  event["t"] = sim_->time_s();
+  if (hooks_.on_event) hooks_.on_event(std::move(event));
+}
+
+void LiveSim::publish(bool force) {
+  if (pending_->samples.empty() && !force) return;
+  pending_->seq = ++batch_seq_;
+  pending_->adaptive = sim_->config().controller == engine::ControllerKind::kAdaptive;
+  pending_->segment = sim_->schedule().segment_at(sim_->time_s());
+  pending_->metrics = engine::io::to_json(metrics_->current());
+  {
+    std::lock_guard lock(mutex_);
+    if (!pending_->samples.empty()) {
+      Json st = sample_json(pending_->samples.back());
+      if (pending_->adaptive) {
+        Json th = Json::array();
+        for (int i = 0; i < 6; ++i) th.push_back(pending_->theta_hat.back()[i]);
+        st["theta_hat"] = th;
+      }
+      state_snapshot_["sample"] = std::move(st);
+    }
+    state_snapshot_["metrics"] = pending_->metrics;
+    update_snapshots_locked();
+  }
+  std::shared_ptr<const StateBatch> out = std::move(pending_);
+  pending_ = std::make_shared<StateBatch>();
+  if (hooks_.on_batch) hooks_.on_batch(std::move(out));
+}
+
+void LiveSim::run() {
+  next_publish_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                     std::chrono::duration<double>(kBatchPeriod_s));
+  const auto batch_period = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(kBatchPeriod_s));
+  while (true) {
+    std::deque<Command> commands;
+    {
+      std::lock_guard lock(mutex_);
+      if (stopping_) break;
+      commands.swap(queue_);
+    }
+    for (auto& c : commands) apply(c);
+
+    const double dt = sim_->config().physics.dt_s;
+    if (running_ && !sim_->fault()) {
+      if (speed_ == 0.0) {
+        // "max": as fast as the core allows, coming up for commands and batches every 2 ms.
+        const auto until = Clock::now() + std::chrono::milliseconds(2);
+        while (Clock::now() < until && !sim_->fault())
+          for (int i = 0; i < 256 && !sim_->fault(); ++i) step_once();
+      } else {
+        const auto now = Clock::now();
+        const double elapsed = std::chrono::duration<double>(now - anchor_wall_).count();
+        const long due = anchor_step_ + static_cast<long>(std::floor(elapsed * speed_ / dt));
+        // Lateness of the oldest step that is due (no drift: the target comes from the anchor,
+        // never from a running sum of sleeps).
+        const long behind = due - sim_->steps_done();
+        if (behind > 0) {
+          const double late_s = elapsed - (sim_->steps_done() + 1 - anchor_step_) * dt / speed_;
+          max_lag_s_ = std::max(max_lag_s_, late_s);
+          if (late_s > kBatchPeriod_s) ++missed_deadlines_;
+          if (late_s > 1.0) {
+            anchor_clock();  // a stall (debugger, suspend): resume from now, don't sprint
+          } else {
+            while (sim_->steps_done() < due && !sim_->fault()) step_once();
+          }
+        }
+      }
+    }
+
+    const auto now = Clock::now();
+    if (now >= next_publish_) {
+      publish(false);
+      next_publish_ += batch_period;
+      if (next_publish_ < now) next_publish_ = now + batch_period;
+    }
+
+    std::unique_lock lock(mutex_);
+    if (!queue_.empty() || stopping_) continue;
+    if (running_ && speed_ == 0.0 && !sim_->fault()) continue;
+    auto wake_at = next_publish_;
+    if (running_ && !sim_->fault()) {
+      const double next_step_s =
+          (sim_->steps_done() + 1 - anchor_step_) * dt / speed_;
+      wake_at = std::min(wake_at, anchor_wall_ + std::chrono::duration_cast<Clock::duration>(
+                                                     std::chrono::duration<double>(next_step_s)));
+    }
+    wake_.wait_until(lock, wake_at, [&] { return !queue_.empty() || stopping_; });
+  }
+}
+
+void LiveSim::step_once() {
+  const engine::ControlSample* s = sim_->step();
+  if (sim_->fault()) {
+    running_ = false;
+    emit({{"type", "event"}, {"event", "fault"}, {"by", "simulation"}, {"fault", *sim_->fault()}});
+    publish(true);
+    return;
+  }
+  if (!s) return;
+  metrics_->add(*s);
+  if (s->setpoint.segment != last_segment_) {
+    if (last_segment_ >= 0) {
+      emit({{"type", "event"}, {"event", "segment"}, {"by", "schedule"},
+            {"segment", s->setpoint.segment},
+            {"target_deg", Json::array({s->setpoint.euler_d_rad.x() * kRadToDeg,
+                                        s->setpoint.euler_d_rad.y() * kRadToDeg,
+                                        s->setpoint.euler_d_rad.z() * kRadToDeg})}});
+    }
+    last_segment_ = s->setpoint.segment;
+  }
+  if (s->contact != last_contact_) {
+    emit({{"type", "event"}, {"event", s->contact ? "contact_begin" : "contact_end"},
+          {"by", "simulation"}});
+    last_contact_ = s->contact;
+  }
+  if (sample_count_++ % decimation_ == 0) {
+    pending_->samples.push_back(*s);
+    pending_->theta_hat.push_back(sim_->controller().telemetry().theta_hat);
+  }
+}
+
+void LiveSim::apply(Command& c) {
+  CommandResult r = apply_checked(c);
+  if (r.ok) r.body["t"] = sim_->time_s();
+  {
+    std::lock_guard lock(mutex_);
+    update_snapshots_locked();
+  }
+  if (c.done) c.done(std::move(r));
+}
+
+CommandResult LiveSim::apply_checked(Command& c) {
+  CommandResult r;
+  const Json& b = c.body;
+  auto event = [&](const char* name, Json extra = Json::object()) {
+    Json e = {{"type", "event"}, {"event", name}, {"by", c.by}};
+    for (auto it = extra.begin(); it != extra.end(); ++it) e[it.key()] = it.value();
+    emit(std::move(e));
+  };
+  try {
+    if (c.type == "set_controller") {
+      check_keys(b, {"controller"});
+      const auto kind = controller_from(b, "controller");
+      sim_->switch_controller(kind);
+      base_cfg_.controller = kind;
+      metrics_ = std::make_unique<engine::MetricsRecorder>(
+          sim_->schedule(), sim_->config().scenario.duration_s, sim_->config().control_period_s());
+      last_segment_ = -1;
+      event("controller", {{"controller", engine::to_string(kind)}});
+    } else if (c.type == "set_gains") {
+      check_keys(b, {"controller", "gains"});
+      const auto kind = controller_from(b, "controller");
+      if (!b.contains("gains"))
+        fail(422, "invalid", "gains is missing; valid: an object of this controller's gains", "gains");
+      Json gains;
+      if (kind == engine::ControllerKind::kPid) {
+        const auto g = engine::io::pid_gains_from_json(b["gains"], sim_->config().controllers.pid, "gains");
+        sim_->set_pid_gains(g);
+        base_cfg_.controllers.pid = g;
+        gains = engine::io::to_json(g);
+      } else {
+        const auto g = engine::io::adaptive_gains_from_json(b["gains"], sim_->config().controllers.adaptive,
+                                                            "gains");
+        sim_->set_adaptive_gains(g);
+        base_cfg_.controllers.adaptive = g;
+        gains = engine::io::to_json(g);
+      }
+      r.body["gains"] = gains;
+      event("gains", {{"controller", engine::to_string(kind)}, {"gains", gains}});
+    } else if (c.type == "set_setpoint") {
+      check_keys(b, {"phi_deg", "theta_deg", "psi_deg", "u"});
+      const int k = sim_->schedule().segment_at(sim_->time_s());
+      engine::ScheduleRow base = sim_->schedule().rows()[k];
+      base.t_s = 0.0;
+      const engine::ScheduleRow row = engine::io::schedule_row_from_json(b.is_null() ? Json::object() : b, base, "");
+      sim_->replace_schedule({row}, sim_->config().scenario.smoothing);
+      schedule_start_s_ = sim_->time_s();
+      schedule_rows_ = {row};
+      metrics_ = std::make_unique<engine::MetricsRecorder>(
+          sim_->schedule(), 1e9, sim_->config().control_period_s());
+      last_segment_ = -1;
+      const Json row_json = engine::io::to_json(std::vector<engine::ScheduleRow>{row})[0];
+      r.body["setpoint"] = row_json;
+      event("setpoint", {{"setpoint", row_json}});
+    } else if (c.type == "set_schedule") {
+      check_keys(b, {"schedule", "smoothing"});
+      if (!b.contains("schedule"))
+        fail(422, "invalid", "schedule is missing; valid: a list of rows {t, u, phi_deg, theta_deg, psi_deg}",
+             "schedule");
+      auto rows = engine::io::schedule_from_json(b["schedule"], "schedule");
+      const auto smoothing = b.contains("smoothing")
+                                 ? engine::io::smoothing_from_json(b["smoothing"], sim_->config().scenario.smoothing,
+                                                                   "smoothing")
+                                 : sim_->config().scenario.smoothing;
+      engine::io::validate_schedule(rows, smoothing, std::numeric_limits<double>::infinity(), "schedule");
+      sim_->replace_schedule(rows, smoothing);
+      schedule_start_s_ = sim_->time_s();
+      schedule_rows_ = rows;
+      metrics_ = std::make_unique<engine::MetricsRecorder>(
+          sim_->schedule(), schedule_start_s_ + rows.back().t_s + 1e9, sim_->config().control_period_s());
+      last_segment_ = -1;
+      event("schedule", {{"schedule", engine::io::to_json(rows)}, {"start_s", schedule_start_s_}});
+    } else if (c.type == "pause") {
+      check_keys(b, {});
+      running_ = false;
+      event("paused");
+    } else if (c.type == "resume") {
+      check_keys(b, {});
+      if (sim_->fault())
+        fail(409, "conflict", "the run faulted (" + *sim_->fault() + "); reset clears it");
+      running_ = true;
+      anchor_clock();
+      event("resumed");
+    } else if (c.type == "step") {
+      check_keys(b, {"steps"});
+      if (running_) fail(409, "conflict", "step works while paused; pause first");
+      if (sim_->fault()) fail(409, "conflict", "the run faulted; reset clears it");
+      long n = 1;
+      if (b.is_object() && b.contains("steps")) {
+        const Json& v = b["steps"];
+        if (!v.is_number_integer() || v.get<long>() < 1 || v.get<long>() > 100000)
+          fail(422, "invalid", "steps = " + v.dump() + " is out of range; valid: whole number in [1, 100000]",
+               "steps");
+        n = v.get<long>();
+      }
+      const long physics_steps = n * sim_->config().control_ratio();
+      for (long i = 0; i < physics_steps && !sim_->fault(); ++i) step_once();
+      publish(true);
+      anchor_clock();
+      r.body["steps"] = n;
+    } else if (c.type == "reset") {
+      check_keys(b, {"scenario"});
+      engine::Config cfg = base_cfg_;
+      std::string name = cfg.scenario.name;
+      if (b.is_object() && b.contains("scenario")) {
+        const auto names = scenario_names();
+        const Json& v = b["scenario"];
+        if (!v.is_string() || std::find(names.begin(), names.end(), v.get<std::string>()) == names.end()) {
+          std::string valid;
+          for (const auto& n : names) valid += (valid.empty() ? "" : ", ") + n;
+          fail(422, "invalid", "scenario = " + v.dump() + " is not a scenario; valid: " + valid, "scenario");
+        }
+        name = v.get<std::string>();
+        // Only names found in config/scenarios reach the loader: no path comes from a client.
+        cfg = engine::io::load_config({config_dir_, name, {}});
+        cfg.controller = base_cfg_.controller;
+        cfg.controllers = base_cfg_.controllers;  // live gains survive a reset
+        engine::io::validate(cfg);
+        base_cfg_ = cfg;
+      }
+      rebuild(cfg);
+      publish(true);
+      event("reset", {{"scenario", name}});
+    } else if (c.type == "set_speed") {
+      check_keys(b, {"speed"});
+      const Json v = b.is_object() && b.contains("speed") ? b["speed"] : Json();
+      if (v == "max") {
+        speed_ = 0.0;
+      } else if (v.is_number() && std::isfinite(v.get<double>()) && v.get<double>() >= kMinSpeed &&
+                 v.get<double>() <= kMaxSpeed) {
+        speed_ = v.get<double>();
+      } else {
+        fail(422, "invalid", "speed = " + v.dump() + " is out of range; valid: [0.1, 100] or \"max\"", "speed");
+      }
+      anchor_clock();
+      event("speed", {{"speed", speed_ == 0.0 ? Json("max") : Json(speed_)}});
+    } else if (c.type == "ping") {
+      check_keys(b, {});
+    } else {
+      fail(400, "malformed", "unknown command " + c.type, "type");
+    }
+  } catch (const Refusal& f) {
+    r.ok = false;
+    r.error = f.error;
+  } catch (const engine::ConfigError& e) {
+    r.ok = false;
+    std::string msg = e.what();
+    const std::string prefix = "config error: ";
+    if (msg.rfind(prefix, 0) == 0) msg = msg.substr(prefix.size());
+    r.error = refuse(422, "invalid", msg, e.field());
+  }
+  return r;
+}
+
+}  // namespace auvtune::server

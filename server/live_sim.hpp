@@ -1,0 +1,145 @@
+// The live simulation: one thread owns the engine state and steps it at real time times a
+// speed factor. Network handlers never touch it: they post commands, which the thread applies
+// between steps, and read the snapshots it publishes.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "io/config_json.hpp"
+#include "metrics.hpp"
+#include "simulation.hpp"
+
+namespace auvtune::server {
+
+using engine::io::Json;
+
+// Every sample since the previous batch, at the stream rate.
+struct StateBatch {
+  long seq = 0;
+  std::vector<engine::ControlSample> samples;
+  std::vector<engine::Vec6> theta_hat;  // per sample, adaptive controller only
+  bool adaptive = false;
+  int segment = 0;
+  Json metrics;  // live metrics of the running segment
+};
+
+// A refusal: HTTP status, machine code, message, and the field at fault (may be empty).
+struct CommandError {
+  int status = 422;
+  std::string code = "invalid";
+  std::string message;
+  std::string field;
+};
+
+struct CommandResult {
+  bool ok = true;
+  Json body;          // on success: what the ack carries
+  CommandError error; // on failure
+};
+
+struct Command {
+  std::string type;  // set_controller, set_gains, set_setpoint, set_schedule, pause, ...
+  Json body;         // the request document (validated on the simulation thread)
+  std::string by;    // who asked, for the broadcast events
+  // Called on the simulation thread once the command is applied or refused. Must not block:
+  // post the result to wherever it is needed.
+  std::function<void(CommandResult)> done;
+};
+
+struct LiveStatus {
+  double t_s = 0.0;
+  bool running = false;
+  double speed = 1.0;  // 0 means "max"
+  std::optional<std::string> fault;
+  long missed_deadlines = 0;
+  long steps = 0;
+  double max_lag_s = 0.0;
+};
+
+class LiveSim {
+ public:
+  struct Hooks {
+    std::function<void(std::shared_ptr<const StateBatch>)> on_batch;
+    std::function<void(Json event)> on_event;
+  };
+
+  LiveSim(engine::Config cfg, std::string config_dir, double stream_rate_hz, Hooks hooks);
+  ~LiveSim();
+
+  void start();
+  void stop();
+  void post(Command c);
+
+  // Snapshots, safe from any thread.
+  Json config_json() const;  // the resolved config now (live gains, controller, schedule)
+  Json state_json() const;   // latest sample, live metrics, status
+  LiveStatus status() const;
+  double stream_rate_hz() const { return stream_rate_hz_; }
+
+  // Names of the scenarios under config_dir/scenarios (the only ones `reset` accepts).
+  std::vector<std::string> scenario_names() const;
+
+  static constexpr double kBatchPeriod_s = 0.02;  // about 50 batches a second
+  static constexpr double kMaxSpeed = 100.0, kMinSpeed = 0.1;
+
+ private:
+  void run();
+  void apply(Command& c);
+  CommandResult apply_checked(Command& c);
+  void rebuild(engine::Config cfg);
+  void publish(bool force);
+  void emit(Json event);
+  void anchor_clock();
+  void update_snapshots_locked();
+  void step_once();
+
+  // Immutable after construction.
+  const std::string config_dir_;
+  const double stream_rate_hz_;
+  Hooks hooks_;
+
+  // Owned by the simulation thread.
+  engine::Config base_cfg_;  // the config resets go back to (live gains kept)
+  std::unique_ptr<engine::Simulation> sim_;
+  std::unique_ptr<engine::MetricsRecorder> metrics_;
+  int decimation_ = 1;
+  long sample_count_ = 0;
+  std::shared_ptr<StateBatch> pending_;
+  long batch_seq_ = 0;
+  bool running_ = true;
+  double speed_ = 1.0;  // 0 = max
+  std::chrono::steady_clock::time_point anchor_wall_;
+  long anchor_step_ = 0;
+  std::chrono::steady_clock::time_point next_publish_;
+  long pending_steps_ = 0;  // single steps requested while paused
+  int last_segment_ = -1;
+  bool last_contact_ = false;
+  double schedule_start_s_ = 0.0;                  // sim time the live schedule counts from
+  std::vector<engine::ScheduleRow> schedule_rows_; // its rows, times relative to that
+  long missed_deadlines_ = 0;
+  double max_lag_s_ = 0.0;
+
+  // Shared with other threads.
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  std::deque<Command> queue_;
+  bool stopping_ = false;
+  Json config_snapshot_;
+  Json state_snapshot_;
+  LiveStatus status_snapshot_;
+  std::thread thread_;
+};
+
+Json sample_json(const engine::ControlSample& s);
+
+}  // namespace auvtune::server

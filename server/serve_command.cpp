@@ -1,0 +1,69 @@
+// `auvtune serve`: the live server.
+#include <cstdio>
+#include <cstdlib>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "http_server.hpp"
+#include "io/config_json.hpp"
+#include "serve_command.hpp"
+
+namespace auvtune::server {
+
+int serve_command(const std::vector<std::string>& args) {
+  ServerOptions o;
+  o.config_dir = engine::io::default_config_dir();
+  o.web_dir = AUVTUNE_WEB_DIR;
+  if (const char* home = std::getenv("AUVTUNE_DATA")) o.data_dir = home;
+  try {
+    for (size_t i = 0; i < args.size(); ++i) {
+      const std::string& a = args[i];
+      auto value = [&]() -> const std::string& {
+        if (i + 1 >= args.size()) throw std::invalid_argument(a + " needs a value");
+        return args[++i];
+      };
+      auto number = [&](double lo, double hi) {
+        const std::string v = value();
+        char* end = nullptr;
+        const double x = std::strtod(v.c_str(), &end);
+        if (v.empty() || *end || !(x >= lo && x <= hi))
+          throw std::invalid_argument(a + " " + v + " is out of range; valid: [" + std::to_string(lo) + ", " +
+                                      std::to_string(hi) + "]");
+        return x;
+      };
+      if (a == "--host") o.host = value();
+      else if (a == "--port") o.port = static_cast<unsigned short>(number(0, 65535));
+      else if (a == "--data") o.data_dir = value();
+      else if (a == "--scenario") o.scenario = value();
+      else if (a == "--allow-host") o.allow_hosts.push_back(value());
+      else if (a == "--allow-origin") o.allow_origins.push_back(value());
+      else if (a == "--stream-rate") o.stream_rate_hz = number(1, 100000);
+      else if (a == "--workers") o.workers = static_cast<int>(number(0, 256));
+      else if (a == "--web") o.web_dir = value();
+      else if (a == "--config-dir") o.config_dir = value();
+      else throw std::invalid_argument("unknown option '" + a + "'");
+    }
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "usage error: %s (auvtune --help shows the usage)\n", e.what());
+    return 2;
+  }
+  try {
+    Server server(o);
+    std::printf("auvtune: serving http://%s:%u (data in %s)\n",
+                o.host.find(':') != std::string::npos ? ("[" + o.host + "]").c_str() : o.host.c_str(),
+                server.port(), o.data_dir.c_str());
+    std::fflush(stdout);
+    server.run();
+  } catch (const engine::ConfigError& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace auvtune::server
