@@ -24,7 +24,7 @@ add_library(auvtune_server STATIC
 target_include_directories(auvtune_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(auvtune_server PUBLIC auvtune_experiments Boost::headers Threads::Threads)
 target_compile_definitions(auvtune_server PRIVATE
-  AUVTUNE_WEB_DIR="${PROJECT_SOURCE_DIR}/web/dist"
+  AUVTUNE_WEB_DIR="${PROJECT_SOURCE_DIR}/web"
   BOOST_BEAST_USE_STD_STRING_VIEW)
 
 add_executable(auvtune main.cpp)

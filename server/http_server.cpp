@@ -178,6 +178,8 @@ struct Server::Impl {
   size_t connections = 0;
   long session_counter = 0;
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+  double broadcast_us_max = 0.0, broadcast_us_sum = 0.0;  // fan-out cost on the I/O thread
+  long broadcasts = 0;
 
   struct Route {
     http::verb method;
@@ -663,12 +665,18 @@ Server::Impl::Impl(ServerOptions o) : opt(std::move(o)) {
 }
 
 void Server::Impl::broadcast_batch(std::shared_ptr<const StateBatch> batch) {
+  const auto t0 = std::chrono::steady_clock::now();
   std::map<int, std::shared_ptr<const std::string>> by_rate;  // serialise once per decimation
   for (const auto& c : std::vector<std::shared_ptr<WsSession>>(clients.begin(), clients.end())) {
     auto& text = by_rate[c->decimation()];
     if (!text) text = batch_text(*batch, c->decimation());
     c->send_state(text);
   }
+  const double us =
+      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+  broadcast_us_max = std::max(broadcast_us_max, us);
+  broadcast_us_sum += us;
+  ++broadcasts;
 }
 
 void Server::Impl::broadcast_event(const Json& event) {
@@ -780,7 +788,11 @@ void Server::Impl::register_routes() {
                          {"speed", st.speed == 0.0 ? Json("max") : Json(st.speed)},
                          {"fault", st.fault ? Json(*st.fault) : Json(nullptr)},
                          {"missed_deadlines", st.missed_deadlines}, {"max_lag_s", st.max_lag_s},
-                         {"steps", st.steps}}}});
+                         {"steps", st.steps}}},
+                {"publish", {{"handoff_us_max", st.handoff_us_max}, {"handoff_us_mean", st.handoff_us_mean},
+                             {"broadcast_us_max", broadcast_us_max},
+                             {"broadcast_us_mean", broadcasts ? broadcast_us_sum / broadcasts : 0.0},
+                             {"batches", broadcasts}}}});
   });
   add(http::verb::get, "/api/config", [this, ok](S s, const Request& req, P&) { ok(s, req, live->config_json()); });
   add(http::verb::get, "/api/state", [this, ok](S s, const Request& req, P&) {

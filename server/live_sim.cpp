@@ -157,6 +157,8 @@ void LiveSim::update_snapshots_locked() {
   status_snapshot_.missed_deadlines = missed_deadlines_;
   status_snapshot_.steps = sim_->steps_done();
   status_snapshot_.max_lag_s = max_lag_s_;
+  status_snapshot_.handoff_us_max = handoff_us_max_;
+  status_snapshot_.handoff_us_mean = handoffs_ ? handoff_us_sum_ / handoffs_ : 0.0;
 }
 
 void LiveSim::emit(Json event) {
@@ -186,7 +188,12 @@ void LiveSim::publish(bool force) {
   }
   std::shared_ptr<const StateBatch> out = std::move(pending_);
   pending_ = std::make_shared<StateBatch>();
+  const auto t0 = Clock::now();
   if (hooks_.on_batch) hooks_.on_batch(std::move(out));
+  const double us = std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+  handoff_us_max_ = std::max(handoff_us_max_, us);
+  handoff_us_sum_ += us;
+  ++handoffs_;
 }
 
 void LiveSim::run() {

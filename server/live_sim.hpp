@@ -64,6 +64,7 @@ struct LiveStatus {
   long missed_deadlines = 0;
   long steps = 0;
   double max_lag_s = 0.0;
+  double handoff_us_max = 0.0, handoff_us_mean = 0.0;  // the simulation thread's publish cost
 };
 
 class LiveSim {
@@ -128,6 +129,8 @@ class LiveSim {
   std::vector<engine::ScheduleRow> schedule_rows_; // its rows, times relative to that
   long missed_deadlines_ = 0;
   double max_lag_s_ = 0.0;
+  double handoff_us_max_ = 0.0, handoff_us_sum_ = 0.0;
+  long handoffs_ = 0;
 
   // Shared with other threads.
   mutable std::mutex mutex_;

@@ -1,6 +1,7 @@
 // `auvtune serve`: the live server.
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -15,7 +16,9 @@ namespace auvtune::server {
 int serve_command(const std::vector<std::string>& args) {
   ServerOptions o;
   o.config_dir = engine::io::default_config_dir();
-  o.web_dir = AUVTUNE_WEB_DIR;
+  // The dashboard's build output once it exists; until then the placeholder page.
+  o.web_dir = std::filesystem::is_directory(AUVTUNE_WEB_DIR "/dist") ? AUVTUNE_WEB_DIR "/dist"
+                                                                     : AUVTUNE_WEB_DIR "/placeholder";
   if (const char* home = std::getenv("AUVTUNE_DATA")) o.data_dir = home;
   try {
     for (size_t i = 0; i < args.size(); ++i) {

@@ -19,3 +19,11 @@ foreach(name IN LISTS AUVTUNE_TESTS)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endforeach()
 add_dependencies(test_cli auvtune)
+
+# Server layer: in-process tests of the live simulation and the route table.
+foreach(name IN ITEMS test_live_sim test_server_routes)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE auvtune_server GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE AUVTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endforeach()
