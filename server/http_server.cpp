@@ -203,27 +203,57 @@ struct Server::Impl {
 
 namespace {
 
-// Serialises a batch's columns, keeping every n-th sample (n = the client's decimation).
+// Serialises a batch's columns, keeping every n-th sample (n = the client's decimation). The
+// column names and units are those of sample_json and the CSV.
 std::shared_ptr<const std::string> batch_text(const StateBatch& b, int n) {
+  constexpr double deg = 180.0 / 3.14159265358979323846;
+  using Sample = engine::ControlSample;
+  static const std::vector<std::pair<const char*, double (*)(const Sample&)>> columns = {
+      {"t", [](const Sample& s) { return s.t_s; }},
+      {"x", [](const Sample& s) { return s.x.p_N_m.x(); }},
+      {"y", [](const Sample& s) { return s.x.p_N_m.y(); }},
+      {"z", [](const Sample& s) { return s.x.p_N_m.z(); }},
+      {"u", [](const Sample& s) { return s.x.v_B_mps.x(); }},
+      {"v", [](const Sample& s) { return s.x.v_B_mps.y(); }},
+      {"w", [](const Sample& s) { return s.x.v_B_mps.z(); }},
+      {"phi", [](const Sample& s) { return s.euler_rad.x() * deg; }},
+      {"theta", [](const Sample& s) { return s.euler_rad.y() * deg; }},
+      {"psi", [](const Sample& s) { return s.euler_rad.z() * deg; }},
+      {"p", [](const Sample& s) { return s.x.w_B_radps.x(); }},
+      {"q", [](const Sample& s) { return s.x.w_B_radps.y(); }},
+      {"r", [](const Sample& s) { return s.x.w_B_radps.z(); }},
+      {"tau_x", [](const Sample& s) { return s.tau_B_Nm.x(); }},
+      {"tau_y", [](const Sample& s) { return s.tau_B_Nm.y(); }},
+      {"tau_z", [](const Sample& s) { return s.tau_B_Nm.z(); }},
+      {"phi_d", [](const Sample& s) { return s.euler_d_rad.x() * deg; }},
+      {"theta_d", [](const Sample& s) { return s.euler_d_rad.y() * deg; }},
+      {"psi_d", [](const Sample& s) { return s.euler_d_rad.z() * deg; }},
+      {"err_deg", [](const Sample& s) { return s.err_rad * deg; }},
+      {"qw", [](const Sample& s) { return s.x.q_NB.w(); }},
+      {"qx", [](const Sample& s) { return s.x.q_NB.x(); }},
+      {"qy", [](const Sample& s) { return s.x.q_NB.y(); }},
+      {"qz", [](const Sample& s) { return s.x.q_NB.z(); }},
+  };
   Json j;
   j["type"] = "state";
   j["seq"] = b.seq;
-  static const char* cols[] = {"t", "x", "y", "z", "u", "v", "w", "phi", "theta", "psi", "p",
-                               "q", "r", "tau_x", "tau_y", "tau_z", "phi_d", "theta_d",
-                               "psi_d", "err_deg", "qw", "qx", "qy", "qz", "contact"};
-  std::vector<Json> columns(std::size(cols), Json::array());
-  Json theta_hat = Json::array();
-  for (size_t i = 0; i < b.samples.size(); i += n) {
-    const Json s = sample_json(b.samples[i]);
-    for (size_t c = 0; c < std::size(cols); ++c) columns[c].push_back(s[cols[c]]);
-    if (b.adaptive) {
+  for (const auto& [name, get] : columns) {
+    Json col = Json::array();
+    for (size_t i = 0; i < b.samples.size(); i += n) col.push_back(get(b.samples[i]));
+    j[name] = std::move(col);
+  }
+  Json contact = Json::array();
+  for (size_t i = 0; i < b.samples.size(); i += n) contact.push_back(b.samples[i].contact ? 1 : 0);
+  j["contact"] = std::move(contact);
+  if (b.adaptive) {
+    Json theta_hat = Json::array();
+    for (size_t i = 0; i < b.samples.size(); i += n) {
       Json th = Json::array();
       for (int k = 0; k < 6; ++k) th.push_back(b.theta_hat[i][k]);
       theta_hat.push_back(std::move(th));
     }
+    j["theta_hat"] = std::move(theta_hat);
   }
-  for (size_t c = 0; c < std::size(cols); ++c) j[cols[c]] = std::move(columns[c]);
-  if (b.adaptive) j["theta_hat"] = std::move(theta_hat);
   j["segment"] = b.segment;
   j["metrics"] = b.metrics;
   return std::make_shared<const std::string>(j.dump());
@@ -435,6 +465,9 @@ class HttpSession : public HttpSessionBase {
  public:
   HttpSession(tcp::socket socket, Server::Impl& srv) : stream_(std::move(socket)), srv_(srv) {
     beast::error_code ec;
+    // Small acks behind unacknowledged batches would otherwise wait for the peer's delayed
+    // ACK (Nagle): 40 ms on loopback, measured.
+    stream_.socket().set_option(tcp::no_delay(true), ec);
     const auto ep = stream_.socket().remote_endpoint(ec);
     who_ = ec ? "rest" : "rest:" + ep.address().to_string() + ":" + std::to_string(ep.port());
   }
