@@ -19,3 +19,4 @@ fi
 
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j2
+source scripts/setup_web.sh
