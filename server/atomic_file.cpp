@@ -73,7 +73,8 @@ void write_file_atomic(const fs::path& path, std::string_view content, fs::perms
     fail(what, path, err);
   };
   // mkstemp creates 0600; set the wanted mode now, while the file is still empty.
-  if (::fchmod(fd, static_cast<mode_t>(perms & fs::perms::mask)) != 0) abandon("cannot chmod", errno);
+  if (::fchmod(fd, static_cast<mode_t>(perms & fs::perms::mask)) != 0)
+    abandon("cannot chmod", errno);
   const char* p = content.data();
   size_t left = content.size();
   while (left > 0) {
@@ -103,7 +104,8 @@ void write_file_atomic(const fs::path& path, std::string_view content, fs::perms
 
 void rename_atomic(const fs::path& from, const fs::path& to) {
   fsync_file(from);
-  if (::rename(from.c_str(), to.c_str()) != 0) fail("cannot rename " + from.string() + " to", to, errno);
+  if (::rename(from.c_str(), to.c_str()) != 0)
+    fail("cannot rename " + from.string() + " to", to, errno);
   const fs::path to_dir = parent_or_dot(to), from_dir = parent_or_dot(from);
   fsync_directory(to_dir);
   // A move between directories changes both; fsync the source too so the old name is gone.

@@ -25,8 +25,8 @@ using Json = engine::io::Json;
 // What a worker needs to run one experiment; built at submit, so a run never fails validation.
 struct ExperimentStore::Job {
   engine::Config cfg;
-  long every = 1;         // a CSV row every `every` control samples
-  double rate_hz = 0.0;   // the resulting timeseries rate
+  long every = 1;        // a CSV row every `every` control samples
+  double rate_hz = 0.0;  // the resulting timeseries rate
 };
 
 namespace {
@@ -50,9 +50,9 @@ bool is_final(ExperimentStatus s) {
 }
 
 std::optional<ExperimentStatus> status_from_string(const std::string& s) {
-  for (auto st : {ExperimentStatus::kQueued, ExperimentStatus::kRunning, ExperimentStatus::kDone,
-                  ExperimentStatus::kFailed, ExperimentStatus::kDiverged,
-                  ExperimentStatus::kInterrupted}) {
+  for (auto st :
+       {ExperimentStatus::kQueued, ExperimentStatus::kRunning, ExperimentStatus::kDone,
+        ExperimentStatus::kFailed, ExperimentStatus::kDiverged, ExperimentStatus::kInterrupted}) {
     if (s == to_string(st)) return st;
   }
   return std::nullopt;
@@ -147,8 +147,10 @@ void check_finite(const Json& v, const std::string& path) {
 std::string normalize_path(const std::string& p) {
   std::string out;
   for (char c : p) {
-    if (c == '[') out += '.';
-    else if (c != ']') out += c;
+    if (c == '[')
+      out += '.';
+    else if (c != ']')
+      out += c;
   }
   return out;
 }
@@ -199,15 +201,16 @@ struct Prepared {
 // All of submit's validation: nothing is written until this has returned.
 Prepared prepare(const Json& body, const std::string& config_dir) {
   if (!body.is_object()) {
-    throw ConfigError("", "config error: the experiment request = " + show(body) +
-                              " is not a JSON object");
+    throw ConfigError(
+        "", "config error: the experiment request = " + show(body) + " is not a JSON object");
   }
   static const std::vector<std::string> kKeys = {"scenario", "controller", "overrides",
                                                  "timeseries_rate_hz"};
   for (auto it = body.begin(); it != body.end(); ++it) {
     if (std::find(kKeys.begin(), kKeys.end(), it.key()) == kKeys.end()) {
-      fail(it.key(), "is an unknown key of the experiment request; valid keys: scenario, "
-                     "controller, overrides, timeseries_rate_hz");
+      fail(it.key(),
+           "is an unknown key of the experiment request; valid keys: scenario, "
+           "controller, overrides, timeseries_rate_hz");
     }
   }
   Prepared p;
@@ -222,7 +225,8 @@ Prepared prepare(const Json& body, const std::string& config_dir) {
   std::string available;
   const fs::path scenarios_dir = fs::path(config_dir) / "scenarios";
   std::optional<fs::path> scenario_file;
-  if (scen.is_string()) scenario_file = find_scenario(scenarios_dir, scen.get<std::string>(), &available);
+  if (scen.is_string())
+    scenario_file = find_scenario(scenarios_dir, scen.get<std::string>(), &available);
   if (!scenario_file) {
     if (available.empty()) find_scenario(scenarios_dir, "", &available);
     fail("scenario", "= " + show(scen) + " is not a scenario; valid: one of " + available);
@@ -277,13 +281,14 @@ Prepared prepare(const Json& body, const std::string& config_dir) {
   }
 
   const double control_hz = 1.0 / p.cfg.control_period_s();
-  const std::string valid = "; valid: (0, " + fmt_num(control_hz) +
-                            "] Hz, the control rate divided by a whole number";
+  const std::string valid =
+      "; valid: (0, " + fmt_num(control_hz) + "] Hz, the control rate divided by a whole number";
   if (body.contains("timeseries_rate_hz")) {
     const Json& v = body["timeseries_rate_hz"];
     if (!v.is_number()) fail("timeseries_rate_hz", "= " + show(v) + " is not a number" + valid);
     const double hz = v.get<double>();
-    if (!std::isfinite(hz)) fail("timeseries_rate_hz", "= " + fmt_num(hz) + " is not a finite number" + valid);
+    if (!std::isfinite(hz))
+      fail("timeseries_rate_hz", "= " + fmt_num(hz) + " is not a finite number" + valid);
     if (!(hz > 0.0 && hz <= control_hz * (1.0 + 1e-12)))
       fail("timeseries_rate_hz", "= " + fmt_num(hz) + " is out of range" + valid);
     const double ratio = control_hz / hz;
@@ -300,33 +305,14 @@ Prepared prepare(const Json& body, const std::string& config_dir) {
   return p;
 }
 
-// The engine report of `auvtune run --json` (engine_report in cli/commands.cpp is private to the
-// CLI); the same keys, so tools read both alike.
-Json engine_report(const engine::RunResult& r, double wall_s, const engine::Config& cfg) {
-  Json j;
-  j["steps"] = r.steps;
-  j["samples"] = r.samples;
-  j["wall_s"] = wall_s;
-  const double sim_s = static_cast<double>(r.steps) * cfg.physics.dt_s;
-  j["sim_s"] = sim_s;
-  j["realtime_factor"] = wall_s > 0 ? sim_s / wall_s : 0.0;
-  j["diverged"] = r.fault.has_value();
-  j["fault"] = r.fault ? Json(*r.fault) : Json(nullptr);
-  j["max_penetration_m"] = r.max_penetration_m;
-  j["contact_steps"] = r.contact_steps;
-  j["bullet_queries"] = r.bullet_queries;
-  j["theta_hat_final"] = Json::array();
-  for (int i = 0; i < 6; ++i) j["theta_hat_final"].push_back(r.theta_hat_final[i]);
-  return j;
-}
-
 // Temporaries of an interrupted write (".status.json.tmp-*", the CSV part) in a folder being
 // marked interrupted: nothing will ever finish them.
 void sweep_temporaries(const fs::path& dir) {
   std::error_code ec;
   for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
     const std::string name = it->path().filename().string();
-    if (name == kCsvPartFile || (name.size() > 1 && name[0] == '.' && name.find(".tmp-") != std::string::npos)) {
+    if (name == kCsvPartFile ||
+        (name.size() > 1 && name[0] == '.' && name.find(".tmp-") != std::string::npos)) {
       std::error_code rm;
       fs::remove(it->path(), rm);
     }
@@ -339,12 +325,18 @@ void log_error(const std::string& what) { std::fprintf(stderr, "experiments: %s\
 
 const char* to_string(ExperimentStatus s) {
   switch (s) {
-    case ExperimentStatus::kQueued: return "queued";
-    case ExperimentStatus::kRunning: return "running";
-    case ExperimentStatus::kDone: return "done";
-    case ExperimentStatus::kFailed: return "failed";
-    case ExperimentStatus::kDiverged: return "diverged";
-    case ExperimentStatus::kInterrupted: return "interrupted";
+    case ExperimentStatus::kQueued:
+      return "queued";
+    case ExperimentStatus::kRunning:
+      return "running";
+    case ExperimentStatus::kDone:
+      return "done";
+    case ExperimentStatus::kFailed:
+      return "failed";
+    case ExperimentStatus::kDiverged:
+      return "diverged";
+    case ExperimentStatus::kInterrupted:
+      return "interrupted";
   }
   return "unknown";
 }
@@ -379,7 +371,8 @@ ExperimentStore::ExperimentStore(fs::path data_dir, std::string config_dir, int 
     throw std::runtime_error("config directory " + config_dir_ + " has no scenarios/ folder");
   std::error_code ec;
   fs::create_directories(experiments_dir_, ec);
-  if (ec) throw std::runtime_error("cannot create " + experiments_dir_.string() + ": " + ec.message());
+  if (ec)
+    throw std::runtime_error("cannot create " + experiments_dir_.string() + ": " + ec.message());
   fsync_directory(data_dir_);
   load_existing();
 
@@ -410,9 +403,11 @@ void ExperimentStore::load_existing() {
   std::vector<Entry> found;
   std::error_code ec;
   fs::directory_iterator it(experiments_dir_, ec), end;
-  if (ec) throw std::runtime_error("cannot read " + experiments_dir_.string() + ": " + ec.message());
+  if (ec)
+    throw std::runtime_error("cannot read " + experiments_dir_.string() + ": " + ec.message());
   for (; it != end; it.increment(ec)) {
-    if (ec) throw std::runtime_error("cannot read " + experiments_dir_.string() + ": " + ec.message());
+    if (ec)
+      throw std::runtime_error("cannot read " + experiments_dir_.string() + ": " + ec.message());
     const std::string name = it->path().filename().string();
     std::error_code e2;
     if (name.rfind(kTrashPrefix, 0) == 0) {
@@ -438,8 +433,10 @@ void ExperimentStore::load_existing() {
       e.error = string_or_null(*st, "error");
     } else {
       // Killed inside submit, before the first status.json: recover what the other files say.
-      if (const auto req = read_json(e.dir / kRequestFile)) e.scenario = string_or_null(*req, "scenario");
-      if (const auto cfg = read_json(e.dir / kConfigFile)) e.controller = string_or_null(*cfg, "controller");
+      if (const auto req = read_json(e.dir / kRequestFile))
+        e.scenario = string_or_null(*req, "scenario");
+      if (const auto cfg = read_json(e.dir / kConfigFile))
+        e.controller = string_or_null(*cfg, "controller");
     }
     if (e.created.empty()) {
       const auto mtime = fs::last_write_time(e.dir, e2);
@@ -454,7 +451,9 @@ void ExperimentStore::load_existing() {
       try {
         write_file_atomic(e.dir / kStatusFile,
                           status_json(e.id, e.status, e.scenario, e.controller, e.created,
-                                      e.started, e.finished, e.error).dump(2) + "\n");
+                                      e.started, e.finished, e.error)
+                                  .dump(2) +
+                              "\n");
       } catch (const std::exception& ex) {
         // Still listed as interrupted; the next start-up tries again.
         log_error(ex.what());
@@ -495,7 +494,9 @@ std::string ExperimentStore::submit(const Json& body) {
       e.id = std::move(id);
       break;
     }
-    if (ec) throw std::runtime_error("cannot create " + (experiments_dir_ / id).string() + ": " + ec.message());
+    if (ec)
+      throw std::runtime_error("cannot create " + (experiments_dir_ / id).string() + ": " +
+                               ec.message());
   }
   e.dir = experiments_dir_ / e.id;
   e.status = ExperimentStatus::kQueued;
@@ -505,9 +506,10 @@ std::string ExperimentStore::submit(const Json& body) {
     fsync_directory(experiments_dir_);  // the new folder's own entry
     write_file_atomic(e.dir / kRequestFile, p.request_text);
     write_file_atomic(e.dir / kConfigFile, engine::io::to_json(p.cfg).dump(2) + "\n");
-    write_file_atomic(e.dir / kStatusFile,
-                      status_json(e.id, e.status, e.scenario, e.controller, e.created, e.started,
-                                  e.finished, e.error).dump(2) + "\n");
+    write_file_atomic(e.dir / kStatusFile, status_json(e.id, e.status, e.scenario, e.controller,
+                                                       e.created, e.started, e.finished, e.error)
+                                                   .dump(2) +
+                                               "\n");
   } catch (const std::exception&) {
     std::error_code ec;
     fs::remove_all(e.dir, ec);
@@ -542,7 +544,8 @@ void ExperimentStore::worker_main() {
   // Linux) keeps them from stealing CPU from the live simulation's real-time deadline.
   errno = 0;
   const int nice_now = ::getpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()));
-  if (errno == 0) ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), std::min(19, nice_now + 10));
+  if (errno == 0)
+    ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), std::min(19, nice_now + 10));
 
   for (;;) {
     Entry snapshot;
@@ -568,14 +571,17 @@ void ExperimentStore::worker_main() {
 
 void ExperimentStore::run_one(Entry e, const Job& job) {
   auto write_status = [&] {
-    write_file_atomic(e.dir / kStatusFile,
-                      status_json(e.id, e.status, e.scenario, e.controller, e.created, e.started,
-                                  e.finished, e.error).dump(2) + "\n");
+    write_file_atomic(e.dir / kStatusFile, status_json(e.id, e.status, e.scenario, e.controller,
+                                                       e.created, e.started, e.finished, e.error)
+                                                   .dump(2) +
+                                               "\n");
   };
   const fs::path part = e.dir / kCsvPartFile;
   try {
-    write_status();  // running
+    // Announced first: the status changed in memory when the worker took it, whatever the disk
+    // says next.
     emit(e.id, ExperimentStatus::kRunning);
+    write_status();  // running
     engine::io::CsvWriter csv(part.string());
     long n = 0, rows = 0;
     engine::Simulation sim(job.cfg);
@@ -594,7 +600,7 @@ void ExperimentStore::run_one(Entry e, const Job& job) {
 
     Json result;
     result["metrics"] = engine::io::to_json(r.metrics);
-    result["engine"] = engine_report(r, wall_s, job.cfg);
+    result["engine"] = engine::io::engine_report(r, wall_s, job.cfg);
     result["timeseries"] = {{"rate_hz", job.rate_hz}, {"every", job.every}, {"rows", rows}};
     write_file_atomic(e.dir / kResultFile, result.dump(2) + "\n");
 
@@ -703,7 +709,8 @@ std::optional<Json> ExperimentStore::get(const std::string& id) const {
   j["config"] = read_json(dir / kConfigFile).value_or(nullptr);
   const std::optional<Json> result = ended ? read_json(dir / kResultFile) : std::nullopt;
   for (const char* key : {"metrics", "engine", "timeseries"}) {
-    j[key] = result && result->is_object() && result->contains(key) ? (*result)[key] : Json(nullptr);
+    j[key] =
+        result && result->is_object() && result->contains(key) ? (*result)[key] : Json(nullptr);
   }
   std::lock_guard lk(mu_);
   if (!entries_.count(id)) return std::nullopt;  // removed while we read
@@ -732,7 +739,8 @@ ExperimentStore::RemoveResult ExperimentStore::remove(const std::string& id) {
     trash = experiments_dir_ / (kTrashPrefix + it->second.id + "-" + random_suffix());
     std::error_code ec;
     fs::rename(it->second.dir, trash, ec);
-    if (ec) throw std::runtime_error("cannot remove " + it->second.dir.string() + ": " + ec.message());
+    if (ec)
+      throw std::runtime_error("cannot remove " + it->second.dir.string() + ": " + ec.message());
     if (it->second.status == ExperimentStatus::kQueued) {
       --queued_;
       if (const auto q = std::find(queue_.begin(), queue_.end(), id); q != queue_.end())
@@ -748,7 +756,8 @@ ExperimentStore::RemoveResult ExperimentStore::remove(const std::string& id) {
   }
   std::error_code ec;
   fs::remove_all(trash, ec);
-  if (ec) log_error("cannot delete " + trash.string() + ": " + ec.message() + " (swept at start-up)");
+  if (ec)
+    log_error("cannot delete " + trash.string() + ": " + ec.message() + " (swept at start-up)");
   return RemoveResult::kRemoved;
 }
 

@@ -73,7 +73,8 @@ class ExperimentStore {
   std::string submit(const Json& body);
 
   // {"experiments": [{"id", "status", "scenario", "controller", "created", "finished"}, ...]}
-  // in order of creation. Times are RFC 3339 UTC strings; finished is null until it ends.
+  // in order of creation. Times are RFC 3339 UTC strings (microseconds); finished is null until
+  // the run ends (and stays null for interrupted runs, which never finished).
   Json list() const;
   // {"id", "status", "scenario", "controller", "created", "started", "finished", "error",
   //  "request", "config", "metrics", "engine", "timeseries"}; metrics, engine and timeseries are
@@ -107,7 +108,7 @@ class ExperimentStore {
     ExperimentStatus status = ExperimentStatus::kQueued;
     Json scenario, controller;  // strings, or null when a recovered folder lacks them
     std::string created;
-    Json started, finished, error;  // string or null
+    Json started, finished, error;   // string or null
     std::shared_ptr<const Job> job;  // set while queued
   };
 
@@ -126,8 +127,8 @@ class ExperimentStore {
   std::condition_variable work_cv_;  // queue_ non-empty or stopping_
   std::condition_variable idle_cv_;  // queued_ == 0 and running_ == 0
   std::map<std::string, Entry> entries_;
-  std::deque<std::string> queue_;    // ids in run order; an entry joins it just after "queued"
-  int queued_ = 0;                   // entries with status queued (in queue_ or about to be)
+  std::deque<std::string> queue_;  // ids in run order; an entry joins it just after "queued"
+  int queued_ = 0;                 // entries with status queued (in queue_ or about to be)
   int running_ = 0;
   long next_seq_ = 0;
   Listener listener_;

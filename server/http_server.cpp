@@ -1,9 +1,5 @@
 #include "http_server.hpp"
 
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <boost/asio.hpp>
 #include <boost/asio/signal_set.hpp>
 #include <boost/beast.hpp>
@@ -18,6 +14,7 @@
 #include <set>
 #include <sstream>
 
+#include "atomic_file.hpp"
 #include "experiment_store.hpp"
 #include "live_sim.hpp"
 #include "openapi.hpp"
@@ -70,15 +67,40 @@ bool is_loopback_host(const std::string& h) {
 }
 
 // "host:port", "[v6]:port" or "host" -> host (brackets kept off).
+// Anything that is not exactly host[:digits] or [v6][:digits] comes back whole, and so fails
+// the allowlist.
 std::string host_of(std::string_view hostport) {
-  std::string s(hostport);
+  const std::string s(hostport);
+  auto port_ok = [](const std::string& p) {
+    return !p.empty() && p.size() <= 5 && std::all_of(p.begin(), p.end(), ::isdigit);
+  };
   if (!s.empty() && s[0] == '[') {
     const auto end = s.find(']');
-    return end == std::string::npos ? s : s.substr(1, end - 1);
+    if (end == std::string::npos) return s;
+    const std::string rest = s.substr(end + 1);
+    if (rest.empty() || (rest[0] == ':' && port_ok(rest.substr(1)))) return s.substr(1, end - 1);
+    return s;
   }
   const auto colon = s.rfind(':');
-  return colon == std::string::npos ? s : s.substr(0, colon);
+  if (colon == std::string::npos) return s;
+  return port_ok(s.substr(colon + 1)) ? s.substr(0, colon) : s;
 }
+
+// The value of one query parameter, or nullopt.
+std::optional<std::string> query_param(const std::string& target, const std::string& name) {
+  const auto q = target.find('?');
+  if (q == std::string::npos) return std::nullopt;
+  std::stringstream ss(target.substr(q + 1));
+  for (std::string kv; std::getline(ss, kv, '&');) {
+    const auto eq = kv.find('=');
+    if (kv.substr(0, eq) == name) return eq == std::string::npos ? "" : kv.substr(eq + 1);
+  }
+  return std::nullopt;
+}
+
+// Messages quote what clients sent (a Host header, a path), which need not be UTF-8: replace
+// bad bytes instead of letting the serialiser throw.
+std::string dump(const Json& j) { return j.dump(-1, ' ', false, Json::error_handler_t::replace); }
 
 struct ErrorBody {
   http::status status;
@@ -110,7 +132,7 @@ Response text_response(http::status st, std::string body, const std::string& typ
 }
 
 Response json_response(http::status st, const Json& j, unsigned version, bool keep_alive) {
-  return text_response(st, j.dump(), "application/json", version, keep_alive);
+  return text_response(st, dump(j), "application/json", version, keep_alive);
 }
 
 std::string content_type_for(const std::filesystem::path& p) {
@@ -234,20 +256,26 @@ std::shared_ptr<const std::string> batch_text(const StateBatch& b, int n) {
       {"qy", [](const Sample& s) { return s.x.q_NB.y(); }},
       {"qz", [](const Sample& s) { return s.x.q_NB.z(); }},
   };
+  // Keep a sample by its place on the run's own time grid, not in the batch, so a client's
+  // rate holds across batch boundaries.
+  std::vector<size_t> keep;
+  for (size_t i = 0; i < b.samples.size(); ++i)
+    if ((b.samples[i].step / b.stride_steps) % n == 0) keep.push_back(i);
   Json j;
   j["type"] = "state";
   j["seq"] = b.seq;
   for (const auto& [name, get] : columns) {
     Json col = Json::array();
-    for (size_t i = 0; i < b.samples.size(); i += n) col.push_back(get(b.samples[i]));
+    for (size_t i : keep) col.push_back(get(b.samples[i]));
     j[name] = std::move(col);
   }
   Json contact = Json::array();
-  for (size_t i = 0; i < b.samples.size(); i += n) contact.push_back(b.samples[i].contact ? 1 : 0);
+  for (size_t i : keep) contact.push_back(b.samples[i].contact ? 1 : 0);
   j["contact"] = std::move(contact);
+  j["stride_s"] = b.stride_s * n;
   if (b.adaptive) {
     Json theta_hat = Json::array();
-    for (size_t i = 0; i < b.samples.size(); i += n) {
+    for (size_t i : keep) {
       Json th = Json::array();
       for (int k = 0; k < 6; ++k) th.push_back(b.theta_hat[i][k]);
       theta_hat.push_back(std::move(th));
@@ -256,7 +284,7 @@ std::shared_ptr<const std::string> batch_text(const StateBatch& b, int n) {
   }
   j["segment"] = b.segment;
   j["metrics"] = b.metrics;
-  return std::make_shared<const std::string>(j.dump());
+  return std::make_shared<const std::string>(dump(j));
 }
 
 class WsSession : public std::enable_shared_from_this<WsSession> {
@@ -275,6 +303,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       res.set(http::field::server, "auvtune");
       res.set("X-Content-Type-Options", "nosniff");
       res.set("X-Frame-Options", "DENY");
+      res.set("Content-Security-Policy", kCsp);
     }));
     ws_.async_accept(req, [self = shared_from_this()](beast::error_code ec) { self->on_accept(ec); });
   }
@@ -308,7 +337,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     queue_.push_back({std::move(text), false});
     pump();
   }
-  void send_control(const Json& j) { send_control(std::make_shared<const std::string>(j.dump())); }
+  void send_control(const Json& j) { send_control(std::make_shared<const std::string>(dump(j))); }
 
  private:
   struct Item {
@@ -411,7 +440,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (drop_notice_) {
       drop_notice_ = false;
       queue_.push_front({std::make_shared<const std::string>(
-                             Json{{"type", "dropped"}, {"count", dropped_}}.dump()),
+                             dump(Json{{"type", "dropped"}, {"count", dropped_}})),
                          false});
     }
     inflight_ = std::move(queue_.front());
@@ -546,11 +575,9 @@ class HttpSession : public HttpSessionBase {
                                 req.version(), false));
     }
     bool authed = srv_.token.empty();
-    const auto q = target.find("?token=");
-    if (!authed && q != std::string::npos) {
-      std::string t = target.substr(q + 7);
-      t = t.substr(0, t.find('&'));
-      if (!constant_time_equal(t, srv_.token)) {
+    const auto t = query_param(target, "token");
+    if (!authed && t) {
+      if (!constant_time_equal(*t, srv_.token)) {
         return send(json_response(http::status::unauthorized,
                                   error_json("unauthorized", "wrong token", "token"), req.version(), false));
       }
@@ -632,6 +659,12 @@ std::optional<Json> body_of(const std::shared_ptr<HttpSessionBase>& s, const Req
   if (req.body().empty()) return Json(nullptr);
   try {
     return Json::parse(req.body());
+  } catch (const Json::out_of_range& e) {
+    // A numeral beyond double's range: valid JSON text, a non-finite value.
+    s->send(json_response(http::status::unprocessable_entity,
+                          error_json("invalid", "a number in the body is not finite (beyond double's range)", ""),
+                          req.version(), req.keep_alive()));
+    return std::nullopt;
   } catch (const std::exception& e) {
     s->send(json_response(http::status::bad_request,
                           error_json("malformed", std::string("the body is not JSON: ") + e.what(), ""),
@@ -661,14 +694,9 @@ Server::Impl::Impl(ServerOptions o) : opt(std::move(o)) {
     // Off loopback a token guards everything: 24 random bytes, shown once, kept 0600.
     token = random_hex(24);
     const auto file = opt.data_dir / "token";
-    const int fd = ::open(file.c_str(), O_CREAT | O_WRONLY | O_TRUNC, 0600);
-    if (fd < 0) throw std::runtime_error("cannot write " + file.string());
-    ::fchmod(fd, 0600);
-    const std::string line = token + "\n";
-    const bool ok = ::write(fd, line.data(), line.size()) == static_cast<ssize_t>(line.size());
-    ::fsync(fd);
-    ::close(fd);
-    if (!ok) throw std::runtime_error("cannot write " + file.string());
+    // Created 0600 from the start: the token is never readable by others, even briefly.
+    write_file_atomic(file, token + "\n",
+                      std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
     std::printf("auvtune: access token (also in %s): %s\n", file.c_str(), token.c_str());
   }
   for (const char* h : {"127.0.0.1", "localhost", "[::1]"})
@@ -713,7 +741,7 @@ void Server::Impl::broadcast_batch(std::shared_ptr<const StateBatch> batch) {
 }
 
 void Server::Impl::broadcast_event(const Json& event) {
-  auto text = std::make_shared<const std::string>(event.dump());
+  auto text = std::make_shared<const std::string>(dump(event));
   for (const auto& c : std::vector<std::shared_ptr<WsSession>>(clients.begin(), clients.end()))
     c->send_control(text);
 }
@@ -759,7 +787,8 @@ std::optional<ErrorBody> Server::Impl::check(const Request& req, bool ws) const 
   }
   if (!ws && (req.method() == http::verb::put || req.method() == http::verb::post)) {
     const std::string ct(req[http::field::content_type]);
-    if (ct.rfind("application/json", 0) != 0) {
+    const std::string media = ct.substr(0, ct.find(';'));
+    if (media != "application/json") {
       return ErrorBody{http::status::unsupported_media_type, "unsupported_media_type",
                        "Content-Type " + (ct.empty() ? std::string("(none)") : ct) +
                            " is not accepted; valid: application/json",
@@ -864,6 +893,9 @@ void Server::Impl::register_routes() {
   add(http::verb::post, "/api/experiments", [this, ok, err](S s, const Request& req, P&) {
     auto b = body_of(s, req);
     if (!b) return;
+    if (!b->is_object())
+      return err(s, req, http::status::bad_request, "malformed",
+                 "the body must be an object {\"scenario\", \"controller\", \"overrides\", \"timeseries_rate_hz\"}");
     try {
       const std::string id = experiments->submit(*b);
       ok(s, req, {{"id", id}, {"status", "queued"}}, http::status::accepted);
@@ -914,14 +946,37 @@ void Server::Impl::accept() {
       return;
     }
     if (connections >= opt.max_connections) {
-      // Over the limit: a short answer, then close; the client may retry.
-      const std::string msg =
-          "HTTP/1.1 503 Service Unavailable\r\nContent-Type: application/json\r\nConnection: close\r\n"
-          "Content-Length: 84\r\n\r\n"
-          "{\"error\":{\"code\":\"busy\",\"message\":\"too many connections\",\"field\":null}}         ";
-      beast::error_code ignored;
-      asio::write(socket, asio::buffer(msg), ignored);
-      socket.close(ignored);
+      // Over the limit: a complete 503, then a graceful close (drain what the client sent, so
+      // the close is not a reset that loses the answer).
+      auto sock = std::make_shared<tcp::socket>(std::move(socket));
+      Response res = json_response(http::status::service_unavailable,
+                                   error_json("busy", "too many connections; retry later", ""), 11, false);
+      auto text = std::make_shared<std::string>();
+      {
+        std::ostringstream os;
+        os << res;
+        *text = os.str();
+      }
+      asio::async_write(*sock, asio::buffer(*text), [sock, text](beast::error_code ec, size_t) {
+        if (ec) return;
+        beast::error_code ignored;
+        sock->shutdown(tcp::socket::shutdown_send, ignored);
+        auto drain = std::make_shared<std::array<char, 4096>>();
+        auto timer = std::make_shared<asio::steady_timer>(sock->get_executor(), std::chrono::seconds(2));
+        timer->async_wait([sock](beast::error_code) { beast::error_code e; sock->close(e); });
+        auto loop = std::make_shared<std::function<void()>>();
+        *loop = [sock, drain, timer, loop] {
+          sock->async_read_some(asio::buffer(*drain), [sock, drain, timer, loop](beast::error_code e2, size_t) {
+            if (e2) {
+              timer->cancel();
+              *loop = nullptr;  // break the cycle
+              return;
+            }
+            (*loop)();
+          });
+        };
+        (*loop)();
+      });
     } else {
       ++connections;
       std::make_shared<HttpSession>(std::move(socket), *this)->start();

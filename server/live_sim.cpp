@@ -10,7 +10,6 @@
 namespace auvtune::server {
 namespace {
 
-using Clock = std::chrono::steady_clock;
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
 CommandError refuse(int status, std::string code, std::string message, std::string field = "") {
@@ -113,7 +112,9 @@ void LiveSim::rebuild(engine::Config cfg) {
                                                        cfg.control_period_s());
   decimation_ = std::max(1, static_cast<int>(std::lround(cfg.controllers.rate_hz / stream_rate_hz_)));
   pending_ = std::make_shared<StateBatch>();
-  sample_count_ = 0;
+  thinning_ = 1;
+  raw_since_publish_ = 0;
+  last_publish_ = Clock::now();
   last_segment_ = -1;
   last_contact_ = false;
   schedule_start_s_ = 0.0;
@@ -169,6 +170,17 @@ void LiveSim::emit(Json event) {
 void LiveSim::publish(bool force) {
   if (pending_->samples.empty() && !force) return;
   pending_->seq = ++batch_seq_;
+  const long ratio = sim_->config().control_ratio();
+  pending_->stride_steps = decimation_ * thinning_ * ratio;
+  pending_->stride_s = pending_->stride_steps * sim_->config().physics.dt_s;
+  // Thin the next batches if this one carried more than kMaxStreamFactor x the stream rate.
+  const auto now = Clock::now();
+  const double wall_s = std::max(1e-3, std::chrono::duration<double>(now - last_publish_).count());
+  const double budget = kMaxStreamFactor * stream_rate_hz_ * wall_s;
+  const double streamed = static_cast<double>(raw_since_publish_) / decimation_;
+  thinning_ = std::max<long>(1, static_cast<long>(std::ceil(streamed / budget)));
+  raw_since_publish_ = 0;
+  last_publish_ = now;
   pending_->adaptive = sim_->config().controller == engine::ControllerKind::kAdaptive;
   pending_->segment = sim_->schedule().segment_at(sim_->time_s());
   pending_->metrics = engine::io::to_json(metrics_->current());
@@ -283,7 +295,9 @@ void LiveSim::step_once() {
           {"by", "simulation"}});
     last_contact_ = s->contact;
   }
-  if (sample_count_++ % decimation_ == 0) {
+  ++raw_since_publish_;
+  const long control_index = s->step / sim_->config().control_ratio();
+  if (control_index % (decimation_ * thinning_) == 0) {
     pending_->samples.push_back(*s);
     pending_->theta_hat.push_back(sim_->controller().telemetry().theta_hat);
   }

@@ -19,6 +19,8 @@
 #include "metrics.hpp"
 #include "simulation.hpp"
 
+namespace auvtune::server { using Clock = std::chrono::steady_clock; }
+
 namespace auvtune::server {
 
 using engine::io::Json;
@@ -30,6 +32,8 @@ struct StateBatch {
   std::vector<engine::Vec6> theta_hat;  // per sample, adaptive controller only
   bool adaptive = false;
   int segment = 0;
+  long stride_steps = 1;  // physics steps between the samples kept (on the run's time grid)
+  double stride_s = 0.001;
   Json metrics;  // live metrics of the running segment
 };
 
@@ -92,6 +96,9 @@ class LiveSim {
 
   static constexpr double kBatchPeriod_s = 0.02;  // about 50 batches a second
   static constexpr double kMaxSpeed = 100.0, kMinSpeed = 0.1;
+  // Faster than real time the stream thins out to at most this many times the stream rate in
+  // samples per wall-clock second, so "max" cannot bury the I/O thread in JSON.
+  static constexpr double kMaxStreamFactor = 10.0;
 
  private:
   void run();
@@ -113,8 +120,10 @@ class LiveSim {
   engine::Config base_cfg_;  // the config resets go back to (live gains kept)
   std::unique_ptr<engine::Simulation> sim_;
   std::unique_ptr<engine::MetricsRecorder> metrics_;
-  int decimation_ = 1;
-  long sample_count_ = 0;
+  int decimation_ = 1;      // control samples per streamed sample at 1x (stream rate)
+  long thinning_ = 1;       // extra factor above kMaxStreamFactor x the stream rate
+  long raw_since_publish_ = 0;
+  Clock::time_point last_publish_;
   std::shared_ptr<StateBatch> pending_;
   long batch_seq_ = 0;
   bool running_ = true;

@@ -18,6 +18,16 @@ foreach(name IN LISTS AUVTUNE_TESTS)
     AUVTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endforeach()
+# The experiment store persists and recovers without the HTTP layer.
+add_executable(test_experiment_store test_experiment_store.cpp)
+target_link_libraries(test_experiment_store PRIVATE auvtune_experiments GTest::gtest_main)
+target_compile_definitions(test_experiment_store PRIVATE AUVTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(test_experiment_store DISCOVERY_TIMEOUT 60)
+
+# End to end: real sockets on loopback, the real binary (Debian's python3, standard library).
+add_test(NAME server_e2e
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_server.py $<TARGET_FILE:auvtune>)
+set_tests_properties(server_e2e PROPERTIES TIMEOUT 300)
 add_dependencies(test_cli auvtune)
 
 # Server layer: in-process tests of the live simulation and the route table.

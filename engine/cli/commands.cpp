@@ -65,24 +65,6 @@ Options parse(const std::vector<std::string>& args, bool allow_run_flags) {
   return o;
 }
 
-Json engine_report(const RunResult& r, double wall_s, const Config& cfg) {
-  Json j;
-  j["steps"] = r.steps;
-  j["samples"] = r.samples;
-  j["wall_s"] = wall_s;
-  const double sim_s = r.steps * cfg.physics.dt_s;
-  j["sim_s"] = sim_s;
-  j["realtime_factor"] = wall_s > 0 ? sim_s / wall_s : 0.0;
-  j["diverged"] = r.fault.has_value();
-  j["fault"] = r.fault ? Json(*r.fault) : Json(nullptr);
-  j["max_penetration_m"] = r.max_penetration_m;
-  j["contact_steps"] = r.contact_steps;
-  j["bullet_queries"] = r.bullet_queries;
-  j["theta_hat_final"] = Json::array();
-  for (int i = 0; i < 6; ++i) j["theta_hat_final"].push_back(r.theta_hat_final[i]);
-  return j;
-}
-
 void write_json_file(const std::string& path, const Json& j) {
   std::ofstream out(path);
   out << j.dump(2) << "\n";
@@ -194,7 +176,7 @@ int run_command(const std::vector<std::string>& args) {
     Json out;
     out["config"] = engine::io::to_json(cfg);
     out["metrics"] = engine::io::to_json(r.metrics);
-    out["engine"] = engine_report(r, t.wall_s, cfg);
+    out["engine"] = engine::io::engine_report(r, t.wall_s, cfg);
     write_json_file(*o.json, out);
   }
 
@@ -311,9 +293,9 @@ int compare_command(const std::vector<std::string>& args) {
     Json out;
     out["config"] = engine::io::to_json(base);
     out["pid"] = {{"metrics", engine::io::to_json(pid.result.metrics)},
-                  {"engine", engine_report(pid.result, pid.wall_s, pid_cfg)}};
+                  {"engine", engine::io::engine_report(pid.result, pid.wall_s, pid_cfg)}};
     out["adaptive"] = {{"metrics", engine::io::to_json(ad.result.metrics)},
-                       {"engine", engine_report(ad.result, ad.wall_s, ad_cfg)}};
+                       {"engine", engine::io::engine_report(ad.result, ad.wall_s, ad_cfg)}};
     out["verdict"] = verdict;
     write_json_file(*o.json, out);
   }

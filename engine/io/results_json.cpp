@@ -65,4 +65,22 @@ Json to_json(const RunMetrics& m) {
   return j;
 }
 
+Json engine_report(const RunResult& r, double wall_s, const Config& cfg) {
+  Json j;
+  j["steps"] = r.steps;
+  j["samples"] = r.samples;
+  j["wall_s"] = wall_s;
+  const double sim_s = static_cast<double>(r.steps) * cfg.physics.dt_s;
+  j["sim_s"] = sim_s;
+  j["realtime_factor"] = wall_s > 0 ? sim_s / wall_s : 0.0;
+  j["diverged"] = r.fault.has_value();
+  j["fault"] = r.fault ? Json(*r.fault) : Json(nullptr);
+  j["max_penetration_m"] = r.max_penetration_m;
+  j["contact_steps"] = r.contact_steps;
+  j["bullet_queries"] = r.bullet_queries;
+  j["theta_hat_final"] = Json::array();
+  for (int i = 0; i < 6; ++i) j["theta_hat_final"].push_back(r.theta_hat_final[i]);
+  return j;
+}
+
 }  // namespace auvtune::engine::io

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "../metrics.hpp"
+#include "../runner.hpp"
 #include "config_json.hpp"
 
 namespace auvtune::engine::io {
@@ -9,5 +10,8 @@ namespace auvtune::engine::io {
 Json to_json(const AxisMetrics& m);
 Json to_json(const SegmentMetrics& m);
 Json to_json(const RunMetrics& m);
+// The `engine` report of a run (`auvtune run --json`, experiments): steps, wall time of the
+// simulation loop, divergence, contacts, final Theta-hat.
+Json engine_report(const RunResult& r, double wall_s, const Config& cfg);
 
 }  // namespace auvtune::engine::io
