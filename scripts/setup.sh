@@ -4,7 +4,7 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
-packages=(g++ cmake make pkg-config libeigen3-dev libbullet-dev nlohmann-json3-dev
+packages=(g++ cmake make pkg-config python3 libeigen3-dev libbullet-dev nlohmann-json3-dev
           libgtest-dev libbenchmark-dev libboost1.81-dev)
 missing=()
 for p in "${packages[@]}"; do

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The main job: set up, build, and compare both controllers on the paper's Table 4 scenario.
+# The main job: set up, build, and serve the live simulation and the dashboard at
+# http://127.0.0.1:8080 (extra arguments go to `auvtune serve`).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 source scripts/setup.sh
-exec ./build/auvtune compare --scenario paper-table4 "$@"
+exec ./build/auvtune serve "$@"
