@@ -116,9 +116,21 @@ bool json_target_ok(const Options& o) {
   return false;
 }
 
-int report_config_error(const ConfigError& e) {
-  std::fprintf(stderr, "%s\n", e.what());
-  return kExitBadInput;
+// Parses the options and resolves the config; on bad input prints its one line and returns
+// false (the caller exits 2).
+bool parse_and_load(const std::vector<std::string>& args, bool allow_run_flags, Options& o,
+                    Config& cfg) {
+  try {
+    o = parse(args, allow_run_flags);
+    cfg = engine::io::load_config(o.load);
+  } catch (const UsageError& e) {
+    std::fprintf(stderr, "usage error: %s (auvtune --help shows the usage)\n", e.what());
+    return false;
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    return false;
+  }
+  return json_target_ok(o);
 }
 
 }  // namespace
@@ -139,19 +151,7 @@ void print_usage() {
 int run_command(const std::vector<std::string>& args) {
   Options o;
   Config cfg;
-  Json resolved;
-  try {
-    o = parse(args, true);
-    resolved = engine::io::load_config_json(o.load);
-    cfg = engine::io::config_from_json(resolved);
-  } catch (const UsageError& e) {
-    std::fprintf(stderr, "usage error: %s (auvtune --help shows the usage)\n", e.what());
-    return kExitBadInput;
-  } catch (const ConfigError& e) {
-    return report_config_error(e);
-  }
-
-  if (!json_target_ok(o)) return kExitBadInput;
+  if (!parse_and_load(args, true, o, cfg)) return kExitBadInput;
   std::optional<engine::io::CsvWriter> csv;
   if (o.csv) {
     try {
@@ -208,17 +208,7 @@ int run_command(const std::vector<std::string>& args) {
 int compare_command(const std::vector<std::string>& args) {
   Options o;
   Config base;
-  try {
-    o = parse(args, false);
-    base = engine::io::load_config(o.load);
-  } catch (const UsageError& e) {
-    std::fprintf(stderr, "usage error: %s (auvtune --help shows the usage)\n", e.what());
-    return kExitBadInput;
-  } catch (const ConfigError& e) {
-    return report_config_error(e);
-  }
-
-  if (!json_target_ok(o)) return kExitBadInput;
+  if (!parse_and_load(args, false, o, base)) return kExitBadInput;
   Config pid_cfg = base, ad_cfg = base;
   pid_cfg.controller = engine::ControllerKind::kPid;
   ad_cfg.controller = engine::ControllerKind::kAdaptive;
