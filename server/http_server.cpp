@@ -195,6 +195,7 @@ struct Server::Impl {
   std::set<std::string> allowed_origins;
   std::map<std::string, StaticFile> static_files;
   std::unique_ptr<ExperimentStore> experiments;
+  asio::thread_pool disk_pool{1};  // experiment requests: fsyncs and file reads
   std::unique_ptr<LiveSim> live;
   std::set<std::shared_ptr<WsSession>> clients;
   size_t connections = 0;
@@ -890,52 +891,79 @@ void Server::Impl::register_routes() {
   add(http::verb::post, "/api/sim/reset", with_body("reset"));
   add(http::verb::put, "/api/sim/speed", with_body("set_speed"));
 
-  add(http::verb::post, "/api/experiments", [this, ok, err](S s, const Request& req, P&) {
+  // Experiments touch the disk (fsyncs, result files): that work runs on the disk thread, so
+  // the I/O thread that streams the live simulation never waits for it.
+  auto on_disk = [this](S s, const Request& req, std::function<Response(unsigned, bool)> work) {
+    const unsigned version = req.version();
+    const bool keep = req.keep_alive();
+    asio::post(disk_pool, [s, work = std::move(work), version, keep] {
+      Response res;
+      try {
+        res = work(version, keep);
+      } catch (const std::exception& e) {
+        res = json_response(http::status::internal_server_error, error_json("internal", e.what(), ""),
+                            version, keep);
+      }
+      asio::post(s->executor(), [s, res = std::move(res)]() mutable { s->send(std::move(res)); });
+    });
+  };
+  auto not_found = [](const std::string& id, unsigned v, bool k) {
+    return json_response(http::status::not_found, error_json("not_found", "no experiment " + id, "id"), v, k);
+  };
+
+  add(http::verb::post, "/api/experiments", [this, err, on_disk](S s, const Request& req, P&) {
     auto b = body_of(s, req);
     if (!b) return;
     if (!b->is_object())
       return err(s, req, http::status::bad_request, "malformed",
                  "the body must be an object {\"scenario\", \"controller\", \"overrides\", \"timeseries_rate_hz\"}");
-    try {
-      const std::string id = experiments->submit(*b);
-      ok(s, req, {{"id", id}, {"status", "queued"}}, http::status::accepted);
-    } catch (const engine::ConfigError& e) {
-      std::string msg = e.what();
-      if (msg.rfind("config error: ", 0) == 0) msg = msg.substr(14);
-      err(s, req, http::status::unprocessable_entity, "invalid", msg, e.field());
-    } catch (const std::exception& e) {
-      err(s, req, http::status::internal_server_error, "internal", e.what());
-    }
-  });
-  add(http::verb::get, "/api/experiments", [this, ok](S s, const Request& req, P&) { ok(s, req, experiments->list()); });
-  add(http::verb::get, "/api/experiments/{id}", [this, ok, err](S s, const Request& req, P& p) {
-    if (auto j = experiments->get(p["id"])) return ok(s, req, *j);
-    err(s, req, http::status::not_found, "not_found", "no experiment " + p["id"], "id");
-  });
-  add(http::verb::get, "/api/experiments/{id}/timeseries.csv", [this, err](S s, const Request& req, P& p) {
-    if (auto path = experiments->timeseries_path(p["id"])) {
-      std::ifstream in(*path, std::ios::binary);
-      if (in) {
-        std::stringstream ss;
-        ss << in.rdbuf();
-        return s->send(text_response(http::status::ok, ss.str(), "text/csv; charset=utf-8", req.version(),
-                                     req.keep_alive()));
+    on_disk(s, req, [this, body = *b](unsigned v, bool k) {
+      try {
+        const std::string id = experiments->submit(body);
+        return json_response(http::status::accepted, {{"id", id}, {"status", "queued"}}, v, k);
+      } catch (const engine::ConfigError& e) {
+        std::string msg = e.what();
+        if (msg.rfind("config error: ", 0) == 0) msg = msg.substr(14);
+        return json_response(http::status::unprocessable_entity, error_json("invalid", msg, e.field()), v, k);
       }
-    }
-    err(s, req, http::status::not_found, "not_found", "no time series for experiment " + p["id"], "id");
+    });
   });
-  add(http::verb::delete_, "/api/experiments/{id}", [this, ok, err](S s, const Request& req, P& p) {
-    try {
-      switch (experiments->remove(p["id"])) {
-        case ExperimentStore::RemoveResult::kRemoved: return ok(s, req, {{"ok", true}, {"id", p["id"]}});
-        case ExperimentStore::RemoveResult::kNotFound:
-          return err(s, req, http::status::not_found, "not_found", "no experiment " + p["id"], "id");
+  add(http::verb::get, "/api/experiments", [this, on_disk](S s, const Request& req, P&) {
+    on_disk(s, req, [this](unsigned v, bool k) { return json_response(http::status::ok, experiments->list(), v, k); });
+  });
+  add(http::verb::get, "/api/experiments/{id}", [this, on_disk, not_found](S s, const Request& req, P& p) {
+    on_disk(s, req, [this, id = p["id"], not_found](unsigned v, bool k) {
+      if (auto j = experiments->get(id)) return json_response(http::status::ok, *j, v, k);
+      return not_found(id, v, k);
+    });
+  });
+  add(http::verb::get, "/api/experiments/{id}/timeseries.csv", [this, on_disk](S s, const Request& req, P& p) {
+    on_disk(s, req, [this, id = p["id"]](unsigned v, bool k) {
+      if (auto path = experiments->timeseries_path(id)) {
+        std::ifstream in(*path, std::ios::binary);
+        if (in) {
+          std::stringstream ss;
+          ss << in.rdbuf();
+          return text_response(http::status::ok, ss.str(), "text/csv; charset=utf-8", v, k);
+        }
+      }
+      return json_response(http::status::not_found,
+                           error_json("not_found", "no time series for experiment " + id, "id"), v, k);
+    });
+  });
+  add(http::verb::delete_, "/api/experiments/{id}", [this, on_disk, not_found](S s, const Request& req, P& p) {
+    on_disk(s, req, [this, id = p["id"], not_found](unsigned v, bool k) {
+      switch (experiments->remove(id)) {
+        case ExperimentStore::RemoveResult::kRemoved:
+          return json_response(http::status::ok, {{"ok", true}, {"id", id}}, v, k);
         case ExperimentStore::RemoveResult::kRunning:
-          return err(s, req, http::status::conflict, "conflict", "experiment " + p["id"] + " is running", "id");
+          return json_response(http::status::conflict,
+                               error_json("conflict", "experiment " + id + " is running", "id"), v, k);
+        case ExperimentStore::RemoveResult::kNotFound:
+          break;
       }
-    } catch (const std::exception& e) {
-      err(s, req, http::status::internal_server_error, "internal", e.what());
-    }
+      return not_found(id, v, k);
+    });
   });
 }
 

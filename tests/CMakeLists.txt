@@ -27,7 +27,8 @@ gtest_discover_tests(test_experiment_store DISCOVERY_TIMEOUT 60)
 # End to end: real sockets on loopback, the real binary (Debian's python3, standard library).
 add_test(NAME server_e2e
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_server.py $<TARGET_FILE:auvtune>)
-set_tests_properties(server_e2e PROPERTIES TIMEOUT 300)
+# Serial: its real-time figures should not share the two cores with other tests.
+set_tests_properties(server_e2e PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 add_dependencies(test_cli auvtune)
 
 # Server layer: in-process tests of the live simulation and the route table.

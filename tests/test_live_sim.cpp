@@ -101,7 +101,10 @@ TEST(LiveSim, SetpointMovesTheVehicle) {
   Harness h;
   ASSERT_TRUE(h.send("set_speed", {{"speed", "max"}}).ok);
   ASSERT_TRUE(h.send("set_setpoint", {{"theta_deg", 20.0}}).ok);
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const double t_set = h.sim->status().t_s;
+  // Wait on simulated time, not wall time: a loaded machine runs "max" slower.
+  for (int i = 0; i < 500 && h.sim->status().t_s < t_set + 4.0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   ASSERT_TRUE(h.send("pause").ok);
   const Json s = h.sim->state_json()["sample"];
   EXPECT_NEAR(s["theta"].get<double>(), 20.0, 1.0);

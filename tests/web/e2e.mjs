@@ -1,0 +1,343 @@
+// End-to-end test of the dashboard in a real browser (Debian's Chromium via playwright-core)
+// against the real server serving web/dist. Prints one line per check and a closing
+// "N passed, N failed"; screenshots go to build/web-artifacts/ (or $AUVTUNE_WEB_ARTIFACTS).
+//
+//   node tests/web/e2e.mjs [path/to/auvtune]      (AUVTUNE_BIN works too)
+
+import { readFileSync } from "node:fs";
+import { join } from "node:path";
+import { artifactsDir, launchBrowser, rest, sleep, startServer, until } from "./lib.mjs";
+
+const started = Date.now();
+const shots = artifactsDir();
+let passed = 0;
+let failed = 0;
+
+function assert(cond, message) {
+  if (!cond) throw new Error(message);
+}
+
+async function check(name, fn) {
+  const t0 = Date.now();
+  try {
+    await fn();
+    passed++;
+    console.log(`ok - ${name} (${Date.now() - t0} ms)`);
+  } catch (e) {
+    failed++;
+    console.log(`not ok - ${name}: ${e.message}`);
+  }
+}
+
+const server = await startServer();
+const browser = await launchBrowser();
+const base = server.url;
+const cspViolations = [];
+const pageErrors = [];
+
+async function openPage() {
+  const page = await browser.context.newPage();
+  page.on("console", (m) => {
+    if (/Content[- ]Security[- ]Policy|Refused to/i.test(m.text())) cspViolations.push(m.text());
+  });
+  page.on("pageerror", (e) => pageErrors.push(e.message));
+  await page.addInitScript(() => {
+    document.addEventListener("securitypolicyviolation", (e) => console.error(`Refused to ${e.violatedDirective}: ${e.blockedURI}`));
+  });
+  await page.goto(base + "/");
+  await page.waitForFunction(() => document.getElementById("conn")?.classList.contains("open"), null, { timeout: 10000 });
+  return page;
+}
+
+const ui = (page, fn, arg) => page.evaluate(fn, arg);
+const latest = (page, col) => ui(page, (c) => { const tm = window.auvtune.tm; return tm.ring.length ? tm.ring.valueAt(tm.col(c), tm.ring.length - 1) : NaN; }, col);
+const config = async () => (await rest(base, "GET", "/api/config")).json;
+const state = async () => (await rest(base, "GET", "/api/state")).json;
+
+try {
+  const page = await openPage();
+  let page2;
+
+  await check("the page loads under the server's CSP with no violations and no script errors", async () => {
+    const res = await fetch(base + "/");
+    const csp = res.headers.get("content-security-policy") ?? "";
+    assert(/script-src 'self'/.test(csp) && /style-src 'self'/.test(csp), `CSP header: ${csp}`);
+    await sleep(2500);
+    await page.screenshot({ path: join(shots, "01-initial.png"), fullPage: true });
+    assert(cspViolations.length === 0, `CSP violations: ${cspViolations.join(" | ")}`);
+    assert(pageErrors.length === 0, `page errors: ${pageErrors.join(" | ")}`);
+  });
+
+  await check("every plot receives samples and its time advances", async () => {
+    const a = await ui(page, () => window.auvtune.plots());
+    await sleep(1000);
+    const b = await ui(page, () => window.auvtune.plots());
+    for (let i = 0; i < a.length; i++) {
+      assert(b[i].points > 100, `${b[i].key}: ${b[i].points} points`);
+      assert(b[i].xMax - a[i].xMax > 0.5, `${b[i].key}: time went from ${a[i].xMax} to ${b[i].xMax}`);
+    }
+    const s = await state();
+    const tPage = await ui(page, () => window.auvtune.tm.ring.lastT);
+    assert(Math.abs(s.sample.t - tPage) < 0.5, `page at t = ${tPage}, server at ${s.sample.t}`);
+    const seqGaps = await ui(page, () => window.auvtune.tm.gaps);
+    assert(seqGaps === 0, `${seqGaps} batches missing`);
+  });
+
+  await check("no gaps or duplicates: sample times strictly increase at the stream period", async () => {
+    const r = await ui(page, () => {
+      const ring = window.auvtune.tm.ring;
+      let bad = 0;
+      let maxGap = 0;
+      for (let i = 1; i < ring.length; i++) {
+        const d = ring.tAt(i) - ring.tAt(i - 1);
+        if (!(d > 0)) bad++;
+        maxGap = Math.max(maxGap, d);
+      }
+      return { n: ring.length, bad, maxGap };
+    });
+    assert(r.n > 2000 && r.bad === 0 && r.maxGap < 0.0015, JSON.stringify(r));
+  });
+
+  await check("dragging the θ slider moves the streamed θ toward it within 2 s (page and GET /api/state)", async () => {
+    const slider = page.locator("#sp-theta_deg-slider");
+    const box = await slider.boundingBox();
+    const xAt = (v) => box.x + 8 + ((v + 90) / 180) * (box.width - 16);
+    const y = box.y + box.height / 2;
+    const before = await latest(page, "theta");
+    const current = Number(await slider.inputValue());
+    await page.mouse.move(xAt(current), y);
+    await page.mouse.down();
+    await page.mouse.move(xAt(30), y, { steps: 6 });
+    await page.mouse.up();
+    const target = Number(await slider.inputValue());
+    assert(Math.abs(target - 30) <= 3, `the slider ended at ${target}`);
+    const t0 = Date.now();
+    const reached = await until(async () => {
+      const th = await latest(page, "theta");
+      return Math.abs(th - target) < 0.5 * Math.abs(before - target) ? th : null;
+    }, 2000);
+    assert(reached !== null, `θ ${before} → ${await latest(page, "theta")} after 2 s, target ${target}`);
+    const s = await state();
+    assert(Math.abs(s.sample.theta_d - target) < 1e-6, `server θd = ${s.sample.theta_d}`);
+    assert(Math.abs(s.sample.theta - target) < 0.5 * Math.abs(before - target), `server θ = ${s.sample.theta}`);
+    console.log(`    θ ${before.toFixed(2)} → ${reached.toFixed(2)}° toward ${target}° in ${Date.now() - t0} ms`);
+    await sleep(800);
+    await page.screenshot({ path: join(shots, "02-setpoint.png") });
+  });
+
+  await check("applying a new k_p shows up in GET /api/config", async () => {
+    await page.fill("#gain-pid-kp-0", "75");
+    await page.click("#apply-pid");
+    const ok = await until(async () => (await config()).controllers.pid.kp[0] === 75, 3000);
+    assert(ok, `kp = ${JSON.stringify((await config()).controllers.pid.kp)}`);
+    await page.waitForFunction(() => document.getElementById("gains-status-pid").textContent.includes("applied"), null, { timeout: 2000 });
+    const ack = await page.locator("#gain-pid-kp-0").locator("xpath=..").locator(".ack").textContent();
+    assert(ack === "75", `acknowledged ${ack}`);
+  });
+
+  await check("a bad value shows an error next to it and changes nothing", async () => {
+    const kpBefore = (await config()).controllers.pid.kp;
+    await page.fill("#gain-pid-kp-1", "-5");
+    await page.click("#apply-pid");
+    const err = page.locator("#gains-pid .error-line.shown");
+    await err.waitFor({ timeout: 2000 });
+    const text = await err.textContent();
+    assert(/kp\[1\] = -5 is out of range; valid: \[0, 100000\]/.test(text), `error: ${text}`);
+    assert(await page.locator("#gain-pid-kp-1.invalid").count() === 1, "the field is not marked");
+    // A setpoint that is not a number, and a pitch beyond ±90°.
+    const psiBefore = (await state()).sample.psi_d;
+    await page.fill("#sp-psi_deg", "abc");
+    await page.press("#sp-psi_deg", "Enter");
+    await page.fill("#sp-theta_deg", "120");
+    await page.press("#sp-theta_deg", "Enter");
+    const spErr = await page.locator("#setpoint-panel .error-line.shown").textContent();
+    assert(/theta_deg = 120 is out of range; valid: \[-90, 90\] deg/.test(spErr), `setpoint error: ${spErr}`);
+    // One the server refuses: an unknown override key in an experiment.
+    const nBefore = (await rest(base, "GET", "/api/experiments")).json.experiments.length;
+    await page.fill("#exp-overrides", '{"controllers.pid.kpp": 1}');
+    await page.click("#exp-launch");
+    const expErr = page.locator("#experiments-panel .error-line.shown");
+    await expErr.waitFor({ timeout: 3000 });
+    const expText = await expErr.textContent();
+    assert(/kpp/.test(expText) && /refused/.test(expText), `experiment error: ${expText}`);
+    await page.locator("#gains-pid").screenshot({ path: join(shots, "03-gain-error.png") });
+    await page.locator("#side").screenshot({ path: join(shots, "03-setpoint-error.png") });
+    await page.locator("#experiments-panel").screenshot({ path: join(shots, "03-experiment-error.png") });
+    const after = await config();
+    assert(JSON.stringify(after.controllers.pid.kp) === JSON.stringify(kpBefore), `kp changed to ${after.controllers.pid.kp}`);
+    const s = await state();
+    assert(Math.abs(s.sample.psi_d - psiBefore) < 1e-9 && Math.abs(s.sample.theta_d - 120) > 1, `setpoint changed: ${s.sample.theta_d}, ${s.sample.psi_d}`);
+    assert((await rest(base, "GET", "/api/experiments")).json.experiments.length === nBefore, "an experiment was created");
+    await page.click("#revert-pid");
+    await page.press("#sp-psi_deg", "Escape");
+    await page.press("#sp-theta_deg", "Escape");
+    await page.fill("#exp-overrides", "");
+  });
+
+  await check("a second page sees the first page's change, and a field it is editing is kept", async () => {
+    page2 = await openPage();
+    await page2.fill("#gain-pid-kp-2", "99"); // being edited, not applied
+    await page.fill("#gain-pid-kd-0", "40");
+    await page.fill("#gain-pid-kp-2", "50");
+    await page.click("#apply-pid");
+    await page2.waitForFunction(() => document.getElementById("gain-pid-kd-0").value === "40", null, { timeout: 3000 });
+    const kp2 = await page2.inputValue("#gain-pid-kp-2");
+    assert(kp2 === "99", `the edited field became ${kp2}`);
+    const ack = await page2.locator("#gain-pid-kp-2").locator("xpath=..").locator(".ack").textContent();
+    assert(ack === "50", `page 2 shows the server's k_p ψ as ${ack}`);
+    const who = await page2.textContent("#gains-status-pid");
+    assert(/changed by s-/.test(who), `status: ${who}`);
+    await page2.locator("#gains-pid").screenshot({ path: join(shots, "04-second-page-gains.png") });
+    await page2.click("#revert-pid");
+    // and a setpoint made on page 1 shows on page 2
+    await page.fill("#sp-psi_deg", "15");
+    await page.press("#sp-psi_deg", "Enter");
+    await page2.waitForFunction(() => document.getElementById("sp-psi_deg").value === "15", null, { timeout: 3000 });
+  });
+
+  await check("switching to the adaptive controller works (config, both pages, Θ̂ plot)", async () => {
+    await page.check("#ctrl-adaptive");
+    assert(await until(async () => (await config()).controller === "adaptive", 3000), "config still says pid");
+    await page2.waitForFunction(() => document.getElementById("ctrl-adaptive").checked, null, { timeout: 3000 });
+    const hasTheta = await until(() => ui(page, () => window.auvtune.seriesLast("theta_hat", "Îxx") !== null), 3000);
+    assert(hasTheta, "no Θ̂ in the plot");
+    await page.fill("#sp-theta_deg", "-25");
+    await page.press("#sp-theta_deg", "Enter");
+    await sleep(2000);
+    await page.screenshot({ path: join(shots, "05-adaptive.png"), fullPage: true });
+  });
+
+  await check("freeze stops the plots while the simulation runs on; resume follows again", async () => {
+    await page.click("#freeze");
+    const a = await ui(page, () => ({ x: window.auvtune.board.xMax, t: window.auvtune.tm.ring.lastT }));
+    await sleep(700);
+    const b = await ui(page, () => ({ x: window.auvtune.board.xMax, t: window.auvtune.tm.ring.lastT }));
+    assert(a.x === b.x && b.t - a.t > 0.4, JSON.stringify({ a, b }));
+    await page.click("#freeze");
+    await sleep(300);
+    const c = await ui(page, () => window.auvtune.board.xMax);
+    assert(c > b.x, `xMax ${c} after resume`);
+  });
+
+  await check("dragging across a plot zooms (and freezes); double-click zooms out; the cursor reads raw values", async () => {
+    const over = page.locator('[data-plot="attitude"] .u-over');
+    const box = await over.boundingBox();
+    await page.mouse.move(box.x + box.width * 0.5, box.y + 40);
+    await page.mouse.down();
+    await page.mouse.move(box.x + box.width * 0.7, box.y + 40, { steps: 4 });
+    await page.mouse.up();
+    const z = await ui(page, () => ({ span: window.auvtune.board.xMax - window.auvtune.board.xMin, frozen: !!window.auvtune.board.frozen }));
+    assert(z.frozen && z.span > 3 && z.span < 9, JSON.stringify(z));
+    await page.mouse.move(box.x + box.width * 0.6, box.y + 60);
+    await sleep(150);
+    const readout = await page.textContent('[data-plot="attitude"] .readout');
+    assert(/^cursor t = [\d.]+ s/.test(readout), `readout: ${readout}`);
+    await page.screenshot({ path: join(shots, "06-zoom.png") });
+    await page.mouse.dblclick(box.x + box.width * 0.6, box.y + 60);
+    const span = await ui(page, () => window.auvtune.board.xMax - window.auvtune.board.xMin);
+    assert(Math.abs(span - 30) < 0.01, `span after zoom out ${span}`);
+    await page.click("#freeze"); // resume
+  });
+
+  await check("Export CSV downloads what is on screen", async () => {
+    const [download] = await Promise.all([page.waitForEvent("download"), page.click("#export-csv")]);
+    const text = readFileSync(await download.path(), "utf8");
+    const lines = text.trim().split("\n");
+    assert(lines[0].startsWith("t,phi,theta,psi,phi_d,theta_d,psi_d,err_deg"), lines[0]);
+    assert(lines.length > 20000, `${lines.length} lines`); // 30 s at 1 kHz
+    const t = lines.slice(1).map((l) => Number(l.split(",")[0]));
+    assert(t.at(-1) - t[0] > 29 && t.every((x, i) => i === 0 || x > t[i - 1]), `t from ${t[0]} to ${t.at(-1)}`);
+  });
+
+  await check("the schedule editor validates, then sends Table 4 (PUT /api/schedule)", async () => {
+    await page.click("#preset-table4");
+    const cell = page.locator('#schedule-table tbody tr:nth-child(3) input[data-key="t"]');
+    await cell.fill("3"); // not after row 2 (t = 5)
+    await page.click("#schedule-apply");
+    const err = await page.locator("#schedule-panel .error-line.shown").textContent();
+    assert(/schedule\[2\]\.t = 3 is not after the previous row/.test(err), `error: ${err}`);
+    assert((await config()).live.schedule.length === 1, "the schedule changed");
+    await page.click("#preset-table4");
+    await page.click("#schedule-apply");
+    await page.waitForFunction(() => document.getElementById("schedule-status").textContent.includes("applied"), null, { timeout: 3000 });
+    const live = (await config()).live;
+    assert(live.schedule.length === 10 && live.schedule[6].theta_deg === 60, JSON.stringify(live.schedule[6]));
+  });
+
+  await check("a finished run is kept and can be overlaid on the plots", async () => {
+    await page.waitForFunction(() => document.querySelectorAll("#runs-list li[data-run]").length >= 1, null, { timeout: 3000 });
+    const before = await ui(page, () => window.auvtune.plots().find((p) => p.key === "attitude").series);
+    await page.locator("#runs-list li[data-run] input[type=checkbox]").first().check();
+    const after = await ui(page, () => window.auvtune.plots().find((p) => p.key === "attitude").series);
+    assert(after === before + 3, `attitude series ${before} → ${after}`);
+    await sleep(5500); // into Table 4's first step
+    await page.screenshot({ path: join(shots, "07-overlay.png") });
+  });
+
+  await check("pause, single step and resume", async () => {
+    await page.click("#pause");
+    await page.waitForFunction(() => document.getElementById("sim-run").textContent === "paused", null, { timeout: 3000 });
+    const t1 = (await state()).sample.t;
+    await sleep(300);
+    const t2 = (await state()).sample.t;
+    assert(t1 === t2, `time moved while paused: ${t1} → ${t2}`);
+    await page.fill("#step-n", "10");
+    await page.click("#step");
+    assert(await until(async () => Math.abs((await state()).sample.t - (t2 + 0.01)) < 1.5e-3, 2000), `after a step t = ${(await state()).sample.t}`);
+    await page.click("#pause"); // now "Resume"
+    await page.waitForFunction(() => document.getElementById("sim-run").textContent === "running", null, { timeout: 3000 });
+  });
+
+  await check("a dropped connection reconnects by itself and resynchronises from hello", async () => {
+    const n0 = await ui(page, () => window.auvtune.tm.samples);
+    await ui(page, () => window.auvtune.conn.drop());
+    await page.waitForFunction(() => document.getElementById("conn").classList.contains("closed"), null, { timeout: 2000 });
+    // meanwhile someone else changes a gain
+    await rest(base, "PUT", "/api/gains/pid", { gains: { ki: [12, 10, 5] } });
+    await page.waitForFunction(() => document.getElementById("conn").classList.contains("open"), null, { timeout: 5000 });
+    await page.waitForFunction(() => document.getElementById("gain-pid-ki-0").value === "12", null, { timeout: 2000 });
+    await sleep(500);
+    const n1 = await ui(page, () => window.auvtune.tm.samples);
+    assert(n1 > n0, "no samples after the reconnect");
+  });
+
+  await check("an experiment launched from the page shows its metrics when done", async () => {
+    await page.selectOption("#exp-scenario", "paper-table4");
+    await page.selectOption("#exp-controller", "adaptive");
+    await page.click("#exp-launch");
+    await page.waitForSelector("#exp-list li .exp-result table", { timeout: 20000 });
+    const status = await page.textContent("#exp-list li .exp-head strong");
+    assert(status === "done", `status ${status}`);
+    const rows = await page.locator("#exp-list li .exp-result tbody tr").count();
+    assert(rows === 10, `${rows} segment rows`);
+    await page.locator("#experiments-panel").screenshot({ path: join(shots, "08-experiment.png") });
+  });
+
+  await check("a wall contact is highlighted in the 3D view (tank-bump at 5x)", async () => {
+    await page.selectOption("#scenario", "tank-bump");
+    await page.click("#reset");
+    await page.selectOption("#speed", "5");
+    const hit = await until(() => ui(page, () => window.auvtune.tm.pose?.contact === true), 12000, 100);
+    assert(hit, "no contact within 12 s");
+    await sleep(300);
+    await page.locator("#side").screenshot({ path: join(shots, "09-contact.png") });
+    await page.selectOption("#speed", "1");
+    await page.selectOption("#scenario", "paper-table4");
+    await page.click("#reset");
+    assert(await until(async () => (await config()).scenario.name === "paper-table4", 3000), "not back on paper-table4");
+  });
+
+  await check("no CSP violation or script error over the whole run", async () => {
+    assert(cspViolations.length === 0, cspViolations.join(" | "));
+    assert(pageErrors.length === 0, pageErrors.join(" | "));
+  });
+} catch (e) {
+  failed++;
+  console.log(`not ok - setup: ${e.stack ?? e}`);
+} finally {
+  await browser.close();
+  await server.stop();
+}
+console.log(`screenshots in ${shots}; ${((Date.now() - started) / 1000).toFixed(1)} s`);
+console.log(`${passed} passed, ${failed} failed`);
+process.exit(failed ? 1 : 0);
