@@ -1,5 +1,8 @@
 #include "live_sim.hpp"
 
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -209,6 +212,9 @@ void LiveSim::publish(bool force) {
 }
 
 void LiveSim::run() {
+  // Best effort: ask the scheduler to favour the thread that must keep real time (works as
+  // root or with CAP_SYS_NICE; otherwise nothing changes).
+  ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), -10);
   next_publish_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                      std::chrono::duration<double>(kBatchPeriod_s));
   const auto batch_period = std::chrono::duration_cast<Clock::duration>(
