@@ -18,12 +18,24 @@ target_link_libraries(auvtune_engine PUBLIC Eigen3::Eigen PRIVATE PkgConfig::BUL
 add_library(auvtune_io STATIC
   io/config_json.cpp
   io/results_json.cpp
-  io/csv_writer.cpp)
+  io/csv_writer.cpp
+  io/atomic_file.cpp)
 target_link_libraries(auvtune_io PUBLIC auvtune_engine nlohmann_json::nlohmann_json)
 target_compile_definitions(auvtune_io PRIVATE AUVTUNE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
 
-# `auvtune run` and `auvtune compare`; the executable itself is built in server/, which adds
+# `auvtune run`, `compare` and `sweep`; the executable itself is built in server/, which adds
 # `auvtune serve` on top.
-add_library(auvtune_cli STATIC cli/commands.cpp)
+# Sweeps and Monte-Carlo studies (issue 6): spec, expansion, runs on a thread pool, results files,
+# shards. The one part of engine/ with threads; results are written with io/atomic_file.
+find_package(Threads REQUIRED)
+add_library(auvtune_sweep STATIC
+  sweep/spec.cpp
+  sweep/record.cpp
+  sweep/results.cpp
+  sweep/executor.cpp
+  sweep/sweep_dir.cpp)
+target_link_libraries(auvtune_sweep PUBLIC auvtune_io Threads::Threads)
+
+add_library(auvtune_cli STATIC cli/commands.cpp cli/sweep_command.cpp)
 target_include_directories(auvtune_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli)
-target_link_libraries(auvtune_cli PUBLIC auvtune_io)
+target_link_libraries(auvtune_cli PUBLIC auvtune_io auvtune_sweep)

@@ -4,7 +4,6 @@ find_package(Threads REQUIRED)
 # Experiments: validation, worker pool and crash-safe persistence; no sockets, so it is tested
 # (and usable) without the HTTP layer.
 add_library(auvtune_experiments STATIC
-  atomic_file.cpp
   experiment_store.cpp)
 target_include_directories(auvtune_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(auvtune_experiments PUBLIC auvtune_io Threads::Threads)

@@ -11,12 +11,15 @@
 #include <random>
 #include <stdexcept>
 
-#include "atomic_file.hpp"
+#include "io/atomic_file.hpp"
 #include "io/csv_writer.hpp"
 #include "io/results_json.hpp"
 #include "runner.hpp"
 
 namespace auvtune::server {
+using engine::io::fsync_directory;
+using engine::io::rename_atomic;
+using engine::io::write_file_atomic;
 
 namespace fs = std::filesystem;
 using engine::ConfigError;

@@ -14,12 +14,15 @@
 #include <set>
 #include <sstream>
 
-#include "atomic_file.hpp"
+#include "io/atomic_file.hpp"
 #include "experiment_store.hpp"
 #include "live_sim.hpp"
 #include "openapi.hpp"
 
 namespace auvtune::server {
+using engine::io::fsync_directory;
+using engine::io::rename_atomic;
+using engine::io::write_file_atomic;
 namespace {
 
 namespace asio = boost::asio;

@@ -18,11 +18,12 @@ int main(int argc, char** argv) {
     if (command == "run") return run_command(args);
     if (command == "compare") return compare_command(args);
     if (command == "serve") return auvtune::server::serve_command(args);
+    if (command == "sweep") return sweep_command(args);
     if (command == "--help" || command == "-h" || command == "help") {
       print_usage();
       return kExitOk;
     }
-    std::fprintf(stderr, "usage error: unknown command '%s'; valid: run, compare, serve, help\n",
+    std::fprintf(stderr, "usage error: unknown command '%s'; valid: run, compare, sweep, serve, help\n",
                  command.c_str());
     return kExitBadInput;
   } catch (const std::exception& e) {

@@ -38,3 +38,14 @@ foreach(name IN ITEMS test_live_sim test_server_routes)
   target_compile_definitions(${name} PRIVATE AUVTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endforeach()
+
+# Sweeps: spec validation, determinism across shards and a kill, merge equality.
+add_executable(test_sweep test_sweep.cpp)
+target_link_libraries(test_sweep PRIVATE auvtune_sweep GTest::gtest_main)
+target_compile_definitions(test_sweep PRIVATE AUVTUNE_BINARY="$<TARGET_FILE:auvtune>"
+                           AUVTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_sweep auvtune)
+gtest_discover_tests(test_sweep DISCOVERY_TIMEOUT 60)
+# A real single-node Slurm cluster brought up by hand, an 8-task array, merged.
+add_test(NAME sweep_slurm COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm.sh $<TARGET_FILE:auvtune>)
+set_tests_properties(sweep_slurm PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)

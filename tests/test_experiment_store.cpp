@@ -18,7 +18,7 @@
 #include <sstream>
 #include <thread>
 
-#include "atomic_file.hpp"
+#include "io/atomic_file.hpp"
 #include "experiment_store.hpp"
 #include "io/csv_writer.hpp"
 #include "runner.hpp"
@@ -136,7 +136,7 @@ bool Eventually(F pred, std::chrono::milliseconds timeout) {
 // Atomic files
 
 TEST(AtomicFile, ReplacesWholeWithTheModeAskedAndLeavesNoTemporaries) {
-  using auvtune::server::write_file_atomic;
+  using auvtune::engine::io::write_file_atomic;
   using fs::perms;
   TempDir tmp;
   const fs::path f = tmp.path() / "a.json";
@@ -166,11 +166,11 @@ TEST(AtomicFile, ReplacesWholeWithTheModeAskedAndLeavesNoTemporaries) {
   }
   EXPECT_EQ(FolderNames(tmp.path()), (std::vector<std::string>{"a.json", "d", "token"}));
 
-  auvtune::server::rename_atomic(f, tmp.path() / "b.json");
+  auvtune::engine::io::rename_atomic(f, tmp.path() / "b.json");
   EXPECT_FALSE(fs::exists(f));
   EXPECT_EQ(ReadFile(tmp.path() / "b.json"), std::string(100000, 'x'));
-  EXPECT_THROW(auvtune::server::rename_atomic(f, tmp.path() / "c"), std::runtime_error);
-  EXPECT_THROW(auvtune::server::fsync_directory(tmp.path() / "none"), std::runtime_error);
+  EXPECT_THROW(auvtune::engine::io::rename_atomic(f, tmp.path() / "c"), std::runtime_error);
+  EXPECT_THROW(auvtune::engine::io::fsync_directory(tmp.path() / "none"), std::runtime_error);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -143,9 +143,10 @@ void print_usage() {
       "  auvtune compare --scenario NAME|FILE [--set PATH=JSON]... [--json FILE]\n"
       "  auvtune serve [--host ADDR] [--port N] [--data DIR] [--scenario NAME|FILE]\n"
       "                [--allow-host NAME]... [--allow-origin ORIGIN]... [--stream-rate HZ]\n"
-      "                [--workers N] [--web DIR]\n"
-      "exit codes: 0 ok, 2 bad input, 3 the run diverged (partial results written)\n",
+      "                [--workers N] [--web DIR]\n",
       stderr);
+  print_sweep_usage();
+  std::fputs("exit codes: 0 ok, 2 bad input, 3 the run diverged (partial results written)\n", stderr);
 }
 
 int run_command(const std::vector<std::string>& args) {

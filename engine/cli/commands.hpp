@@ -17,3 +17,5 @@ int compare_command(const std::vector<std::string>& args);
 void print_usage();
 
 }  // namespace auvtune::cli
+
+#include "sweep_command.hpp"  // `auvtune sweep`, dispatched beside run and compare

@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-namespace auvtune::server {
+namespace auvtune::engine::io {
 namespace fs = std::filesystem;
 namespace {
 
@@ -113,4 +113,4 @@ void rename_atomic(const fs::path& from, const fs::path& to) {
   if (!fs::equivalent(to_dir, from_dir, ec)) fsync_directory(from_dir);
 }
 
-}  // namespace auvtune::server
+}  // namespace auvtune::engine::io

@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <string_view>
 
-namespace auvtune::server {
+namespace auvtune::engine::io {
 
 // Replaces `path` with `content` atomically and durably. The temporary file is named
 // ".<name>.tmp-XXXXXX" next to the target (unique, mkstemp) and given `perms` before any byte is
@@ -35,4 +35,4 @@ void fsync_file(const std::filesystem::path& path);
 // std::runtime_error on failure; `from` is left in place then, the caller decides.
 void rename_atomic(const std::filesystem::path& from, const std::filesystem::path& to);
 
-}  // namespace auvtune::server
+}  // namespace auvtune::engine::io

@@ -1,0 +1,35 @@
+// Runs a list of sweep indices on a pool of threads. Each run is independent (its own Simulation,
+// config and Bullet world), so the pool only hands out indices and serialises the appends.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <vector>
+
+#include "results.hpp"
+
+namespace auvtune::engine::sweep {
+
+struct Progress {
+  uint64_t done = 0;   // runs finished in this call
+  uint64_t total = 0;  // runs this call has to do
+  double elapsed_s = 0.0;
+};
+
+struct ExecuteOptions {
+  int jobs = 0;                                      // threads; 0: usable_cores()
+  std::function<void(const Progress&)> on_progress;  // from the calling thread, every interval
+  double progress_interval_s = 0.5;
+};
+
+// The cores this process may run on (its affinity mask, which is what a Slurm step or taskset
+// grants), at least 1.
+int usable_cores();
+
+// Runs every index of `todo`, appending each record to `out` as it ends. Returns once all are
+// done; if an append fails, stops handing out runs and rethrows that error after the threads end.
+void execute(const SweepSpec& spec, const std::vector<uint64_t>& todo, ResultsFile& out,
+             const std::filesystem::path& timeseries_dir, const ExecuteOptions& options);
+
+}  // namespace auvtune::engine::sweep
