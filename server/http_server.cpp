@@ -643,6 +643,8 @@ class HttpSession : public HttpSessionBase {
       auto it = srv_.static_files.find(key);
       if (it != srv_.static_files.end()) {
         Response res = text_response(http::status::ok, it->second.body, it->second.type, version, keep);
+        // Vite names built assets by content hash: those may be cached for good.
+        if (key.rfind("/assets/", 0) == 0) res.set(http::field::cache_control, "public, max-age=31536000, immutable");
         if (req.method() == http::verb::head) res.body().clear();
         return send(std::move(res));
       }
@@ -750,6 +752,12 @@ void Server::Impl::broadcast_event(const Json& event) {
     c->send_control(text);
 }
 
+Json status_json(const LiveStatus& st) {
+  return {{"t", st.t_s}, {"running", st.running},
+          {"speed", st.speed == 0.0 ? Json("max") : Json(st.speed)},
+          {"fault", st.fault ? Json(*st.fault) : Json(nullptr)}};
+}
+
 Json Server::Impl::hello(const std::string& session) const {
   const Json cfg = live->config_json();
   return {{"type", "hello"},
@@ -762,7 +770,8 @@ Json Server::Impl::hello(const std::string& session) const {
           {"schedule", cfg["live"]},
           {"stream_rate_hz", live->stream_rate_hz()},
           {"scenarios", live->scenario_names()},
-          {"state", live->state_json()}};
+          {"state", live->state_json()},
+          {"status", status_json(live->status())}};
 }
 
 std::optional<ErrorBody> Server::Impl::check(const Request& req, bool ws) const {
@@ -862,11 +871,8 @@ void Server::Impl::register_routes() {
   });
   add(http::verb::get, "/api/config", [this, ok](S s, const Request& req, P&) { ok(s, req, live->config_json()); });
   add(http::verb::get, "/api/state", [this, ok](S s, const Request& req, P&) {
-    const LiveStatus st = live->status();
     Json j = live->state_json();
-    j["status"] = {{"t", st.t_s}, {"running", st.running},
-                   {"speed", st.speed == 0.0 ? Json("max") : Json(st.speed)},
-                   {"fault", st.fault ? Json(*st.fault) : Json(nullptr)}};
+    j["status"] = status_json(live->status());
     ok(s, req, j);
   });
   add(http::verb::get, "/api/openapi.json", [ok](S s, const Request& req, P&) { ok(s, req, Json::parse(openapi_document())); });

@@ -389,7 +389,9 @@ CommandResult LiveSim::apply_checked(Command& c) {
       metrics_ = std::make_unique<engine::MetricsRecorder>(
           sim_->schedule(), schedule_start_s_ + rows.back().t_s + 1e9, sim_->config().control_period_s());
       last_segment_ = -1;
-      event("schedule", {{"schedule", engine::io::to_json(rows)}, {"start_s", schedule_start_s_}});
+      event("schedule", {{"schedule", engine::io::to_json(rows)},
+                         {"smoothing", engine::io::to_json(smoothing)},
+                         {"start_s", schedule_start_s_}});
     } else if (c.type == "pause") {
       check_keys(b, {});
       running_ = false;

@@ -49,3 +49,10 @@ gtest_discover_tests(test_sweep DISCOVERY_TIMEOUT 60)
 # A real single-node Slurm cluster brought up by hand, an 8-task array, merged.
 add_test(NAME sweep_slurm COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm.sh $<TARGET_FILE:auvtune>)
 set_tests_properties(sweep_slurm PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
+# Web dashboard: unit tests (Vitest) and the browser end-to-end test (web/dist from setup_web.sh).
+add_test(NAME web_unit COMMAND npm --prefix ${PROJECT_SOURCE_DIR}/web test)
+add_test(NAME web_e2e COMMAND node ${PROJECT_SOURCE_DIR}/tests/web/e2e.mjs $<TARGET_FILE:auvtune>)
+set_tests_properties(web_unit PROPERTIES TIMEOUT 120)
+set_tests_properties(web_e2e PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE
+  ENVIRONMENT "AUVTUNE_WEB_ARTIFACTS=${PROJECT_BINARY_DIR}/web-artifacts")

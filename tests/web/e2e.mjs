@@ -41,6 +41,7 @@ async function openPage() {
     if (/Content[- ]Security[- ]Policy|Refused to/i.test(m.text())) cspViolations.push(m.text());
   });
   page.on("pageerror", (e) => pageErrors.push(e.message));
+  await page.setViewportSize({ width: 1600, height: 1350 }); // all six plots on screen
   await page.addInitScript(() => {
     document.addEventListener("securitypolicyviolation", (e) => console.error(`Refused to ${e.violatedDirective}: ${e.blockedURI}`));
   });
@@ -150,8 +151,11 @@ try {
     await page.press("#sp-psi_deg", "Enter");
     await page.fill("#sp-theta_deg", "120");
     await page.press("#sp-theta_deg", "Enter");
-    const spErr = await page.locator("#setpoint-panel .error-line.shown").textContent();
+    const spErr = await page.textContent("#sp-theta_deg-error");
     assert(/theta_deg = 120 is out of range; valid: \[-90, 90\] deg/.test(spErr), `setpoint error: ${spErr}`);
+    const psiErr = await page.textContent("#sp-psi_deg-error");
+    assert(/psi_deg = "abc" is not a number/.test(psiErr), `setpoint error: ${psiErr}`);
+    assert(/kp\[1\] = -5/.test(await page.textContent("#gain-pid-kp-1-error")), "no message under k_p θ");
     // One the server refuses: an unknown override key in an experiment.
     const nBefore = (await rest(base, "GET", "/api/experiments")).json.experiments.length;
     await page.fill("#exp-overrides", '{"controllers.pid.kpp": 1}');
@@ -161,7 +165,8 @@ try {
     const expText = await expErr.textContent();
     assert(/kpp/.test(expText) && /refused/.test(expText), `experiment error: ${expText}`);
     await page.locator("#gains-pid").screenshot({ path: join(shots, "03-gain-error.png") });
-    await page.locator("#side").screenshot({ path: join(shots, "03-setpoint-error.png") });
+    await page.evaluate(() => window.scrollTo(0, 0));
+    await page.screenshot({ path: join(shots, "03-setpoint-error.png"), clip: await page.locator("#side").boundingBox() });
     await page.locator("#experiments-panel").screenshot({ path: join(shots, "03-experiment-error.png") });
     const after = await config();
     assert(JSON.stringify(after.controllers.pid.kp) === JSON.stringify(kpBefore), `kp changed to ${after.controllers.pid.kp}`);
@@ -187,8 +192,10 @@ try {
     assert(ack === "50", `page 2 shows the server's k_p ψ as ${ack}`);
     const who = await page2.textContent("#gains-status-pid");
     assert(/changed by s-/.test(who), `status: ${who}`);
+    await page2.bringToFront();
     await page2.locator("#gains-pid").screenshot({ path: join(shots, "04-second-page-gains.png") });
     await page2.click("#revert-pid");
+    await page.bringToFront(); // a page behind another gets no animation frames
     // and a setpoint made on page 1 shows on page 2
     await page.fill("#sp-psi_deg", "15");
     await page.press("#sp-psi_deg", "Enter");
@@ -199,6 +206,8 @@ try {
     await page.check("#ctrl-adaptive");
     assert(await until(async () => (await config()).controller === "adaptive", 3000), "config still says pid");
     await page2.waitForFunction(() => document.getElementById("ctrl-adaptive").checked, null, { timeout: 3000 });
+    await page.bringToFront();
+    await page.locator('section[data-plot="theta_hat"]').scrollIntoViewIfNeeded();
     const hasTheta = await until(() => ui(page, () => window.auvtune.seriesLast("theta_hat", "Îxx") !== null), 3000);
     assert(hasTheta, "no Θ̂ in the plot");
     await page.fill("#sp-theta_deg", "-25");
@@ -208,15 +217,17 @@ try {
   });
 
   await check("freeze stops the plots while the simulation runs on; resume follows again", async () => {
+    const shown = () => ui(page, () => ({ x: window.auvtune.plots()[0].xMax, t: window.auvtune.tm.ring.lastT }));
     await page.click("#freeze");
-    const a = await ui(page, () => ({ x: window.auvtune.board.xMax, t: window.auvtune.tm.ring.lastT }));
+    await sleep(100);
+    const a = await shown();
     await sleep(700);
-    const b = await ui(page, () => ({ x: window.auvtune.board.xMax, t: window.auvtune.tm.ring.lastT }));
+    const b = await shown();
     assert(a.x === b.x && b.t - a.t > 0.4, JSON.stringify({ a, b }));
     await page.click("#freeze");
     await sleep(300);
-    const c = await ui(page, () => window.auvtune.board.xMax);
-    assert(c > b.x, `xMax ${c} after resume`);
+    const c = await shown();
+    assert(c.x > b.x + 0.2, `the plots end at ${c.x} after resume`);
   });
 
   await check("dragging across a plot zooms (and freezes); double-click zooms out; the cursor reads raw values", async () => {
@@ -226,6 +237,7 @@ try {
     await page.mouse.down();
     await page.mouse.move(box.x + box.width * 0.7, box.y + 40, { steps: 4 });
     await page.mouse.up();
+    await sleep(150);
     const z = await ui(page, () => ({ span: window.auvtune.board.xMax - window.auvtune.board.xMin, frozen: !!window.auvtune.board.frozen }));
     assert(z.frozen && z.span > 3 && z.span < 9, JSON.stringify(z));
     await page.mouse.move(box.x + box.width * 0.6, box.y + 60);
@@ -234,6 +246,7 @@ try {
     assert(/^cursor t = [\d.]+ s/.test(readout), `readout: ${readout}`);
     await page.screenshot({ path: join(shots, "06-zoom.png") });
     await page.mouse.dblclick(box.x + box.width * 0.6, box.y + 60);
+    await sleep(150);
     const span = await ui(page, () => window.auvtune.board.xMax - window.auvtune.board.xMin);
     assert(Math.abs(span - 30) < 0.01, `span after zoom out ${span}`);
     await page.click("#freeze"); // resume
@@ -241,12 +254,17 @@ try {
 
   await check("Export CSV downloads what is on screen", async () => {
     const [download] = await Promise.all([page.waitForEvent("download"), page.click("#export-csv")]);
+    const m = /^auvtune-(-?[\d.]+)-(-?[\d.]+)\.csv$/.exec(download.suggestedFilename());
+    assert(m, `file name ${download.suggestedFilename()}`);
+    const view = { xMin: Number(m[1]), xMax: Number(m[2]) }; // the range on screen at the click
     const text = readFileSync(await download.path(), "utf8");
     const lines = text.trim().split("\n");
     assert(lines[0].startsWith("t,phi,theta,psi,phi_d,theta_d,psi_d,err_deg"), lines[0]);
-    assert(lines.length > 20000, `${lines.length} lines`); // 30 s at 1 kHz
     const t = lines.slice(1).map((l) => Number(l.split(",")[0]));
-    assert(t.at(-1) - t[0] > 29 && t.every((x, i) => i === 0 || x > t[i - 1]), `t from ${t[0]} to ${t.at(-1)}`);
+    assert(t.every((x, i) => i === 0 || x > t[i - 1]), "times do not increase");
+    assert(t[0] >= view.xMin - 6e-3 && t.at(-1) <= view.xMax + 6e-3, `t ${t[0]}..${t.at(-1)} outside the view ${view.xMin}..${view.xMax}`);
+    const span = t.at(-1) - t[0];
+    assert(Math.abs(lines.length - 1 - span * 1000) < 5, `${lines.length - 1} rows over ${span} s at 1 kHz`);
   });
 
   await check("the schedule editor validates, then sends Table 4 (PUT /api/schedule)", async () => {
@@ -271,6 +289,7 @@ try {
     const after = await ui(page, () => window.auvtune.plots().find((p) => p.key === "attitude").series);
     assert(after === before + 3, `attitude series ${before} → ${after}`);
     await sleep(5500); // into Table 4's first step
+    await page.evaluate(() => window.scrollTo(0, 0));
     await page.screenshot({ path: join(shots, "07-overlay.png") });
   });
 
@@ -317,10 +336,13 @@ try {
     await page.selectOption("#scenario", "tank-bump");
     await page.click("#reset");
     await page.selectOption("#speed", "5");
+    // Faster than real time the page asks for fewer samples per simulated second.
+    await page.waitForFunction(() => document.getElementById("stream-info").textContent.includes("· 200 Hz"), null, { timeout: 3000 });
     const hit = await until(() => ui(page, () => window.auvtune.tm.pose?.contact === true), 12000, 100);
     assert(hit, "no contact within 12 s");
     await sleep(300);
-    await page.locator("#side").screenshot({ path: join(shots, "09-contact.png") });
+    await page.evaluate(() => window.scrollTo(0, 0));
+    await page.screenshot({ path: join(shots, "09-contact.png"), clip: await page.locator("#side").boundingBox() });
     await page.selectOption("#speed", "1");
     await page.selectOption("#scenario", "paper-table4");
     await page.click("#reset");

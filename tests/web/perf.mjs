@@ -12,6 +12,8 @@ const server = await startServer(["--stream-rate", "1000"]);
 const browser = await launchBrowser();
 try {
   const page = await browser.context.newPage();
+  // Tall enough that all six plots are on screen (plots scrolled away are not drawn).
+  await page.setViewportSize({ width: 1600, height: Number(process.env.PERF_HEIGHT || 1350) });
   await page.goto(server.url + "/");
   await until(() => page.evaluate(() => window.auvtune.tm.ring.length > 25000), 40000, 250);
   // Warm: the window is full (30 s at 1 kHz = 30,000 samples per series).
@@ -47,6 +49,7 @@ try {
     const dt = (performance.now() - t0) / 1000;
     gaps.sort((x, y) => x - y);
     const points = a.plots().reduce((s, p) => s + p.points * (p.series - 1), 0);
+    const onScreen = a.board.plots.filter((p) => p.onScreen && p.visible).length;
     return {
       fps: frames / dt,
       frame_p50_ms: gaps[Math.floor(gaps.length * 0.5)],
@@ -56,7 +59,8 @@ try {
       view_renders_per_s: (a.view.renders - view0) / dt,
       samples_per_s: (a.tm.samples - samples0) / dt,
       samples_in_ring: a.tm.ring.length,
-      points_drawn_per_frame: points,
+      points_drawn_per_redraw: points,
+      plots_on_screen: onScreen,
       plot_prepare_ms: a.board.lastRenderMs,
       longest_task_ms: longest,
       heap_mb: performance.memory ? performance.memory.usedJSHeapSize / 1e6 : null,

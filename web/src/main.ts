@@ -1,0 +1,405 @@
+// The dashboard: wires the connection, the telemetry, the plots, the 3D view and the panels,
+// and draws at most once per animation frame, only when something changed.
+
+import "./style.css";
+import { api } from "./api";
+import { Connection, type ConnState } from "./connection";
+import { byId, h, setText } from "./dom";
+import { GainsPanel } from "./gains_panel";
+import { EventLog, ExperimentsPanel, MetricsPanel, RunsPanel, SchedulePanel, SetpointPanel, SimPanel } from "./panels";
+import { PlotBoard, PLOT_DEFS } from "./plots";
+import { ringToCsv } from "./csv";
+import { Telemetry } from "./telemetry";
+import { View3D } from "./view3d";
+import type { Config, EventMsg, Hello, LiveSchedule, Status } from "./protocol";
+import type { Gains, ScheduleRow } from "./validate";
+
+const tm = new Telemetry(1000);
+let config: Config | null = null;
+let gains: Record<string, Gains> | null = null;
+let controller = "pid";
+let liveSchedule: LiveSchedule | null = null;
+let status: Status = { t: 0, running: true, speed: 1, fault: null };
+let wantedRate = 0; // the stream rate chosen on the page (0: the server's full rate)
+let serverRate = 1000; // the server's full stream rate (hello)
+let streamRate = 1000; // what this connection receives now
+
+// --- connection -------------------------------------------------------------------------
+const conn = new Connection({
+  hello: onHello,
+  state: (b) => {
+    tm.ingest(b);
+    requestFrame();
+  },
+  event: onEvent,
+  dropped: (n) => {
+    tm.dropped = n;
+  },
+  status: onConnState,
+});
+const send = (type: string, body: Record<string, unknown> = {}) => conn.send(type, body);
+
+// --- layout -----------------------------------------------------------------------------
+const side = byId("side");
+const bench = byId("bench");
+const view = new View3D(side);
+const viewBar = h("div", { class: "toolbar view-bar" });
+const follow = h("input", { type: "checkbox", id: "view-follow" });
+follow.checked = true;
+follow.addEventListener("change", () => {
+  view.setFollow(follow.checked);
+  requestFrame();
+});
+viewBar.append(
+  h("label", { for: "view-follow" }, follow, " follow the vehicle"),
+  h("span", { class: "dim" }, "solid: vehicle · wireframe: desired attitude · blue: trail · red: contact"),
+);
+side.append(viewBar);
+const simPanel = new SimPanel(send);
+const setpoints = new SetpointPanel(send);
+const metrics = new MetricsPanel();
+side.append(simPanel.root, setpoints.root, metrics.root);
+
+const gainPanels = {
+  pid: new GainsPanel("pid", (g) => send("set_gains", { controller: "pid", gains: g }), () => conn.session),
+  adaptive: new GainsPanel("adaptive", (g) => send("set_gains", { controller: "adaptive", gains: g }), () => conn.session),
+};
+const schedule = new SchedulePanel();
+const board = new PlotBoard(byId("plots"), tm, () => config);
+const runs = new RunsPanel(tm, exportCsv);
+runs.onOverlayChange = (r) => {
+  board.setOverlays(r);
+  requestFrame();
+};
+const experiments = new ExperimentsPanel(tm, () => gains);
+const log = new EventLog();
+bench.append(gainPanels.pid.root, gainPanels.adaptive.root, schedule.root, runs.root, experiments.root, log.root);
+
+simPanel.onStreamRate = (hz) => {
+  wantedRate = hz;
+  void applyStreamRate();
+};
+
+/**
+ * The rate to ask for: the chosen one, lowered when the simulation runs faster than real
+ * time, so that the page receives at most the chosen number of samples per wall-clock second
+ * (at 10x and 1 kHz it would otherwise parse 10,000 a second; at "max", far more).
+ */
+function targetRate(): number {
+  const chosen = wantedRate || serverRate;
+  const speed = status.speed === "max" ? 1000 : status.speed;
+  return Math.max(1, Math.min(chosen, Math.round(chosen / Math.max(1, speed))));
+}
+
+async function applyStreamRate(): Promise<void> {
+  const hz = targetRate();
+  if (hz === streamRate || conn.state !== "open") return;
+  try {
+    const ack = await send("stream", { rate_hz: hz });
+    streamRate = Number(ack.rate_hz ?? hz);
+    tm.resize(streamRate);
+  } catch (e) {
+    simPanel.showError(`stream rate refused: ${(e as Error).message}`);
+  }
+}
+
+// Plot toolbar: window, freeze, zoom out, CSV, which plots.
+const toolbar = byId("plot-toolbar");
+const windowSel = h("select", { id: "window", "aria-label": "time window" },
+  ...[10, 30, 60, 120, 300].map((s) => h("option", { value: String(s) }, s < 60 ? `${s} s` : `${s / 60} min`)));
+windowSel.value = "30";
+windowSel.addEventListener("change", () => {
+  board.setWindow(Number(windowSel.value));
+  requestFrame();
+});
+const freezeBtn = h("button", { type: "button", id: "freeze", title: "stop the plots moving; the simulation runs on" }, "Freeze plots");
+freezeBtn.addEventListener("click", () => {
+  if (board.frozen) board.resume();
+  else board.freeze();
+  requestFrame();
+});
+board.onFreezeChange = (f) => {
+  freezeBtn.textContent = f ? "Resume plots" : "Freeze plots";
+  freezeBtn.classList.toggle("active", f);
+  frozenNote.textContent = f ? "frozen: drag to zoom, double-click to zoom out" : "";
+};
+const frozenNote = h("span", { class: "dim", id: "frozen-note" });
+const zoomOut = h("button", { type: "button", id: "zoom-out" }, "Zoom out");
+zoomOut.addEventListener("click", () => {
+  board.zoomOut();
+  requestFrame();
+});
+const csvBtn = h("button", { type: "button", id: "toolbar-csv" }, "CSV");
+csvBtn.addEventListener("click", exportCsv);
+const plotToggles = h("span", { class: "plot-toggles" },
+  ...PLOT_DEFS.map((d) => {
+    const cb = h("input", { type: "checkbox", id: `show-${d.key}`, "data-plot": d.key });
+    cb.checked = true;
+    cb.addEventListener("change", () => {
+      board.setVisible(d.key, cb.checked);
+      requestFrame();
+    });
+    return h("label", { for: `show-${d.key}`, title: d.title }, cb, ` ${d.key.replace("_", " ")}`);
+  }));
+toolbar.append(h("label", { for: "window" }, "window "), windowSel, freezeBtn, zoomOut, csvBtn, frozenNote, plotToggles);
+
+function exportCsv(): void {
+  const { ring, i0, i1 } = board.visible();
+  const blob = new Blob([ringToCsv(ring, i0, i1)], { type: "text/csv" });
+  const a = h("a", { href: URL.createObjectURL(blob), download: `auvtune-${board.xMin.toFixed(2)}-${board.xMax.toFixed(2)}.csv` });
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(a.href), 10_000);
+}
+
+// --- server messages --------------------------------------------------------------------
+function onConnState(s: ConnState, detail: string): void {
+  const el = byId("conn");
+  el.className = `conn ${s}`;
+  el.textContent = s === "open" ? "connected" : detail;
+  el.title = detail;
+  if (s !== "open") log.add(`connection ${detail}`, "warn");
+}
+
+function onHello(m: Hello): void {
+  config = m.config;
+  controller = m.controller;
+  gains = { pid: m.gains.pid, adaptive: m.gains.adaptive };
+  liveSchedule = m.schedule;
+  serverRate = m.stream_rate_hz;
+  streamRate = serverRate; // a new connection starts at the full rate
+  tm.resize(targetRate());
+  tm.connected(controller, m.state?.sample?.t ?? 0);
+  tm.current.controller = controller;
+  view.setConfig(m.config);
+  // A resynchronisation: what the server holds replaces what the page showed, except in
+  // fields the user is editing.
+  gainPanels.pid.setServer(m.gains.pid);
+  gainPanels.adaptive.setServer(m.gains.adaptive);
+  simPanel.setController(controller);
+  simPanel.setScenarios(m.scenarios ?? [], m.config.scenario.name);
+  experiments.setScenarios(m.scenarios ?? [m.config.scenario.name]);
+  schedule.setLive(m.schedule);
+  simPanel.setStreamRate(wantedRate || serverRate);
+  if (m.state?.metrics) tm.metrics = m.state.metrics;
+  board.invalidate();
+  log.add(`hello: session ${m.session}, ${m.controller}, stream ${m.stream_rate_hz} Hz${conn.connects > 1 ? " (reconnected, resynchronised)" : ""}`);
+  // The running/paused state and speed are not in hello; ask.
+  void refreshStatus();
+  requestFrame();
+}
+
+async function refreshStatus(): Promise<void> {
+  try {
+    const s = await api<{ status: Status }>("GET", "/api/state");
+    status = s.status;
+    simPanel.setRunning(status.running);
+    simPanel.setSpeed(status.speed);
+    simPanel.setFault(status.fault);
+    void applyStreamRate();
+  } catch {
+    /* the next hello tries again */
+  }
+}
+
+async function refreshConfig(): Promise<void> {
+  try {
+    const c = await api<Config>("GET", "/api/config");
+    config = c;
+    view.setConfig(c);
+    if (c.live) {
+      liveSchedule = c.live;
+      schedule.setLive(c.live);
+    }
+    board.invalidate();
+  } catch {
+    /* keep the old one */
+  }
+}
+
+function who(m: EventMsg): string {
+  return m.by === conn.session ? "you" : String(m.by ?? "?");
+}
+
+function onEvent(m: EventMsg): void {
+  const t = typeof m.t === "number" ? m.t : undefined;
+  const at = t !== undefined ? ` at t = ${t.toFixed(2)} s` : "";
+  if (m.event === "setpoint" || m.event === "schedule" || m.event === "controller") board.hurry();
+  switch (m.event) {
+    case "gains": {
+      const c = m.controller as "pid" | "adaptive";
+      if (gains) gains[c] = m.gains as Gains;
+      gainPanels[c]?.setServer(m.gains as Gains);
+      gainPanels[c]?.changedBy(String(m.by), t);
+      log.add(`${c} gains set by ${who(m)}${at}`);
+      break;
+    }
+    case "controller":
+      controller = String(m.controller);
+      simPanel.setController(controller);
+      tm.boundary("controller", t ?? tm.ring.lastT, controller);
+      log.add(`controller ${controller} by ${who(m)}${at}`);
+      break;
+    case "setpoint": {
+      const row = m.setpoint as ScheduleRow;
+      liveSchedule = { schedule_start_s: t ?? 0, schedule: [row], smoothing: liveSchedule?.smoothing ?? { enabled: false, duration: 1 } };
+      schedule.setLive(liveSchedule);
+      setpoints.setRow(row);
+      tm.boundary("setpoint", t ?? tm.ring.lastT, controller);
+      log.add(`setpoint (${row.phi_deg}, ${row.theta_deg}, ${row.psi_deg})°, u ${row.u} m/s by ${who(m)}${at}`);
+      break;
+    }
+    case "schedule": {
+      const start = Number(m.start_s ?? t ?? 0);
+      liveSchedule = { schedule_start_s: start, schedule: m.schedule as ScheduleRow[], smoothing: liveSchedule?.smoothing ?? { enabled: false, duration: 1 } };
+      schedule.setLive(liveSchedule);
+      tm.boundary("schedule", start, controller);
+      void refreshConfig(); // the smoothing is not in the event
+      log.add(`schedule of ${(m.schedule as unknown[]).length} rows by ${who(m)}${at}`);
+      break;
+    }
+    case "reset":
+      tm.boundary("reset", 0, controller);
+      simPanel.setFault(null);
+      void refreshConfig();
+      log.add(`reset (${m.scenario}) by ${who(m)}`);
+      break;
+    case "paused":
+    case "resumed":
+      status.running = m.event === "resumed";
+      simPanel.setRunning(status.running);
+      log.add(`${m.event} by ${who(m)}${at}`);
+      break;
+    case "speed":
+      status.speed = m.speed as number | "max";
+      simPanel.setSpeed(status.speed);
+      void applyStreamRate();
+      log.add(`speed ${m.speed} by ${who(m)}`);
+      break;
+    case "fault":
+      status.fault = String(m.fault);
+      simPanel.setFault(status.fault);
+      log.add(`fault: ${m.fault}${at}`, "bad");
+      break;
+    case "contact_begin":
+    case "contact_end":
+      log.add(`${m.event.replace("_", " ")}${at}`, m.event === "contact_begin" ? "warn" : "");
+      break;
+    case "segment":
+      log.add(`segment ${m.segment}${at}`);
+      break;
+    case "experiment":
+      experiments.onEvent(String(m.id), String(m.status));
+      log.add(`experiment ${m.id} ${m.status}`);
+      break;
+    default:
+      log.add(`${m.event}${at}`);
+  }
+  requestFrame();
+}
+
+// --- drawing ----------------------------------------------------------------------------
+let frameRequested = false;
+let lastPanels = 0;
+let fpsWindowStart = performance.now();
+let lastView = 0;
+const VIEW_PERIOD_MS = 1000 / 30 - 2;
+
+function requestFrame(): void {
+  if (frameRequested) return;
+  frameRequested = true;
+  requestAnimationFrame(frame);
+}
+
+function currentRow(): ScheduleRow | null {
+  const s = liveSchedule?.schedule;
+  if (!s?.length) return null;
+  return s[Math.max(0, Math.min(s.length - 1, tm.segment))];
+}
+
+let frameMs = 0;
+let renders0 = 0;
+let drawsPerS = 0;
+
+function frame(now: number): void {
+  frameRequested = false;
+  const t0 = performance.now();
+  board.render();
+  // The 3D view at most 30 times a second: the vehicle moves slowly, and without a GPU
+  // (software WebGL) each of its frames costs more than all the plots together.
+  if (tm.pose && tm.pose.t !== lastPoseT && now - lastView >= VIEW_PERIOD_MS) {
+    lastView = now;
+    lastPoseT = tm.pose.t;
+    const r = tm.ring;
+    const i = r.length - 1;
+    const sp: [number, number, number] | null = i >= 0 ? [r.valueAt(tm.col("phi_d"), i), r.valueAt(tm.col("theta_d"), i), r.valueAt(tm.col("psi_d"), i)] : null;
+    view.update(tm.pose, sp, tm.trail);
+  }
+  view.render();
+  // uPlot draws in a microtask after setData; this one runs after those.
+  queueMicrotask(() => (frameMs = 0.9 * frameMs + 0.1 * (performance.now() - t0)));
+  if (now - fpsWindowStart >= 1000) {
+    drawsPerS = ((board.renders - renders0) * 1000) / (now - fpsWindowStart);
+    renders0 = board.renders;
+    fpsWindowStart = now;
+  }
+  if (now - lastPanels > 200) {
+    lastPanels = now;
+    updatePanels();
+  }
+  for (const cb of frameListeners) cb(now);
+}
+let lastPoseT = NaN;
+
+function updatePanels(): void {
+  metrics.update(tm.metrics, tm.finishedSegments);
+  runs.update();
+  const row = currentRow();
+  if (row) setpoints.setRow(row);
+  const t = tm.ring.length ? tm.ring.lastT : status.t;
+  setText(byId("sim-t"), `t ${t.toFixed(2)} s`);
+  setText(byId("sim-ctrl"), controller === "pid" ? "intrinsic PID" : "adaptive");
+  const run = byId("sim-run");
+  setText(run, status.fault ? "FAULT" : status.running ? "running" : "paused");
+  run.classList.toggle("paused", !status.running);
+  run.classList.toggle("bad", !!status.fault);
+  setText(byId("sim-speed"), status.speed === "max" ? "max speed" : `${status.speed}×`);
+  setText(byId("stream-info"), `${tm.batches} batches · ${tm.samples} samples · ${streamRate} Hz` + (tm.dropped || tm.gaps ? ` · dropped ${Math.max(tm.dropped, tm.gaps)}` : ""));
+  setText(byId("perf-info"), `${frameMs.toFixed(1)} ms/frame · ${drawsPerS.toFixed(0)} plot draws/s`);
+}
+
+// The panels refresh a few times a second even when no data comes (paused, disconnected).
+setInterval(requestFrame, 250);
+
+// For the end-to-end and performance tests: read-only views of what the page holds.
+const frameListeners = new Set<(now: number) => void>();
+declare global {
+  interface Window {
+    auvtune: unknown;
+  }
+}
+window.auvtune = {
+  tm,
+  board,
+  conn,
+  view,
+  plots: () =>
+    board.plots.map((p) => {
+      const x = (p.u?.data[0] ?? []) as number[];
+      return { key: p.def.key, points: x.length, xMin: x[0] ?? null, xMax: x[x.length - 1] ?? null, series: p.u?.series.length ?? 0 };
+    }),
+  seriesLast: (plot: string, label: string) => {
+    const p = board.plots.find((q) => q.def.key === plot);
+    const i = p?.u?.series.findIndex((s) => s.label === label) ?? -1;
+    if (!p?.u || i < 0) return null;
+    const y = p.u.data[i] as (number | null)[];
+    return y.length ? y[y.length - 1] : null;
+  },
+  onFrame: (cb: (now: number) => void) => frameListeners.add(cb),
+  offFrame: (cb: (now: number) => void) => frameListeners.delete(cb),
+  controller: () => controller,
+};
+
+conn.start();
+requestFrame();

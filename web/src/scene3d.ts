@@ -1,0 +1,192 @@
+// The 3D scene of the vehicle in the tank, on any canvas (an OffscreenCanvas in a worker, or
+// a page canvas). No DOM here: the page sends sizes, poses and camera angles.
+//
+// Frames: position NED and the body-to-NED quaternion are drawn in three's axes through
+// quat.ts (north x, up y, east z). The desired attitude is a wire ghost at the same place, the
+// trail the last 15 s of positions, and a contact turns the vehicle and the nearest wall red.
+
+import * as THREE from "three";
+import { nedToThree, quatFromEulerDeg, quatNedToThree, type Vec3 } from "./quat";
+import { DEFAULT_CAMERA, TRAIL_MAX, type CameraPose, type SceneConfig, type ScenePose } from "./scene_shared";
+
+export type { CameraPose, SceneConfig, ScenePose };
+
+export class Scene3D {
+  private renderer: THREE.WebGLRenderer;
+  private scene = new THREE.Scene();
+  private camera = new THREE.PerspectiveCamera(45, 1.6, 0.05, 300);
+  private vehicle = new THREE.Group();
+  private ghost = new THREE.Group();
+  private hullMat = new THREE.MeshStandardMaterial({ color: 0xf2c14e, roughness: 0.55, metalness: 0.1 });
+  private tank = new THREE.Group();
+  private wallHighlight: THREE.Mesh;
+  private trailGeom = new THREE.BufferGeometry();
+  private trailPos = new Float32Array(TRAIL_MAX * 3);
+  private cfg: SceneConfig = { tankSize: [30, 10, 10], tankCenter: [0, 0, 0], vehicleSize: [0.525, 0.406, 0.395] };
+  private cam: CameraPose = { ...DEFAULT_CAMERA };
+  private dirty = true;
+  renders = 0;
+
+  constructor(canvas: HTMLCanvasElement | OffscreenCanvas, width: number, height: number, pixelRatio: number) {
+    // Antialiasing off: without a GPU (software WebGL) it multiplies the cost of every frame.
+    this.renderer = new THREE.WebGLRenderer({ canvas, antialias: false, powerPreference: "low-power" });
+    this.renderer.setPixelRatio(Math.min(pixelRatio, 1.5));
+    this.wallHighlight = new THREE.Mesh(
+      new THREE.PlaneGeometry(1, 1),
+      new THREE.MeshBasicMaterial({ color: 0xff3040, transparent: true, opacity: 0.28, side: THREE.DoubleSide, depthWrite: false }),
+    );
+    this.wallHighlight.visible = false;
+    this.scene.background = new THREE.Color(0x0f2a3d);
+    this.scene.add(new THREE.HemisphereLight(0xcfe8ff, 0x203040, 1.6));
+    const sun = new THREE.DirectionalLight(0xffffff, 1.6);
+    sun.position.set(3, 8, 4);
+    this.scene.add(sun, this.tank, this.vehicle, this.ghost, this.wallHighlight);
+    this.trailGeom.setAttribute("position", new THREE.BufferAttribute(this.trailPos, 3));
+    this.trailGeom.setDrawRange(0, 0);
+    const trail = new THREE.Line(this.trailGeom, new THREE.LineBasicMaterial({ color: 0x7fd1ff, transparent: true, opacity: 0.85 }));
+    trail.frustumCulled = false;
+    this.scene.add(trail);
+    this.setConfig(this.cfg);
+    this.resize(width, height);
+  }
+
+  setConfig(cfg: SceneConfig): void {
+    this.cfg = cfg;
+    this.buildVehicle();
+    this.buildTank();
+    this.placeCamera();
+  }
+
+  private buildVehicle(): void {
+    const [L, W, H] = this.cfg.vehicleSize;
+    this.vehicle.clear();
+    this.ghost.clear();
+    // Body axes drawn like NED ones: x (forward) → three x, y (starboard) → z, z (down) → −y.
+    const hull = new THREE.Mesh(new THREE.BoxGeometry(L, H, W), this.hullMat);
+    const nose = new THREE.Mesh(new THREE.ConeGeometry(H * 0.38, L * 0.55, 20), new THREE.MeshStandardMaterial({ color: 0xe0553d }));
+    nose.rotation.z = -Math.PI / 2;
+    nose.position.x = L / 2 + L * 0.275;
+    const top = new THREE.Mesh(new THREE.BoxGeometry(L * 0.35, H * 0.25, W * 0.12), new THREE.MeshStandardMaterial({ color: 0x2b2d42 }));
+    top.position.set(-L * 0.1, H / 2 + H * 0.125, 0);
+    const stbd = new THREE.Mesh(new THREE.BoxGeometry(L * 0.2, H * 0.1, W * 0.1), new THREE.MeshStandardMaterial({ color: 0x2e8b57 }));
+    stbd.position.set(0, 0, W / 2 + W * 0.05); // green on starboard, as at sea
+    this.vehicle.add(hull, nose, top, stbd, new THREE.AxesHelper(Math.max(L, W, H) * 0.9));
+    // The ghost: edges only, a little larger, so it shows around the vehicle when they agree.
+    const ghostMat = new THREE.LineBasicMaterial({ color: 0x9be7ff, transparent: true, opacity: 0.9 });
+    const gHull = new THREE.LineSegments(new THREE.EdgesGeometry(new THREE.BoxGeometry(L * 1.08, H * 1.08, W * 1.08)), ghostMat);
+    const gNose = new THREE.LineSegments(new THREE.EdgesGeometry(new THREE.ConeGeometry(H * 0.4, L * 0.6, 8)), ghostMat);
+    gNose.rotation.z = -Math.PI / 2;
+    gNose.position.x = L / 2 + L * 0.3;
+    this.ghost.add(gHull, gNose);
+    this.dirty = true;
+  }
+
+  private buildTank(): void {
+    this.tank.clear();
+    const [sx, sy, sz] = this.cfg.tankSize;
+    const c = nedToThree(this.cfg.tankCenter);
+    const edges = new THREE.LineSegments(new THREE.EdgesGeometry(new THREE.BoxGeometry(sx, sz, sy)), new THREE.LineBasicMaterial({ color: 0x8fb8d0 }));
+    edges.position.set(c[0], c[1], c[2]);
+    const m = Math.max(sx, sy);
+    const grid = new THREE.GridHelper(m, Math.max(2, Math.round(m)), 0x4a7590, 0x2b4a5e);
+    grid.scale.set(sx / m, 1, sy / m);
+    grid.position.set(c[0], c[1] - sz / 2 + 0.001, c[2]);
+    const water = new THREE.Mesh(
+      new THREE.PlaneGeometry(sx, sy),
+      new THREE.MeshBasicMaterial({ color: 0x4fa3d1, transparent: true, opacity: 0.08, side: THREE.DoubleSide, depthWrite: false }),
+    );
+    water.rotation.x = -Math.PI / 2;
+    water.position.set(c[0], c[1] + sz / 2, c[2]);
+    this.tank.add(edges, grid, water);
+    this.dirty = true;
+  }
+
+  update(p: ScenePose): void {
+    const v = nedToThree(p.pos);
+    this.vehicle.position.set(v[0], v[1], v[2]);
+    const q = quatNedToThree(p.q);
+    this.vehicle.quaternion.set(q.x, q.y, q.z, q.w).normalize();
+    this.ghost.position.copy(this.vehicle.position);
+    this.ghost.visible = !!p.setpointDeg;
+    if (p.setpointDeg) {
+      const g = quatNedToThree(quatFromEulerDeg(p.setpointDeg[0], p.setpointDeg[1], p.setpointDeg[2]));
+      this.ghost.quaternion.set(g.x, g.y, g.z, g.w);
+    }
+    const n = Math.min(p.trail.length / 3, TRAIL_MAX);
+    for (let i = 0; i < n; i++) {
+      const t = nedToThree([p.trail[3 * i], p.trail[3 * i + 1], p.trail[3 * i + 2]]);
+      this.trailPos.set(t, 3 * i);
+    }
+    (this.trailGeom.getAttribute("position") as THREE.BufferAttribute).needsUpdate = true;
+    this.trailGeom.setDrawRange(0, n);
+    this.hullMat.color.set(p.contact ? 0xff3040 : 0xf2c14e);
+    this.hullMat.emissive.set(p.contact ? 0x550000 : 0x000000);
+    this.showContactWall(p);
+    if (this.cam.follow) this.placeCamera();
+    this.dirty = true;
+  }
+
+  private showContactWall(p: ScenePose): void {
+    const m = this.wallHighlight;
+    m.visible = p.contact;
+    if (!p.contact) return;
+    // The wall nearest the vehicle: the least clearance over the six faces.
+    const { tankSize: size, tankCenter: center } = this.cfg;
+    let best = Infinity;
+    let axis = 0;
+    let sign = 1;
+    for (let i = 0; i < 3; i++) {
+      for (const s of [-1, 1]) {
+        const d = size[i] / 2 - s * (p.pos[i] - center[i]);
+        if (d < best) [best, axis, sign] = [d, i, s];
+      }
+    }
+    const ned: Vec3 = [center[0], center[1], center[2]];
+    ned[axis] += (sign * size[axis]) / 2;
+    const c = nedToThree(ned);
+    m.position.set(c[0], c[1], c[2]);
+    m.rotation.set(0, 0, 0);
+    const [sx, sy, sz] = size;
+    if (axis === 0) {
+      m.rotation.y = Math.PI / 2;
+      m.scale.set(sy, sz, 1);
+    } else if (axis === 1) {
+      m.scale.set(sx, sz, 1);
+    } else {
+      m.rotation.x = Math.PI / 2;
+      m.scale.set(sx, sy, 1);
+    }
+  }
+
+  setCamera(c: CameraPose): void {
+    this.cam = c;
+    this.placeCamera();
+  }
+
+  private placeCamera(): void {
+    const c = this.cam;
+    const target = c.follow ? this.vehicle.position.clone() : new THREE.Vector3(...nedToThree(this.cfg.tankCenter));
+    const d = c.follow ? c.distance : Math.max(c.distance, Math.max(...this.cfg.tankSize) * 1.1);
+    const off = new THREE.Vector3(Math.cos(c.elevation) * Math.cos(c.azimuth), Math.sin(c.elevation), Math.cos(c.elevation) * Math.sin(c.azimuth)).multiplyScalar(d);
+    this.camera.position.copy(target).add(off);
+    this.camera.lookAt(target);
+    this.dirty = true;
+  }
+
+  resize(width: number, height: number): void {
+    const w = Math.max(50, Math.floor(width));
+    const h = Math.max(50, Math.floor(height));
+    this.renderer.setSize(w, h, false);
+    this.camera.aspect = w / h;
+    this.camera.updateProjectionMatrix();
+    this.dirty = true;
+  }
+
+  render(): boolean {
+    if (!this.dirty) return false;
+    this.dirty = false;
+    this.renderer.render(this.scene, this.camera);
+    this.renders++;
+    return true;
+  }
+}
