@@ -55,7 +55,7 @@ Packed derivative(const VehicleConfig& veh, const Vec3& inv_I, const Packed& s,
   const Vec3& I = veh.inertia_kgm2;
   Packed d;
   d.segment<3>(0) = rotate_unnormalised(qw, qv, v);             // dp_N/dt = R v
-  d.segment<3>(3) = force / veh.mass_kg - w.cross(v);           // (4), X-bar = 0
+  d.segment<3>(3) = force * (1.0 / veh.mass_kg) - w.cross(v);  // (4), X-bar = 0
   // dq/dt = 1/2 q (x) [0, w]: scalar -1/2 u.w, vector 1/2 (qw w + u x w)
   d[6] = -0.5 * qv.dot(w);
   d.segment<3>(7) = 0.5 * (qw * w + qv.cross(w));

@@ -31,11 +31,13 @@ void MetricsRecorder::open_segment(int k) {
     acc_[a] = {};
     acc_[a].step_rad = wrap_pi(target[a] - before[a]);
     acc_[a].defined = std::abs(acc_[a].step_rad) > 1e-9;
+    acc_[a].inv_step_rad = acc_[a].defined ? 1.0 / acc_[a].step_rad : 0.0;
     seg_.axes[a].defined = acc_[a].defined;
     seg_.axes[a].step_deg = acc_[a].step_rad * kRadToDeg;
     seg_.any_axis_defined |= acc_[a].defined;
   }
   recent_count_ = 0;
+  recent_next_ = 0;
   saturated_ = contact_ = 0;
   open_ = true;
 }
@@ -65,12 +67,13 @@ void MetricsRecorder::add(const ControlSample& s) {
     if (c.last_outside_2) c.last_outside_2_s = t_rel;
     if (c.last_outside_5) c.last_outside_5_s = t_rel;
     // Progress towards the target: 0 at the previous setpoint, 1 on target.
-    const double progress = 1.0 + err[a] / c.step_rad;
+    const double progress = 1.0 + err[a] * c.inv_step_rad;
     if (c.t10_s < 0.0 && progress >= 0.1) c.t10_s = t_rel;
     if (c.t90_s < 0.0 && progress >= 0.9) c.t90_s = t_rel;
     m.overshoot_pct = std::max(m.overshoot_pct, 100.0 * (progress - 1.0));
   }
-  recent_err_rad_[recent_count_ % ss_window_] = err;
+  recent_err_rad_[recent_next_] = err;
+  if (++recent_next_ == ss_window_) recent_next_ = 0;
   ++recent_count_;
 
   const double geo_deg = s.err_rad * kRadToDeg;

@@ -66,6 +66,7 @@ class MetricsRecorder {
  private:
   struct AxisAccum {
     double step_rad = 0.0;
+    double inv_step_rad = 0.0;
     bool defined = false;
     double last_outside_2_s = -1.0, last_outside_5_s = -1.0;  // sample time last outside band
     bool last_outside_2 = false, last_outside_5 = false;
@@ -82,6 +83,7 @@ class MetricsRecorder {
   std::array<AxisAccum, 3> acc_;
   std::vector<Vec3> recent_err_rad_;   // ring buffer for the steady-state mean
   long recent_count_ = 0;
+  int recent_next_ = 0;                // next slot of the ring
   long saturated_ = 0, contact_ = 0;
   bool open_ = false;
   RunMetrics run_;

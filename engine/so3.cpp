@@ -49,8 +49,10 @@ Vec3 euler_zyx_from_rot(const Mat3& R) {
 }
 
 Vec3 euler_zyx_from_quat(const Quat& q_NB) {
-  // The entries written in q directly (a hot path of every sample).
-  const Quat q = q_NB.normalized();
+  // The entries written in q directly (a hot path of every sample). The state's quaternion is
+  // unit after every step; normalise only what is not.
+  const double n2 = q_NB.squaredNorm();
+  const Quat q = std::abs(n2 - 1.0) < 1e-12 ? q_NB : q_NB.normalized();
   const double w = q.w(), x = q.x(), y = q.y(), z = q.z();
   return euler_from_entries(1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z),
                             2.0 * (x * z - w * y), 2.0 * (y * z + w * x),
@@ -92,9 +94,10 @@ Quat quat_error_shortest(const Quat& q_a, const Quat& q_b) {
 }
 
 double geodesic_angle(const Quat& q_a, const Quat& q_b) {
-  // 2 acos(|w|) written with atan2, which keeps full precision at small angles.
-  const Quat e = quat_error_shortest(q_a.normalized(), q_b.normalized());
-  return 2.0 * std::atan2(e.vec().norm(), e.w());
+  // 2 acos(|w|) written with atan2, which keeps full precision at small angles; atan2 needs no
+  // normalised input, so neither quaternion is normalised here.
+  const Quat e = q_a.conjugate() * q_b;
+  return 2.0 * std::atan2(e.vec().norm(), std::abs(e.w()));
 }
 
 }  // namespace auvtune::engine
