@@ -99,16 +99,6 @@ bool looks_like_id(const std::string& s) {
                      [](char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'); });
 }
 
-std::optional<Json> read_json(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) return std::nullopt;
-  try {
-    return Json::parse(in);
-  } catch (const Json::exception&) {
-    return std::nullopt;
-  }
-}
-
 Json string_or_null(const Json& obj, const char* key) {
   if (obj.is_object() && obj.contains(key) && obj[key].is_string()) return obj[key];
   return nullptr;
@@ -146,25 +136,6 @@ void check_finite(const Json& v, const std::string& path) {
   }
 }
 
-// "a.b[2]" and "a.b.2" name the same field (apply_set accepts both spellings).
-std::string normalize_path(const std::string& p) {
-  std::string out;
-  for (char c : p) {
-    if (c == '[')
-      out += '.';
-    else if (c != ']')
-      out += c;
-  }
-  return out;
-}
-
-// True when one path is the other or lies under it, on segment boundaries.
-bool paths_related(const std::string& a, const std::string& b) {
-  const std::string& shorter = a.size() <= b.size() ? a : b;
-  const std::string& longer = a.size() <= b.size() ? b : a;
-  return longer.compare(0, shorter.size(), shorter) == 0 &&
-         (longer.size() == shorter.size() || longer[shorter.size()] == '.');
-}
 
 // The engine's messages speak of --set (the CLI's flag); here the same text came from
 // "overrides".
@@ -265,7 +236,7 @@ Prepared prepare(const Json& body, const std::string& config_dir) {
       } catch (const ConfigError& e) {
         throw ConfigError("overrides." + e.field(), as_override_message(e.what()));
       }
-      override_paths.push_back(normalize_path(path));
+      override_paths.push_back(engine::io::normalize_config_path(path));
     }
   }
   // Last, as `auvtune run --controller` does: the most specific thing the client said.
@@ -276,9 +247,9 @@ Prepared prepare(const Json& body, const std::string& config_dir) {
   } catch (const ConfigError& e) {
     // A value an override put there is the client's field; anything else (a cross-field check
     // such as the control rate against physics.dt) keeps the engine's name.
-    const std::string f = normalize_path(e.field());
+    const std::string f = engine::io::normalize_config_path(e.field());
     for (const auto& o : override_paths) {
-      if (paths_related(f, o)) throw ConfigError("overrides." + e.field(), e.what());
+      if (engine::io::config_paths_overlap(f, o)) throw ConfigError("overrides." + e.field(), e.what());
     }
     throw;
   }
@@ -422,7 +393,7 @@ void ExperimentStore::load_existing() {
     Entry e;
     e.id = name;  // from our own listing, and shaped like an id
     e.dir = experiments_dir_ / name;
-    const std::optional<Json> st = read_json(e.dir / kStatusFile);
+    const std::optional<Json> st = engine::io::read_json_file(e.dir / kStatusFile);
     std::optional<ExperimentStatus> status;
     if (st && st->is_object()) {
       const Json s = string_or_null(*st, "status");
@@ -436,9 +407,9 @@ void ExperimentStore::load_existing() {
       e.error = string_or_null(*st, "error");
     } else {
       // Killed inside submit, before the first status.json: recover what the other files say.
-      if (const auto req = read_json(e.dir / kRequestFile))
+      if (const auto req = engine::io::read_json_file(e.dir / kRequestFile))
         e.scenario = string_or_null(*req, "scenario");
-      if (const auto cfg = read_json(e.dir / kConfigFile))
+      if (const auto cfg = engine::io::read_json_file(e.dir / kConfigFile))
         e.controller = string_or_null(*cfg, "controller");
     }
     if (e.created.empty()) {
@@ -708,9 +679,9 @@ std::optional<Json> ExperimentStore::get(const std::string& id) const {
   }
   // Files are read without the lock: the documents of a finished run never change, and those of
   // a queued or running one are complete before it was listed (request, config).
-  j["request"] = read_json(dir / kRequestFile).value_or(nullptr);
-  j["config"] = read_json(dir / kConfigFile).value_or(nullptr);
-  const std::optional<Json> result = ended ? read_json(dir / kResultFile) : std::nullopt;
+  j["request"] = engine::io::read_json_file(dir / kRequestFile).value_or(nullptr);
+  j["config"] = engine::io::read_json_file(dir / kConfigFile).value_or(nullptr);
+  const std::optional<Json> result = ended ? engine::io::read_json_file(dir / kResultFile) : std::nullopt;
   for (const char* key : {"metrics", "engine", "timeseries"}) {
     j[key] =
         result && result->is_object() && result->contains(key) ? (*result)[key] : Json(nullptr);

@@ -574,6 +574,32 @@ void merge_checked(Json& base, const Json& patch, const std::string& origin,
   }
 }
 
+std::string normalize_config_path(const std::string& path) {
+  std::string out;
+  for (char c : path) {
+    if (c == '[') out += '.';
+    else if (c != ']') out += c;
+  }
+  return out;
+}
+
+bool config_paths_overlap(const std::string& a, const std::string& b) {
+  const std::string& shorter = a.size() <= b.size() ? a : b;
+  const std::string& longer = a.size() <= b.size() ? b : a;
+  return longer.compare(0, shorter.size(), shorter) == 0 &&
+         (longer.size() == shorter.size() || longer[shorter.size()] == '.');
+}
+
+std::optional<Json> read_json_file(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  try {
+    return Json::parse(in);
+  } catch (const Json::exception&) {
+    return std::nullopt;
+  }
+}
+
 void apply_set(Json& doc, const std::string& assignment) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0) {
@@ -581,11 +607,7 @@ void apply_set(Json& doc, const std::string& assignment) {
                                    " is not PATH=VALUE; valid: e.g. --set physics.dt=0.0005");
   }
   // Error messages name rows as schedule[2]; accept that spelling as well as schedule.2.
-  std::string path;
-  for (char c : assignment.substr(0, eq)) {
-    if (c == '[') path += '.';
-    else if (c != ']') path += c;
-  }
+  const std::string path = normalize_config_path(assignment.substr(0, eq));
   const std::string text = assignment.substr(eq + 1);
   Json* node = &doc;
   std::string walked;

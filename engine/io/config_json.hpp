@@ -3,7 +3,9 @@
 // resolved config) and the reader (with unknown-key, type, finiteness and range checks) walk it.
 #pragma once
 
+#include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -44,6 +46,13 @@ void validate(const Config& c);
 // defaults are the schema); arrays and scalars are replaced. `origin` names the source in errors.
 void merge_checked(Json& base, const Json& patch, const std::string& origin,
                    const std::string& path = "");
+
+// "a.b[2]" and "a.b.2" name the same field; this gives the dotted spelling.
+std::string normalize_config_path(const std::string& path);
+// True when one (normalised) path is the other or lies under it, on segment boundaries.
+bool config_paths_overlap(const std::string& a, const std::string& b);
+// A JSON file's document, or nothing when it cannot be read or parsed (a torn write).
+std::optional<Json> read_json_file(const std::filesystem::path& path);
 
 // Applies one "a.b.c=VALUE" override. VALUE is JSON; a bare word is taken as a string.
 void apply_set(Json& doc, const std::string& assignment);

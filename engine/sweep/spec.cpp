@@ -410,25 +410,8 @@ std::string read_string(const Json& spec, const char* key, const std::string& df
 
 }  // namespace
 
-std::string normalize_path(const std::string& p) {
-  std::string out;
-  for (char c : p) {
-    if (c == '[')
-      out += '.';
-    else if (c != ']')
-      out += c;
-  }
-  return out;
-}
-
-bool paths_overlap(const std::string& a, const std::string& b) {
-  const std::string& s = a.size() <= b.size() ? a : b;
-  const std::string& l = a.size() <= b.size() ? b : a;
-  return l.compare(0, s.size(), s) == 0 && (l.size() == s.size() || l[s.size()] == '.');
-}
-
 const Json* find_path(const Json& doc, const std::string& name) {
-  const std::string p = normalize_path(name);
+  const std::string p = io::normalize_config_path(name);
   const Json* node = &doc;
   size_t start = 0;
   while (start <= p.size()) {
@@ -508,10 +491,10 @@ SweepSpec parse_spec(const Json& spec, const SpecContext& ctx) {
   } catch (const ConfigError& e) {
     // A value "set" put there is that entry's fault; anything else (the scenario file, or a
     // cross-field check) is the base config's.
-    const std::string f = normalize_path(e.field());
+    const std::string f = io::normalize_config_path(e.field());
     if (spec.contains("set") && spec["set"].is_object())
       for (auto it = spec["set"].begin(); it != spec["set"].end(); ++it)
-        if (paths_overlap(f, normalize_path(it.key()))) throw rephrase(e, "set." + it.key(), "");
+        if (io::config_paths_overlap(f, io::normalize_config_path(it.key()))) throw rephrase(e, "set." + it.key(), "");
     throw rephrase(e, "scenario", " (the base config: scenario, set, controller)");
   }
   return parse_spec_resolved(spec, doc, ctx.force);
@@ -535,7 +518,7 @@ SweepSpec parse_spec_resolved(const Json& spec, const Json& base_doc, bool force
       for (size_t q = 0; q < s.parameters.size(); ++q) {
         for (const auto& a : p.paths)
           for (const auto& b : s.parameters[q].paths)
-            if (paths_overlap(normalize_path(a), normalize_path(b)))
+            if (io::config_paths_overlap(io::normalize_config_path(a), io::normalize_config_path(b)))
               fail(field, "sets " + a + ", which parameters[" + std::to_string(q) + "] sets too (" +
                               b + ")");
         if (p.name == s.parameters[q].name)

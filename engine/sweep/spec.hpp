@@ -105,10 +105,6 @@ struct RunPoint {
 RunPoint expand(const SweepSpec& spec, uint64_t index);
 uint64_t run_seed(const SweepSpec& spec, uint64_t index);
 
-// "a.b[2]" and "a.b.2" name the same field (apply_set takes both); the dotted spelling.
-std::string normalize_path(const std::string& p);
-// True when one normalized path is the other or lies under it, on segment boundaries.
-bool paths_overlap(const std::string& a, const std::string& b);
 // The value a dotted or bracketed path reaches in a JSON document, or null if it reaches none.
 const Json* find_path(const Json& doc, const std::string& path);
 

@@ -12,16 +12,6 @@ namespace auvtune::engine::sweep {
 namespace fs = std::filesystem;
 namespace {
 
-std::optional<Json> read_json(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) return std::nullopt;
-  try {
-    return Json::parse(in);
-  } catch (const Json::exception&) {
-    return std::nullopt;
-  }
-}
-
 void make_dir(const fs::path& dir) {
   std::error_code ec;
   const bool created = fs::create_directories(dir, ec);
@@ -53,7 +43,7 @@ Json make_plan(const SweepSpec& spec, uint64_t shards, bool force) {
 void prepare_dir(const fs::path& dir, const Json& plan) {
   const fs::path file = dir / kPlanFile;
   if (fs::exists(file)) {
-    const std::optional<Json> old = read_json(file);
+    const std::optional<Json> old = io::read_json_file(file);
     if (!old)
       throw ConfigError("--out",
                         "usage error: --out " + dir.string() + " has an unreadable " + kPlanFile);
@@ -79,7 +69,7 @@ void prepare_dir(const fs::path& dir, const Json& plan) {
 
 LoadedPlan load_plan(const fs::path& dir) {
   const fs::path file = dir / kPlanFile;
-  const std::optional<Json> plan = read_json(file);
+  const std::optional<Json> plan = io::read_json_file(file);
   if (!plan || !plan->is_object() || plan->value("format", "") != kPlanFormat ||
       !plan->contains("spec") || !plan->contains("base_config") ||
       !(*plan)["shards"].is_number_unsigned())
