@@ -666,14 +666,8 @@ std::optional<Json> ExperimentStore::get(const std::string& id) const {
     const auto it = entries_.find(id);
     if (it == entries_.end()) return std::nullopt;
     const Entry& e = it->second;
-    j["id"] = e.id;
-    j["status"] = to_string(e.status);
-    j["scenario"] = e.scenario;
-    j["controller"] = e.controller;
-    j["created"] = e.created;
-    j["started"] = e.started;
-    j["finished"] = e.finished;
-    j["error"] = e.error;
+    j = status_json(e.id, e.status, e.scenario, e.controller, e.created, e.started, e.finished,
+                    e.error);
     dir = e.dir;
     ended = is_final(e.status);
   }
