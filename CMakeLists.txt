@@ -20,6 +20,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(Boost 1.81 REQUIRED CONFIG)
 
 add_subdirectory(engine)
+add_subdirectory(render)
 add_subdirectory(server)
 
 include(CTest)

@@ -56,3 +56,6 @@ add_test(NAME web_e2e COMMAND node ${PROJECT_SOURCE_DIR}/tests/web/e2e.mjs $<TAR
 set_tests_properties(web_unit PROPERTIES TIMEOUT 120)
 set_tests_properties(web_e2e PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE
   ENVIRONMENT "AUVTUNE_WEB_ARTIFACTS=${PROJECT_BINARY_DIR}/web-artifacts")
+
+# Scene images and figures (issue 5).
+add_subdirectory(render)

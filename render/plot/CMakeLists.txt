@@ -1,0 +1,1 @@
+# Paper figures (FreeType): filled in by issue 5 work.

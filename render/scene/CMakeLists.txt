@@ -1,0 +1,1 @@
+# Scene renderer (OSMesa): filled in by issue 5 work.

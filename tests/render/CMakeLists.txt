@@ -1,0 +1,1 @@
+# Render tests: scene/ and plot/ add their own binaries here.
