@@ -4,9 +4,11 @@ find_package(Threads REQUIRED)
 # Experiments: validation, worker pool and crash-safe persistence; no sockets, so it is tested
 # (and usable) without the HTTP layer.
 add_library(auvtune_experiments STATIC
-  experiment_store.cpp)
+  store_ids.cpp
+  experiment_store.cpp
+  sweep_store.cpp)
 target_include_directories(auvtune_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(auvtune_experiments PUBLIC auvtune_io Threads::Threads)
+target_link_libraries(auvtune_experiments PUBLIC auvtune_io auvtune_sweep Threads::Threads)
 
 # The live server: simulation thread, HTTP/WebSocket front (Boost.Beast, header-only).
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/openapi.json AUVTUNE_OPENAPI_JSON)

@@ -15,6 +15,7 @@
 #include "io/csv_writer.hpp"
 #include "io/results_json.hpp"
 #include "runner.hpp"
+#include "store_ids.hpp"
 
 namespace auvtune::server {
 using engine::io::fsync_directory;
@@ -42,7 +43,6 @@ constexpr const char* kCsvFile = "timeseries.csv";
 constexpr const char* kCsvPartFile = "timeseries.csv.part";
 constexpr const char* kTrashPrefix = ".trash-";
 constexpr double kDefaultTimeseriesHz = 100.0;
-constexpr int kIdHexDigits = 12;
 
 // Thrown out of the sample callback to stop a run when the store shuts down: run_to_end has no
 // cancellation of its own, and unwinding through it is clean (RAII all the way).
@@ -61,43 +61,7 @@ std::optional<ExperimentStatus> status_from_string(const std::string& s) {
   return std::nullopt;
 }
 
-// RFC 3339 UTC with microseconds: sorts as text in time order, which is how folders recovered
-// at start-up are put back in creation order.
-std::string rfc3339(std::chrono::system_clock::time_point tp) {
-  using namespace std::chrono;
-  const auto secs = floor<seconds>(tp);
-  const int us = static_cast<int>(duration_cast<microseconds>(tp - secs).count());  // [0, 1e6)
-  const std::time_t t = system_clock::to_time_t(secs);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char date[40];
-  std::strftime(date, sizeof date, "%Y-%m-%dT%H:%M:%S", &tm);
-  char out[64];
-  std::snprintf(out, sizeof out, "%s.%06dZ", date, us);
-  return out;
-}
-
-std::string now_rfc3339() { return rfc3339(std::chrono::system_clock::now()); }
-
-// Random, not sequential: ids in URLs should not reveal how many experiments exist or let a
-// client guess a neighbour's. random_device reads the kernel's CSPRNG on Linux.
-std::string new_id() {
-  std::random_device rd;
-  const uint64_t bits = (static_cast<uint64_t>(rd()) << 32) ^ rd();
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string id = "e";
-  for (int i = 0; i < kIdHexDigits; ++i) id += kHex[(bits >> (4 * i)) & 0xf];
-  return id;
-}
-
-std::string random_suffix() { return new_id().substr(1); }
-
-// Only folders named like our ids are ours; anything else in experiments/ is left alone.
-bool looks_like_id(const std::string& s) {
-  if (s.size() != 1 + kIdHexDigits || s[0] != 'e') return false;
-  return std::all_of(s.begin() + 1, s.end(),
-                     [](char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'); });
-}
+std::string random_suffix() { return new_id('e').substr(1); }
 
 Json string_or_null(const Json& obj, const char* key) {
   if (obj.is_object() && obj.contains(key) && obj[key].is_string()) return obj[key];
@@ -388,7 +352,7 @@ void ExperimentStore::load_existing() {
       fs::remove_all(it->path(), e2);  // a removal cut short by a crash
       continue;
     }
-    if (!looks_like_id(name) || !it->is_directory(e2)) continue;
+    if (!looks_like_id(name, 'e') || !it->is_directory(e2)) continue;
 
     Entry e;
     e.id = name;  // from our own listing, and shaped like an id
@@ -458,7 +422,7 @@ std::string ExperimentStore::submit(const Json& body) {
   // create_directory is the uniqueness check: of two submits that drew the same id, one wins.
   for (int attempt = 0;; ++attempt) {
     if (attempt == 100) throw std::runtime_error("cannot find a free experiment id");
-    std::string id = new_id();
+    std::string id = new_id('e');
     {
       std::lock_guard lk(mu_);
       if (entries_.count(id)) continue;
@@ -514,12 +478,8 @@ std::string ExperimentStore::submit(const Json& body) {
 }
 
 void ExperimentStore::worker_main() {
-  // Experiments take every core at full speed; a lower priority (nice +10, this thread only on
-  // Linux) keeps them from stealing CPU from the live simulation's real-time deadline.
-  errno = 0;
-  const int nice_now = ::getpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()));
-  if (errno == 0)
-    ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), std::min(19, nice_now + 10));
+  // Experiments take every core at full speed; nice +10 keeps them off the live deadline.
+  lower_thread_priority(10);
 
   for (;;) {
     Entry snapshot;

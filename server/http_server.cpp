@@ -16,6 +16,7 @@
 
 #include "io/atomic_file.hpp"
 #include "experiment_store.hpp"
+#include "sweep_store.hpp"
 #include "live_sim.hpp"
 #include "openapi.hpp"
 
@@ -198,6 +199,7 @@ struct Server::Impl {
   std::set<std::string> allowed_origins;
   std::map<std::string, StaticFile> static_files;
   std::unique_ptr<ExperimentStore> experiments;
+  std::unique_ptr<SweepStore> sweeps;
   asio::thread_pool disk_pool{1};  // experiment requests: fsyncs and file reads
   std::unique_ptr<LiveSim> live;
   std::set<std::shared_ptr<WsSession>> clients;
@@ -714,11 +716,14 @@ Server::Impl::Impl(ServerOptions o) : opt(std::move(o)) {
   static_files = load_static(opt.web_dir);
 
   experiments = std::make_unique<ExperimentStore>(opt.data_dir, opt.config_dir, opt.workers);
-  experiments->set_listener([this](const Json& e) {
+  auto to_clients = [this](const Json& e) {
     Json ev = e;
     ev["type"] = "event";
     asio::post(ioc, [this, ev] { broadcast_event(ev); });
-  });
+  };
+  experiments->set_listener(to_clients);
+  sweeps = std::make_unique<SweepStore>(opt.data_dir, opt.config_dir, opt.workers);
+  sweeps->set_listener(to_clients);
   engine::Config cfg = engine::io::load_config({opt.config_dir, opt.scenario, {}});
   live = std::make_unique<LiveSim>(
       cfg, opt.config_dir, opt.stream_rate_hz,
@@ -763,7 +768,7 @@ Json Server::Impl::hello(const std::string& session) const {
   return {{"type", "hello"},
           {"protocol", kProtocolVersion},
           {"session", session},
-          {"capabilities", Json::array({"state", "events", "commands", "stream_rate", "experiments"})},
+          {"capabilities", Json::array({"state", "events", "commands", "stream_rate", "experiments", "sweeps"})},
           {"config", cfg},
           {"controller", cfg["controller"]},
           {"gains", {{"pid", cfg["controllers"]["pid"]}, {"adaptive", cfg["controllers"]["adaptive"]}}},
@@ -919,21 +924,37 @@ void Server::Impl::register_routes() {
   auto not_found = [](const std::string& id, unsigned v, bool k) {
     return json_response(http::status::not_found, error_json("not_found", "no experiment " + id, "id"), v, k);
   };
+  // A CSV file of a stored result; it can vanish under a concurrent delete, hence the open check.
+  auto csv_or_404 = [](const std::optional<std::filesystem::path>& path, const std::string& missing,
+                       unsigned v, bool k) {
+    if (path) {
+      std::ifstream in(*path, std::ios::binary);
+      if (in) {
+        std::stringstream ss;
+        ss << in.rdbuf();
+        return text_response(http::status::ok, ss.str(), "text/csv; charset=utf-8", v, k);
+      }
+    }
+    return json_response(http::status::not_found, error_json("not_found", missing, "id"), v, k);
+  };
+  auto invalid = [](const engine::ConfigError& e, unsigned v, bool k) {
+    std::string msg = e.what();
+    if (msg.rfind("config error: ", 0) == 0) msg = msg.substr(14);
+    return json_response(http::status::unprocessable_entity, error_json("invalid", msg, e.field()), v, k);
+  };
 
-  add(http::verb::post, "/api/experiments", [this, err, on_disk](S s, const Request& req, P&) {
+  add(http::verb::post, "/api/experiments", [this, err, on_disk, invalid](S s, const Request& req, P&) {
     auto b = body_of(s, req);
     if (!b) return;
     if (!b->is_object())
       return err(s, req, http::status::bad_request, "malformed",
                  "the body must be an object {\"scenario\", \"controller\", \"overrides\", \"timeseries_rate_hz\"}");
-    on_disk(s, req, [this, body = *b](unsigned v, bool k) {
+    on_disk(s, req, [this, body = *b, invalid](unsigned v, bool k) {
       try {
         const std::string id = experiments->submit(body);
         return json_response(http::status::accepted, {{"id", id}, {"status", "queued"}}, v, k);
       } catch (const engine::ConfigError& e) {
-        std::string msg = e.what();
-        if (msg.rfind("config error: ", 0) == 0) msg = msg.substr(14);
-        return json_response(http::status::unprocessable_entity, error_json("invalid", msg, e.field()), v, k);
+        return invalid(e, v, k);
       }
     });
   });
@@ -946,18 +967,9 @@ void Server::Impl::register_routes() {
       return not_found(id, v, k);
     });
   });
-  add(http::verb::get, "/api/experiments/{id}/timeseries.csv", [this, on_disk](S s, const Request& req, P& p) {
-    on_disk(s, req, [this, id = p["id"]](unsigned v, bool k) {
-      if (auto path = experiments->timeseries_path(id)) {
-        std::ifstream in(*path, std::ios::binary);
-        if (in) {
-          std::stringstream ss;
-          ss << in.rdbuf();
-          return text_response(http::status::ok, ss.str(), "text/csv; charset=utf-8", v, k);
-        }
-      }
-      return json_response(http::status::not_found,
-                           error_json("not_found", "no time series for experiment " + id, "id"), v, k);
+  add(http::verb::get, "/api/experiments/{id}/timeseries.csv", [this, on_disk, csv_or_404](S s, const Request& req, P& p) {
+    on_disk(s, req, [this, id = p["id"], csv_or_404](unsigned v, bool k) {
+      return csv_or_404(experiments->timeseries_path(id), "no time series for experiment " + id, v, k);
     });
   });
   add(http::verb::delete_, "/api/experiments/{id}", [this, on_disk, not_found](S s, const Request& req, P& p) {
@@ -972,6 +984,39 @@ void Server::Impl::register_routes() {
           break;
       }
       return not_found(id, v, k);
+    });
+  });
+
+  // Sweeps (issue 6): validated on the disk thread (the spec reads config files), run on the
+  // sweep store's own thread pool; progress goes to every client as "sweep" events.
+  auto no_sweep = [](const std::string& id, unsigned v, bool k) {
+    return json_response(http::status::not_found, error_json("not_found", "no sweep " + id, "id"), v, k);
+  };
+  add(http::verb::post, "/api/sweeps", [this, err, on_disk, invalid](S s, const Request& req, P&) {
+    auto b = body_of(s, req);
+    if (!b) return;
+    if (!b->is_object())
+      return err(s, req, http::status::bad_request, "malformed", "the body must be an object {\"spec\": {...}, \"force\": false}");
+    on_disk(s, req, [this, body = *b, invalid](unsigned v, bool k) {
+      try {
+        return json_response(http::status::accepted, sweeps->submit(body), v, k);
+      } catch (const engine::ConfigError& e) {
+        return invalid(e, v, k);
+      }
+    });
+  });
+  add(http::verb::get, "/api/sweeps", [this, on_disk](S s, const Request& req, P&) {
+    on_disk(s, req, [this](unsigned v, bool k) { return json_response(http::status::ok, sweeps->list(), v, k); });
+  });
+  add(http::verb::get, "/api/sweeps/{id}", [this, on_disk, no_sweep](S s, const Request& req, P& p) {
+    on_disk(s, req, [this, id = p["id"], no_sweep](unsigned v, bool k) {
+      if (auto j = sweeps->get(id)) return json_response(http::status::ok, *j, v, k);
+      return no_sweep(id, v, k);
+    });
+  });
+  add(http::verb::get, "/api/sweeps/{id}/summary.csv", [this, on_disk, csv_or_404](S s, const Request& req, P& p) {
+    on_disk(s, req, [this, id = p["id"], csv_or_404](unsigned v, bool k) {
+      return csv_or_404(sweeps->summary_csv_path(id), "no summary for sweep " + id + " (unknown, or not done)", v, k);
     });
   });
 }

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -267,6 +268,81 @@ TEST(SweepSummary, PercentileInterpolatesBetweenOrderStatistics) {
   EXPECT_DOUBLE_EQ(sw::percentile(v, 0.95), 4.8);
   EXPECT_DOUBLE_EQ(sw::percentile(v, 1.0), 5);
   EXPECT_DOUBLE_EQ(sw::percentile({7}, 0.95), 7);
+}
+
+// The server's JSON summary and the printed table rank the same runs the same way.
+TEST(SweepSummary, JsonSummaryAgreesWithTheTable) {
+  const sw::SweepSpec spec = Parse(R"({
+    "scenario": "paper-table4",
+    "set": {"scenario.duration": 46},
+    "parameters": [{"path": "controllers.pid.kp", "values": [40, 160]},
+                   {"path": "vehicle.inertia", "distribution": {"kind": "relative", "percent": 20}}],
+    "samples": 3, "seed": 5, "top": 4,
+    "metrics": ["run.geodesic_iae_deg_s", "run.peak_torque_Nm"],
+    "rank_by": [{"metric": "run.geodesic_iae_deg_s"}]})");
+  std::map<uint64_t, sw::RunRecord> records;
+  for (uint64_t i = 0; i < spec.runs; ++i) records.emplace(i, sw::run_one(spec, i, {}));
+  const Json j = sw::summary_json(spec, records);
+  EXPECT_EQ(j["runs"], 6);
+  EXPECT_EQ(j["ok"], 6);
+  ASSERT_EQ(j["best"].size(), 4u);
+  double last = -1.0;
+  for (const auto& b : j["best"]) {
+    const double iae = b["metrics"]["run.geodesic_iae_deg_s"].get<double>();
+    EXPECT_GE(iae, last) << "not ranked ascending";
+    last = iae;
+    EXPECT_FALSE(b.contains("timing"));
+  }
+  const auto best = sw::best_runs(spec, records);
+  EXPECT_EQ(j["best"][0]["index"], best[0]->index);
+  const std::string table = sw::summary_table(spec, records);
+  EXPECT_NE(table.find("| 1 | " + std::to_string(best[0]->index) + " |"), std::string::npos)
+      << table;
+  ASSERT_EQ(j["spread"].size(), 2u) << "one group per grid point";
+  const Json& peak = j["spread"][1]["metrics"]["run.peak_torque_Nm"];
+  EXPECT_EQ(peak["n"], 3);
+  std::vector<double> v;
+  for (uint64_t i = 3; i < 6; ++i) v.push_back(*records.at(i).metrics[1]);
+  std::sort(v.begin(), v.end());
+  EXPECT_DOUBLE_EQ(peak["min"].get<double>(), v[0]);
+  EXPECT_DOUBLE_EQ(peak["median"].get<double>(), v[1]);
+  EXPECT_DOUBLE_EQ(peak["max"].get<double>(), v[2]);
+}
+
+// A cancelled run stops handing out runs, keeps what finished, and is not marked complete, so
+// a later run resumes it (the server's shutdown).
+TEST(SweepExecutor, CancelStopsEarlyAndLeavesTheFileResumable) {
+  const sw::SweepSpec spec = Parse(R"({
+    "scenario": "paper-table4",
+    "parameters": [{"path": "controllers.pid.kp", "range": {"from": 30, "to": 90, "count": 40}}],
+    "metrics": ["run.geodesic_iae_deg_s"]})");
+  std::string tmpl = ::testing::TempDir() + "auvtune_cancel_XXXXXX";
+  ASSERT_NE(mkdtemp(tmpl.data()), nullptr);
+  const fs::path dir = tmpl, results = dir / "results.jsonl";
+  std::vector<uint64_t> all(spec.runs);
+  for (uint64_t i = 0; i < spec.runs; ++i) all[i] = i;
+  std::atomic<bool> cancel{false};
+  sw::ExecuteOptions opt;
+  opt.jobs = 2;
+  opt.cancel = &cancel;
+  opt.progress_interval_s = 0.001;
+  opt.on_progress = [&](const sw::Progress& p) {
+    if (p.done >= 3) cancel = true;
+  };
+  const sw::RunReport r = sw::run_into(spec, results, all, dir / "ts", opt);
+  EXPECT_TRUE(r.cancelled);
+  EXPECT_GE(r.records.size(), 3u);
+  EXPECT_LT(r.records.size(), spec.runs) << "cancel came after the end";
+  const std::string text = ReadFile(results);
+  EXPECT_EQ(text.find("\"complete\""), std::string::npos) << "a cancelled file looks finished";
+  sw::ExecuteOptions again;
+  again.jobs = 2;
+  const sw::RunReport r2 = sw::run_into(spec, results, all, dir / "ts", again);
+  EXPECT_FALSE(r2.cancelled);
+  EXPECT_EQ(r2.already_done, r.records.size());
+  EXPECT_EQ(r2.records.size(), spec.runs);
+  EXPECT_NE(ReadFile(results).find("\"complete\""), std::string::npos);
+  fs::remove_all(dir);
 }
 
 // ---------------------------------------------------------------------------------------------

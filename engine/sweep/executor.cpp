@@ -32,9 +32,10 @@ void execute(const SweepSpec& spec, const std::vector<uint64_t>& todo, ResultsFi
   uint64_t done = 0;
   std::exception_ptr error;
 
+  auto cancelled = [&] { return options.cancel && options.cancel->load(); };
   auto worker = [&] {
     for (;;) {
-      if (stop.load()) return;
+      if (stop.load() || cancelled()) return;
       const size_t k = next.fetch_add(1);
       if (k >= todo.size()) return;
       try {
@@ -58,8 +59,8 @@ void execute(const SweepSpec& spec, const std::vector<uint64_t>& todo, ResultsFi
   {
     std::unique_lock lk(mu);
     const auto interval = std::chrono::duration<double>(options.progress_interval_s);
-    while (done < todo.size() && !stop) {
-      cv.wait_for(lk, interval, [&] { return done == todo.size() || stop.load(); });
+    while (done < todo.size() && !stop && !cancelled()) {
+      cv.wait_for(lk, interval, [&] { return done == todo.size() || stop.load() || cancelled(); });
       if (options.on_progress) {
         const Progress p{
             done, todo.size(),

@@ -2,6 +2,7 @@
 // config and Bullet world), so the pool only hands out indices and serialises the appends.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -21,6 +22,9 @@ struct ExecuteOptions {
   int jobs = 0;                                      // threads; 0: usable_cores()
   std::function<void(const Progress&)> on_progress;  // from the calling thread, every interval
   double progress_interval_s = 0.5;
+  // Set by another thread to stop early (the server shutting down): no new run starts, the
+  // running ones finish and are appended, and execute() returns. Null: never.
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 // The cores this process may run on (its affinity mask, which is what a Slurm step or taskset
@@ -28,7 +32,7 @@ struct ExecuteOptions {
 int usable_cores();
 
 // Runs every index of `todo`, appending each record to `out` as it ends. Returns once all are
-// done; if an append fails, stops handing out runs and rethrows that error after the threads end.
+// done (or cancelled); if an append fails, stops handing out runs and rethrows that error after the threads end.
 void execute(const SweepSpec& spec, const std::vector<uint64_t>& todo, ResultsFile& out,
              const std::filesystem::path& timeseries_dir, const ExecuteOptions& options);
 

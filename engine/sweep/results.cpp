@@ -83,33 +83,41 @@ std::string grid_label(const SweepSpec& spec, const RunRecord& r) {
   return s.empty() ? "all runs" : s;
 }
 
-void spread_table(std::ostringstream& out, const SweepSpec& spec,
-                  const std::vector<const RunRecord*>& group, const std::string& title) {
-  size_t ok = 0, diverged = 0, invalid = 0;
-  for (const auto* r : group) {
-    ok += r->status == kStatusOk;
-    diverged += r->status == kStatusDiverged;
-    invalid += r->status == kStatusInvalid;
-  }
-  out << "\n### Spread: " << title << " (" << group.size() << " runs: " << ok << " ok, " << diverged
-      << " diverged, " << invalid << " invalid; ok runs only)\n\n"
+void spread_table(std::ostringstream& out, const SweepSpec& spec, const SpreadGroup& g) {
+  out << "\n### Spread: " << g.title << " (" << g.members.size() << " runs: " << g.counts.ok
+      << " ok, " << g.counts.diverged << " diverged, " << g.counts.invalid << " invalid; ok runs only)\n\n"
       << "| metric | n | min | median | p95 | max |\n|---|---|---|---|---|---|\n";
   for (size_t m = 0; m < spec.metrics.size(); ++m) {
-    std::vector<double> v;
-    for (const auto* r : group)
-      if (r->status == kStatusOk && r->metrics[m]) v.push_back(*r->metrics[m]);
-    std::sort(v.begin(), v.end());
-    out << "| " << spec.metrics[m] << " | " << v.size();
-    if (v.empty()) {
+    const MetricSpread sp = metric_spread(g.members, m);
+    out << "| " << spec.metrics[m] << " | " << sp.n;
+    if (sp.n == 0) {
       out << " | - | - | - | - |\n";
       continue;
     }
-    for (double p : {0.0, 0.5, 0.95, 1.0}) out << " | " << fmt_metric(percentile(v, p));
+    for (double x : {sp.min, sp.median, sp.p95, sp.max}) out << " | " << fmt_metric(x);
     out << " |\n";
   }
 }
 
 }  // namespace
+
+// The spread of metric m over the ok runs of a group.
+MetricSpread metric_spread(const std::vector<const RunRecord*>& group, size_t m) {
+  std::vector<double> v;
+  for (const auto* r : group)
+    if (r->status == kStatusOk && r->metrics[m]) v.push_back(*r->metrics[m]);
+  std::sort(v.begin(), v.end());
+  MetricSpread sp;
+  sp.n = v.size();
+  if (!v.empty()) {
+    sp.min = percentile(v, 0.0);
+    sp.median = percentile(v, 0.5);
+    sp.p95 = percentile(v, 0.95);
+    sp.max = percentile(v, 1.0);
+  }
+  return sp;
+}
+
 
 double percentile(const std::vector<double>& sorted, double p) {
   if (sorted.empty()) return std::nan("");
@@ -293,59 +301,111 @@ std::string summary_csv(const SweepSpec& spec, const std::map<uint64_t, RunRecor
   return out;
 }
 
-std::string summary_table(const SweepSpec& spec, const std::map<uint64_t, RunRecord>& records) {
-  std::ostringstream out;
-  std::vector<const RunRecord*> ok;
-  size_t diverged = 0, invalid = 0;
-  for (const auto& [i, r] : records) {
-    if (r.status == kStatusOk) ok.push_back(&r);
-    diverged += r.status == kStatusDiverged;
-    invalid += r.status == kStatusInvalid;
+StatusCounts count_status(const std::vector<const RunRecord*>& runs) {
+  StatusCounts c;
+  for (const auto* r : runs) {
+    c.ok += r->status == kStatusOk;
+    c.diverged += r->status == kStatusDiverged;
+    c.invalid += r->status == kStatusInvalid;
   }
-  out << "# " << spec.name << ": " << records.size() << " runs (" << ok.size() << " ok, "
-      << diverged << " diverged, " << invalid << " invalid)\n";
+  return c;
+}
 
+std::vector<const RunRecord*> best_runs(const SweepSpec& spec,
+                                        const std::map<uint64_t, RunRecord>& records) {
+  std::vector<const RunRecord*> ok;
+  for (const auto& [i, r] : records)
+    if (r.status == kStatusOk) ok.push_back(&r);
   std::vector<size_t> key_pos;
-  std::string keys;
-  for (const auto& k : spec.rank_by) {
+  for (const auto& k : spec.rank_by)
     key_pos.push_back(std::find(spec.metrics.begin(), spec.metrics.end(), k.metric) -
                       spec.metrics.begin());
-    keys += (keys.empty() ? "" : ", then ") + k.metric + (k.descending ? " (max)" : " (min)");
-  }
   std::sort(ok.begin(), ok.end(),
             [&](const RunRecord* a, const RunRecord* b) { return better(spec, key_pos, *a, *b); });
-  const size_t n = std::min<size_t>(ok.size(), static_cast<size_t>(spec.top));
-  out << "\n## Best " << n << " by " << keys << "\n\n| rank | index |";
+  ok.resize(std::min<size_t>(ok.size(), static_cast<size_t>(spec.top)));
+  return ok;
+}
+
+std::vector<SpreadGroup> spread_groups(const SweepSpec& spec,
+                                       const std::map<uint64_t, RunRecord>& records) {
+  std::vector<SpreadGroup> out;
+  if (!spec.has_distributions) return out;
+  std::map<uint64_t, std::vector<const RunRecord*>> groups;
+  std::vector<const RunRecord*> all;
+  for (const auto& [i, r] : records) {
+    groups[i / spec.samples].push_back(&r);
+    all.push_back(&r);
+  }
+  if (groups.size() <= 12) {
+    for (auto& [g, members] : groups)
+      out.push_back({grid_label(spec, *members.front()), members, count_status(members)});
+  } else {
+    out.push_back({"all " + std::to_string(groups.size()) + " grid points together", all,
+                   count_status(all)});
+  }
+  return out;
+}
+
+std::string summary_table(const SweepSpec& spec, const std::map<uint64_t, RunRecord>& records) {
+  std::ostringstream out;
+  std::vector<const RunRecord*> all;
+  for (const auto& [i, r] : records) all.push_back(&r);
+  const StatusCounts c = count_status(all);
+  out << "# " << spec.name << ": " << records.size() << " runs (" << c.ok << " ok, " << c.diverged
+      << " diverged, " << c.invalid << " invalid)\n";
+
+  std::string keys;
+  for (const auto& k : spec.rank_by)
+    keys += (keys.empty() ? "" : ", then ") + k.metric + (k.descending ? " (max)" : " (min)");
+  const auto best = best_runs(spec, records);
+  out << "\n## Best " << best.size() << " by " << keys << "\n\n| rank | index |";
   for (const auto& p : spec.parameters) out << " " << p.name << " |";
   for (const auto& m : spec.metrics) out << " " << m << " |";
   out << "\n|---|---|";
-  for (size_t c = 0; c < spec.parameters.size() + spec.metrics.size(); ++c) out << "---|";
+  for (size_t col = 0; col < spec.parameters.size() + spec.metrics.size(); ++col) out << "---|";
   out << "\n";
-  for (size_t k = 0; k < n; ++k) {
-    const RunRecord& r = *ok[k];
+  for (size_t k = 0; k < best.size(); ++k) {
+    const RunRecord& r = *best[k];
     out << "| " << k + 1 << " | " << r.index << " |";
     for (const auto& p : spec.parameters)
       out << " " << fmt_value(r.parameters.value(p.name, Json())) << " |";
     for (const auto& m : r.metrics) out << " " << fmt_metric(m) << " |";
     out << "\n";
   }
-
-  if (spec.has_distributions) {
-    std::map<uint64_t, std::vector<const RunRecord*>> groups;
-    std::vector<const RunRecord*> all;
-    for (const auto& [i, r] : records) {
-      groups[i / spec.samples].push_back(&r);
-      all.push_back(&r);
-    }
-    if (groups.size() <= 12) {
-      for (const auto& [g, members] : groups)
-        spread_table(out, spec, members, grid_label(spec, *members.front()));
-    } else {
-      spread_table(out, spec, all,
-                   "all " + std::to_string(groups.size()) + " grid points together");
-    }
-  }
+  for (const auto& g : spread_groups(spec, records)) spread_table(out, spec, g);
   return out.str();
+}
+
+Json summary_json(const SweepSpec& spec, const std::map<uint64_t, RunRecord>& records) {
+  std::vector<const RunRecord*> all;
+  for (const auto& [i, r] : records) all.push_back(&r);
+  const StatusCounts c = count_status(all);
+  Json rank = Json::array();
+  for (const auto& k : spec.rank_by)
+    rank.push_back({{"metric", k.metric}, {"order", k.descending ? "max" : "min"}});
+  Json best = Json::array();
+  for (const auto* r : best_runs(spec, records))
+    best.push_back(without_timing(Json::parse(r->line)));
+  Json spread = Json::array();
+  for (const auto& g : spread_groups(spec, records)) {
+    Json metrics = Json::object();
+    for (size_t m = 0; m < spec.metrics.size(); ++m) {
+      const MetricSpread sp = metric_spread(g.members, m);
+      metrics[spec.metrics[m]] =
+          sp.n == 0 ? Json{{"n", 0}}
+                    : Json{{"n", sp.n}, {"min", sp.min}, {"median", sp.median}, {"p95", sp.p95},
+                           {"max", sp.max}};
+    }
+    spread.push_back({{"group", g.title},
+                      {"runs", g.members.size()},
+                      {"ok", g.counts.ok},
+                      {"diverged", g.counts.diverged},
+                      {"invalid", g.counts.invalid},
+                      {"metrics", metrics}});
+  }
+  return {{"runs", records.size()}, {"ok", c.ok},          {"diverged", c.diverged},
+          {"invalid", c.invalid},   {"rank_by", rank},     {"best", best},
+          {"spread", spread}};
 }
 
 }  // namespace auvtune::engine::sweep

@@ -80,6 +80,34 @@ std::string summary_csv(const SweepSpec& spec, const std::map<uint64_t, RunRecor
 // Markdown: the counts, the best `top` ok runs by rank_by, and with distributions the spread
 // (n, min, median, p95, max) of every metric per grid point (overall when there are more than 12).
 std::string summary_table(const SweepSpec& spec, const std::map<uint64_t, RunRecord>& records);
+// The same summary for programs (GET /api/sweeps/{id}): {"runs", "ok", "diverged", "invalid",
+// "rank_by": [{"metric", "order"}], "best": [result lines without timing, best first],
+// "spread": [{"group", "runs", "ok", "diverged", "invalid", "metrics": {NAME: {"n", "min",
+// "median", "p95", "max"}}}]} (spread only with distributions, grouped as in the table).
+Json summary_json(const SweepSpec& spec, const std::map<uint64_t, RunRecord>& records);
+
+// The parts both summaries are built from.
+struct StatusCounts {
+  size_t ok = 0, diverged = 0, invalid = 0;
+};
+StatusCounts count_status(const std::vector<const RunRecord*>& runs);
+// The ok runs ranked by spec.rank_by (the index breaks ties), at most spec.top of them.
+std::vector<const RunRecord*> best_runs(const SweepSpec& spec,
+                                        const std::map<uint64_t, RunRecord>& records);
+struct MetricSpread {
+  size_t n = 0;  // ok runs with a value; the rest are meaningless when 0
+  double min = 0.0, median = 0.0, p95 = 0.0, max = 0.0;
+};
+MetricSpread metric_spread(const std::vector<const RunRecord*>& group, size_t metric);
+struct SpreadGroup {
+  std::string title;
+  std::vector<const RunRecord*> members;
+  StatusCounts counts;
+};
+// With distributions: one group per grid point, or one over all runs past 12 grid points.
+std::vector<SpreadGroup> spread_groups(const SweepSpec& spec,
+                                       const std::map<uint64_t, RunRecord>& records);
+
 // Linear interpolation between order statistics (numpy's default); `sorted` is ascending.
 double percentile(const std::vector<double>& sorted, double p);
 

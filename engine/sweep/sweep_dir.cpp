@@ -114,13 +114,17 @@ RunReport run_into(const SweepSpec& spec, const fs::path& results_path,
       todo.push_back(i);
   }
   execute(spec, todo, out, timeseries_dir, options);
-  rep.ran = todo.size();
   rep.failed = out.failed();
+  rep.cancelled = options.cancel && options.cancel->load();
+  // Runs attempted now: the finished ones of todo, and the failed ones.
+  rep.ran = rep.failed;
+  for (uint64_t i : todo) rep.ran += out.has(i);
   rep.first_error = out.first_error();
   rep.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // Sorted with a completion record only once every run is finished; a rerun of a complete file
   // leaves it as it is.
-  if (rep.failed == 0 && (!out.completed() || rep.ran > 0)) out.finalize(rep.wall_s);
+  if (rep.failed == 0 && !rep.cancelled && (!out.completed() || rep.ran > 0))
+    out.finalize(rep.wall_s);
   rep.records = out.records();
   return rep;
 }

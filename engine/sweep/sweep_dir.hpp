@@ -55,6 +55,7 @@ struct RunReport {
   uint64_t ran = 0;
   size_t failed = 0;   // failed runs (not finished; a rerun redoes them)
   size_t dropped = 0;  // torn or foreign lines dropped at open
+  bool cancelled = false;  // ExecuteOptions::cancel was set: not every run is done
   std::string first_error;
   double wall_s = 0.0;
   std::map<uint64_t, RunRecord> records;  // the finished runs

@@ -1361,6 +1361,182 @@ class ExperimentTests(ServerTestCase):
 
 
 # ==============================================================================================
+# Sweeps over REST (issue 6): the same runs as `auvtune sweep run`, progress on the WebSocket,
+# a summary on GET, and resumption after a kill -9.
+
+def sweep_spec(runs_kp, duration_s=None):
+    spec = {"name": "e2e-kp", "scenario": "paper-table4", "controller": "pid",
+            "parameters": [{"path": "controllers.pid.kp", "values": runs_kp},
+                           {"name": "dI", "path": "controllers.pid.inertia_estimate",
+                            "distribution": {"kind": "relative", "percent": 30}}],
+            "seed": 7, "samples": 2,
+            "metrics": ["steps.settling_2pct_s.max", "run.peak_torque_Nm", "run.geodesic_iae_deg_s"],
+            "rank_by": [{"metric": "run.geodesic_iae_deg_s"}]}
+    if duration_s:
+        spec["set"] = {"scenario.duration": duration_s}
+    return spec
+
+
+def cli_sweep_lines(spec):
+    """The same spec through `auvtune sweep run`: result lines without their timings."""
+    import subprocess
+    import tempfile
+    d = tempfile.mkdtemp(prefix="auvtune-e2e-cli-sweep-")
+    try:
+        path = os.path.join(d, "spec.json")
+        with open(path, "w") as f:
+            json.dump(spec, f)
+        subprocess.run([BIN, "sweep", "run", path, "--out", os.path.join(d, "out"), "--jobs", "2"],
+                       check=True, stdout=subprocess.DEVNULL, timeout=120)
+        return sweep_lines(os.path.join(d, "out", "results.jsonl"))
+    finally:
+        import shutil
+        shutil.rmtree(d, ignore_errors=True)
+
+
+def sweep_lines(path):
+    out = []
+    with open(path) as f:
+        for line in f:
+            j = json.loads(line)
+            if "index" in j:
+                j.pop("timing", None)
+                out.append(j)
+    return out
+
+
+class SweepApiTests(ServerTestCase):
+    def wait_sweep(self, s, sid, timeout):
+        return wait_for(lambda: (lambda j: j if j["status"] in ("done", "failed") else None)(
+            s.get("/api/sweeps/" + sid).json), timeout, 0.05, "sweep to end")
+
+    def test_post_runs_with_progress_events_and_summary(self):
+        c = self.ws()
+        hello = hello_of(c)
+        self.assertIn("sweeps", hello["capabilities"])
+        spec = sweep_spec([30, 45, 60, 90, 120, 180], duration_s=200)  # 6 grid points, 2 samples
+        h0, w0 = self.s.health(), time.monotonic()
+        r = self.s.post("/api/sweeps", {"spec": spec})
+        self.assertEqual(r.status, 202, r.describe())
+        self.assertSecurityHeaders(r)
+        sid = r.json["id"]
+        self.assertEqual(r.json["runs"], 12)
+        self.assertRegex(sid, r"^s[0-9a-f]{12}$")
+        last, seen = c.recv_until(lambda m: m["type"] == "event" and m.get("event") == "sweep"
+                                  and m["id"] == sid and m["status"] in ("done", "failed"), timeout=60)
+        events = seen + [last]
+        wall = time.monotonic() - w0
+        h1 = self.s.health()
+        sweep_events = [m for m in events if m["type"] == "event" and m.get("event") == "sweep"]
+        statuses = [m["status"] for m in sweep_events]
+        self.assertEqual(statuses[0], "queued", statuses)
+        self.assertEqual(statuses[-1], "done", statuses)
+        self.assertIn("running", statuses)
+        dones = [m["done"] for m in sweep_events if m["status"] == "running"]
+        self.assertEqual(dones, sorted(dones), "progress went backwards")
+        self.assertTrue(any(0 < d < 12 for d in dones), "no progress event mid-sweep: %r" % dones)
+        self.assertTrue(all(m["total"] == 12 for m in sweep_events))
+        self.assertEqual(sweep_events[-1]["done"], 12)
+        figure("REST sweep of 12 runs of 200 s", "%.2f s, %d progress events" % (wall, len(dones)))
+        figure("live sim during the REST sweep", "ratio %.3f, missed deadlines %d -> %d" % (
+            (h1["sim"]["t"] - h0["sim"]["t"]) / wall, h0["sim"]["missed_deadlines"],
+            h1["sim"]["missed_deadlines"]))
+
+        j = self.assertOk(self.s.get("/api/sweeps/" + sid))
+        self.assertEqual(j["status"], "done")
+        self.assertEqual(j["progress"]["done"], 12)
+        self.assertEqual(j["spec"], spec)
+        summ = j["summary"]
+        self.assertEqual((summ["runs"], summ["ok"]), (12, 12))
+        best = summ["best"]
+        iae = [b["metrics"]["run.geodesic_iae_deg_s"] for b in best]
+        self.assertEqual(iae, sorted(iae), "best runs not ranked by the rank_by metric")
+        self.assertEqual(len(summ["spread"]), 6)  # one per grid point, 2 samples each
+        for g in summ["spread"]:
+            m = g["metrics"]["run.peak_torque_Nm"]
+            self.assertEqual(m["n"], 2)
+            self.assertLessEqual(m["min"], m["median"])
+            self.assertLessEqual(m["median"], m["max"])
+        self.assertIn("## Best", summ["table"])
+        lst = self.assertOk(self.s.get("/api/sweeps"))["sweeps"]
+        self.assertEqual([x["id"] for x in lst], [sid])
+        csv = self.s.get("/api/sweeps/%s/summary.csv" % sid)
+        self.assertEqual(csv.status, 200, csv.describe())
+        self.assertTrue(csv.header("Content-Type").startswith("text/csv"))
+        self.assertEqual(len(csv.body.decode().splitlines()), 13)
+
+        # The very runs `auvtune sweep run` makes of the same spec.
+        folder = os.path.join(self.s.data_dir, "sweeps", sid)
+        self.assertEqual(sweep_lines(os.path.join(folder, "results.jsonl")), cli_sweep_lines(spec))
+        for path in ("/api/sweeps/nope", "/api/sweeps/s000000000000", "/api/sweeps/..%2f..%2ftoken",
+                     "/api/sweeps/nope/summary.csv"):
+            with self.subTest(path=path):
+                self.assertErrorShape(self.s.get(path), 404, "not_found")
+
+    def test_bad_specs_422_and_nothing_created(self):
+        good = sweep_spec([40, 60])
+        def with_(**kw):
+            s = json.loads(json.dumps(good))
+            if "parameters" in kw:
+                s["samples"] = 1  # the replacement parameters have no distribution
+            s.update(kw)
+            return {"spec": s}
+        cases = [
+            (with_(parameters=[{"path": "controllers.pid.kq", "values": [1]}]), "spec.parameters[0].path"),
+            (with_(parameters=[{"path": "controllers.pid.kp", "values": []}]), "spec.parameters[0].values"),
+            (with_(parameters=[{"path": "controllers.pid.kp", "range": {"from": 1, "to": 2, "count": 0}}]),
+             "spec.parameters[0].range.count"),
+            (with_(parameters=[{"path": "controllers.pid.kp", "range": {"from": 1, "to": 2, "count": -4}}]),
+             "spec.parameters[0].range.count"),
+            (with_(parameters=[{"path": "controllers.pid.kp", "range": {"from": 1, "to": 9, "count": 1001}},
+                               {"path": "controllers.pid.kd", "range": {"from": 1, "to": 9, "count": 1001}}]),
+             "spec.parameters"),
+            (with_(scenario="../../etc/passwd"), "spec.scenario"),
+            (with_(scenario="/etc/passwd.json"), "spec.scenario"),
+            (with_(scenario="nope"), "spec.scenario"),
+            (with_(metrics=["run.nope"]), "spec.metrics[0]"),
+            (with_(seed=-1), "spec.seed"),
+            ({"spec": good, "forse": True}, "forse"),
+            ({"spec": good, "force": 1}, "force"),
+            ({"spec": [1]}, "spec"),
+            ({}, "spec"),
+        ]
+        for body, field in cases:
+            with self.subTest(field=field, body=json.dumps(body)[:120]):
+                e = self.assertErrorShape(self.s.post("/api/sweeps", body), 422, "invalid", field)
+                self.assertTrue(e["message"])
+        e = self.assertErrorShape(self.s.post("/api/sweeps", with_(scenario="nope")), 422)
+        self.assertNotIn("a file", e["message"])
+        self.assertErrorShape(self.s.post("/api/sweeps", [1]), 400, "malformed")
+        self.assertEqual(self.s.get("/api/sweeps").json["sweeps"], [])
+        self.assertEqual(os.listdir(os.path.join(self.s.data_dir, "sweeps")), [])
+        # The server is fine and still takes a good one.
+        r = self.s.post("/api/sweeps", {"spec": good})
+        self.assertEqual(r.status, 202, r.describe())
+        self.assertEqual(self.wait_sweep(self.s, r.json["id"], 30)["status"], "done")
+
+    def test_kill9_mid_sweep_resumes_to_the_same_results(self):
+        s = self.start_server(args=["--workers", "2"])
+        spec = sweep_spec([30 + 5 * i for i in range(8)], duration_s=200)
+        spec["samples"] = 3
+        r = s.post("/api/sweeps", {"spec": spec})
+        self.assertEqual(r.status, 202, r.describe())
+        sid = r.json["id"]
+        at = wait_for(lambda: (lambda j: j if j["progress"]["done"] >= 4 else None)(
+            s.get("/api/sweeps/" + sid).json), 60, 0.02, "4 runs done")
+        s.kill9()
+        self.assertLess(at["progress"]["done"], 24, "the kill came too late")
+        folder = os.path.join(s.data_dir, "sweeps", sid)
+        kept = len(sweep_lines(os.path.join(folder, "results.jsonl")))
+        figure("sweep kill -9 at", "%d of 24 runs on disk" % kept)
+        s2 = self.start_server(data_dir=s.data_dir, args=["--workers", "2"])
+        j = self.wait_sweep(s2, sid, 90)
+        self.assertEqual(j["status"], "done", j.get("error"))
+        self.assertEqual(j["summary"]["runs"], 24)
+        self.assertEqual(sweep_lines(os.path.join(folder, "results.jsonl")), cli_sweep_lines(spec))
+
+
+# ==============================================================================================
 
 
 def main():
