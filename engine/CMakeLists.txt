@@ -19,6 +19,7 @@ add_library(auvtune_io STATIC
   io/config_json.cpp
   io/results_json.cpp
   io/csv_writer.cpp
+  io/metrics_tables.cpp
   io/atomic_file.cpp)
 target_link_libraries(auvtune_io PUBLIC auvtune_engine nlohmann_json::nlohmann_json)
 target_compile_definitions(auvtune_io PRIVATE AUVTUNE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")

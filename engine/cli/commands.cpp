@@ -9,6 +9,7 @@
 
 #include "io/config_json.hpp"
 #include "io/csv_writer.hpp"
+#include "io/metrics_tables.hpp"
 #include "io/results_json.hpp"
 #include "runner.hpp"
 
@@ -86,29 +87,6 @@ Timed timed_run(const Config& cfg, const engine::SampleSink& sink) {
   return {std::move(r), std::chrono::duration<double>(t1 - t0).count()};
 }
 
-std::string fmt_opt(const std::optional<double>& v, const char* fmt = "%.3f") {
-  if (!v) return "not settled";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, fmt, *v);
-  return buf;
-}
-
-std::string fmt(double v, const char* f = "%.3f") {
-  char buf[48];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
-}
-
-std::string target_text(const engine::SegmentMetrics& s) {
-  return "(" + fmt(s.target_deg[0], "%g") + ", " + fmt(s.target_deg[1], "%g") + ", " +
-         fmt(s.target_deg[2], "%g") + ")";
-}
-
-std::string settling_cell(const engine::SegmentMetrics& s, bool two_pct) {
-  if (!s.any_axis_defined) return "n/a";
-  return fmt_opt(two_pct ? s.settling_2pct_s : s.settling_5pct_s);
-}
-
 // Refuses an unwritable --json before the run, not after it.
 bool json_target_ok(const Options& o) {
   if (!o.json || std::ofstream(*o.json, std::ios::app)) return true;
@@ -184,16 +162,7 @@ int run_command(const std::vector<std::string>& args) {
   std::printf("# %s, %s controller: %ld steps in %.3f s wall (%.0fx real time)\n\n",
               cfg.scenario.name.c_str(), engine::to_string(cfg.controller), r.steps, t.wall_s,
               t.wall_s > 0 ? r.steps * cfg.physics.dt_s / t.wall_s : 0.0);
-  std::printf("| seg | t (s) | target (phi, theta, psi) deg | settle 2%% (s) | settle 5%% (s) | "
-              "overshoot %% | IAE (deg s) | final err (deg) |\n");
-  std::printf("|---|---|---|---|---|---|---|---|\n");
-  for (const auto& s : r.metrics.segments) {
-    std::printf("| %d | %g | %s | %s | %s | %s | %.3f | %.3f |\n", s.index, s.t_start_s,
-                target_text(s).c_str(), settling_cell(s, true).c_str(),
-                settling_cell(s, false).c_str(),
-                s.any_axis_defined ? fmt(s.max_overshoot_pct, "%.1f").c_str() : "n/a",
-                s.geodesic_iae_deg_s, s.final_error_deg);
-  }
+  std::fputs(engine::io::run_table_md(r.metrics).c_str(), stdout);
   if (r.contact_steps > 0) {
     std::printf("\ncontact in %ld steps, max penetration %.2f mm\n", r.contact_steps,
                 1e3 * r.max_penetration_m);
@@ -215,62 +184,11 @@ int compare_command(const std::vector<std::string>& args) {
   ad_cfg.controller = engine::ControllerKind::kAdaptive;
   const Timed pid = timed_run(pid_cfg, {});
   const Timed ad = timed_run(ad_cfg, {});
-  const auto& P = pid.result.metrics.segments;
-  const auto& A = ad.result.metrics.segments;
-
-  std::printf("# %s: intrinsic PID vs vehicle-fixed adaptive\n\n", base.scenario.name.c_str());
-  std::printf(
-      "| seg | t (s) | target deg | 2%% PID | 2%% adaptive | 5%% PID | 5%% adaptive | "
-      "overshoot %% PID | overshoot %% adaptive | IAE PID | IAE adaptive | energy PID | "
-      "energy adaptive | peak Nm PID | peak Nm adaptive | sat %% PID | sat %% adaptive |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
-  int settled_p = 0, settled_a = 0, defined = 0;
-  double sum_p = 0, sum_a = 0;
-  int both = 0;
-  for (size_t k = 0; k < std::min(P.size(), A.size()); ++k) {
-    const auto &p = P[k], &a = A[k];
-    auto os = [](const engine::SegmentMetrics& s) {
-      return s.any_axis_defined ? fmt(s.max_overshoot_pct, "%.1f") : std::string("n/a");
-    };
-    std::printf("| %d | %g | %s | %s | %s | %s | %s | %s | %s | %.2f | %.2f | %.1f | %.1f | %.1f | "
-                "%.1f | %.1f | %.1f |\n",
-                p.index, p.t_start_s, target_text(p).c_str(), settling_cell(p, true).c_str(),
-                settling_cell(a, true).c_str(), settling_cell(p, false).c_str(),
-                settling_cell(a, false).c_str(), os(p).c_str(), os(a).c_str(),
-                p.geodesic_iae_deg_s, a.geodesic_iae_deg_s, p.control_energy_N2m2s,
-                a.control_energy_N2m2s, p.peak_torque_Nm, a.peak_torque_Nm,
-                100 * p.saturated_share, 100 * a.saturated_share);
-    if (!p.any_axis_defined) continue;
-    ++defined;
-    settled_p += p.settling_2pct_s.has_value();
-    settled_a += a.settling_2pct_s.has_value();
-    if (p.settling_2pct_s && a.settling_2pct_s) {
-      ++both;
-      sum_p += *p.settling_2pct_s;
-      sum_a += *a.settling_2pct_s;
-    }
-  }
-
-  // The verdict comes from the numbers: more steps settled to 2 % wins; on a tie, the lower
-  // mean 2 % settling time over the steps both settled.
-  std::string verdict;
-  const std::string tally = "2 % settling in " + std::to_string(settled_a) + " of " +
-                            std::to_string(defined) + " steps for the adaptive controller, " +
-                            std::to_string(settled_p) + " of " + std::to_string(defined) +
-                            " for the PID";
-  const std::string means =
-      both > 0 ? "; mean over the " + std::to_string(both) + " both settled: adaptive " +
-                     fmt(sum_a / both, "%.2f") + " s, PID " + fmt(sum_p / both, "%.2f") + " s"
-               : "";
-  if (defined == 0) verdict = "no setpoint step in this schedule, nothing to compare";
-  else if (settled_a == 0 && settled_p == 0) verdict = "neither controller settles to 2 % in any step";
-  else if (settled_a != settled_p || both == 0 || sum_a != sum_p) {
-    const bool adaptive_wins = settled_a != settled_p ? settled_a > settled_p : sum_a < sum_p;
-    verdict = std::string(adaptive_wins ? "the adaptive controller" : "the intrinsic PID") +
-              " settles faster: " + tally + means;
-  } else {
-    verdict = "a tie: " + tally + means;
-  }
+  const engine::io::Comparison c =
+      engine::io::compare_tables(pid.result.metrics, ad.result.metrics);
+  std::printf("# %s: intrinsic PID vs vehicle-fixed adaptive\n\n%s", base.scenario.name.c_str(),
+              c.table_md.c_str());
+  const std::string& verdict = c.verdict;
   std::printf("\nVerdict: %s.\n", verdict.c_str());
 
   bool diverged = false;
