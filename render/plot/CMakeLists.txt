@@ -1,1 +1,8 @@
-# Paper figures (FreeType): filled in by issue 5 work.
+# Paper figures (Figs. 5-7) on the CPU: anti-aliased lines into render::Image, text by FreeType
+# with DejaVu Sans. No display and no GL.
+pkg_check_modules(FREETYPE REQUIRED IMPORTED_TARGET freetype2)
+
+add_library(auvtune_plot STATIC
+  font.cpp
+  raster.cpp)
+target_link_libraries(auvtune_plot PUBLIC auvtune_image auvtune_engine PRIVATE PkgConfig::FREETYPE)
