@@ -4,5 +4,7 @@ pkg_check_modules(FREETYPE REQUIRED IMPORTED_TARGET freetype2)
 
 add_library(auvtune_plot STATIC
   font.cpp
-  raster.cpp)
+  raster.cpp
+  axis.cpp
+  trace.cpp)
 target_link_libraries(auvtune_plot PUBLIC auvtune_image auvtune_engine PRIVATE PkgConfig::FREETYPE)
