@@ -6,5 +6,7 @@ add_library(auvtune_plot STATIC
   font.cpp
   raster.cpp
   axis.cpp
-  trace.cpp)
+  trace.cpp
+  figure.cpp
+  plot.cpp)
 target_link_libraries(auvtune_plot PUBLIC auvtune_image auvtune_engine PRIVATE PkgConfig::FREETYPE)
