@@ -90,6 +90,17 @@ std::array<float, 3> flat_normal(const std::array<float, 3>& a, const std::array
       {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]});
 }
 
+// Calls statement(words, line) for every non-empty line; lines count from 1.
+template <class Fn>
+void for_each_statement(std::istream& in, Fn statement) {
+  std::string text;
+  int line = 0;
+  while (std::getline(in, text)) {
+    ++line;
+    if (const auto w = words(text); !w.empty()) statement(w, line);
+  }
+}
+
 std::ifstream open_or_throw(const std::filesystem::path& path, const char* what) {
   std::ifstream in(path);
   if (!in) throw ObjError(path, 0, std::string("cannot open ") + what + " file");
@@ -101,12 +112,7 @@ std::ifstream open_or_throw(const std::filesystem::path& path, const char* what)
 MaterialTable parse_mtl(std::istream& in, const std::filesystem::path& path) {
   MaterialTable table;
   std::string current;
-  std::string text;
-  int line = 0;
-  while (std::getline(in, text)) {
-    ++line;
-    const auto w = words(text);
-    if (w.empty()) continue;
+  for_each_statement(in, [&](const std::vector<std::string_view>& w, int line) {
     if (w[0] == "newmtl") {
       if (w.size() != 2) throw ObjError(path, line, "'newmtl' needs one name");
       current = std::string(w[1]);
@@ -118,7 +124,7 @@ MaterialTable parse_mtl(std::istream& in, const std::filesystem::path& path) {
         if (c < 0.0f || c > 1.0f) throw ObjError(path, line, "Kd components must be in 0..1");
       table[current] = kd;
     }
-  }
+  });
   return table;
 }
 
@@ -143,12 +149,7 @@ TriangleMesh parse_obj(std::istream& in, const std::filesystem::path& path,
   };
   start_part();
 
-  std::string text;
-  int line = 0;
-  while (std::getline(in, text)) {
-    ++line;
-    const auto w = words(text);
-    if (w.empty()) continue;
+  for_each_statement(in, [&](const std::vector<std::string_view>& w, int line) {
     const std::string_view key = w[0];
     if (key == "v") {
       positions.push_back(three_numbers(w, 1, path, line));
@@ -205,7 +206,7 @@ TriangleMesh parse_obj(std::istream& in, const std::filesystem::path& path,
     } else {
       throw ObjError(path, line, "unsupported statement '" + std::string(key) + "'");
     }
-  }
+  });
   if (mesh.parts.back().vertex_count == 0) mesh.parts.pop_back();
   if (mesh.vertices.empty()) throw ObjError(path, 0, "the mesh has no faces");
   return mesh;

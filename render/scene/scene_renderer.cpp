@@ -113,6 +113,11 @@ struct SceneRenderer::Impl {
   void set3(GLuint prog, const char* name, const Eigen::Vector3f& v) const {
     g.Uniform3f(loc(prog, name), v.x(), v.y(), v.z());
   }
+  // Per-picture vertices (trail, contacts) replace the buffer's contents.
+  void upload_stream(GLuint vbo, const std::vector<float>& v) const {
+    g.BindBuffer(GL_ARRAY_BUFFER, vbo);
+    g.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(v.size() * sizeof(float)), v.data(), GL_STREAM_DRAW);
+  }
   void set_fog(GLuint prog, const Eigen::Vector3f& eye_N) const {
     set3(prog, "u_eye_N", eye_N);
     set3(prog, "u_fog_rgb", style::kFogRgb);
@@ -410,8 +415,7 @@ void SceneRenderer::Impl::draw_trail(const View& view, const std::vector<Eigen::
       v.push_back(style::kTrailRgb[k] + age * (style::kTrailOldRgb[k] - style::kTrailRgb[k]));
     v.push_back(1.0f);
   }
-  g.BindBuffer(GL_ARRAY_BUFFER, vbo_trail);
-  g.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(v.size() * sizeof(float)), v.data(), GL_STREAM_DRAW);
+  upload_stream(vbo_trail, v);
   g.Enable(GL_DEPTH_TEST);
   g.DepthMask(GL_TRUE);
   g.Disable(GL_BLEND);
@@ -473,8 +477,7 @@ void SceneRenderer::Impl::draw_contacts(const View& view,
   // Over everything: a contact point is usually on the far side of the hull.
   std::vector<float> v;
   for (const auto& p : contacts) v.insert(v.end(), {float(p.x()), float(p.y()), float(p.z())});
-  g.BindBuffer(GL_ARRAY_BUFFER, vbo_contacts);
-  g.BufferData(GL_ARRAY_BUFFER, GLsizeiptr(v.size() * sizeof(float)), v.data(), GL_STREAM_DRAW);
+  upload_stream(vbo_contacts, v);
   g.Disable(GL_DEPTH_TEST);
   g.Enable(GL_BLEND);
   g.Enable(GL_PROGRAM_POINT_SIZE);
