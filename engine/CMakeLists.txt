@@ -40,3 +40,17 @@ target_link_libraries(auvtune_sweep PUBLIC auvtune_io Threads::Threads)
 add_library(auvtune_cli STATIC cli/commands.cpp cli/sweep_command.cpp)
 target_include_directories(auvtune_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli)
 target_link_libraries(auvtune_cli PUBLIC auvtune_io auvtune_sweep)
+
+# The version string of reports and /api/health: the project version and the commit the build
+# was configured from (re-run cmake to refresh it after a commit).
+execute_process(COMMAND git describe --always --dirty --abbrev=10
+                WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                OUTPUT_VARIABLE AUVTUNE_GIT_DESCRIBE OUTPUT_STRIP_TRAILING_WHITESPACE
+                ERROR_QUIET RESULT_VARIABLE AUVTUNE_GIT_RESULT)
+if(NOT AUVTUNE_GIT_RESULT EQUAL 0 OR AUVTUNE_GIT_DESCRIBE STREQUAL "")
+  set(AUVTUNE_GIT_DESCRIBE "unknown")
+endif()
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/version.cpp CONTENT
+     "#include \"version.hpp\"\nnamespace auvtune::engine {\nconst char* engine_version() { return \"${PROJECT_VERSION} (git ${AUVTUNE_GIT_DESCRIBE})\"; }\n}\n")
+add_library(auvtune_version STATIC ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)
+target_include_directories(auvtune_version PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -50,6 +50,8 @@ class Simulation {
   double max_penetration_m() const { return max_penetration_m_; }
   long contact_steps() const { return contact_steps_; }
   const TankContacts* contacts() const { return tank_.get(); }
+  // The contact points found for the last step (pictures mark them; depth0_m > 0 touches).
+  const ContactSet& contact_set() const { return contact_set_; }
 
   // Replaces the controller; the new one starts from reset (integrator 0, Theta-hat(0)).
   void switch_controller(ControllerKind kind);

@@ -9,3 +9,4 @@ target_link_libraries(auvtune_image PUBLIC auvtune_io PRIVATE PkgConfig::PNG)
 
 add_subdirectory(scene)
 add_subdirectory(plot)
+add_subdirectory(report)

@@ -21,9 +21,10 @@ add_library(auvtune_server STATIC
   live_sim.cpp
   http_server.cpp
   serve_command.cpp
+  render_service.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi.cpp)
 target_include_directories(auvtune_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(auvtune_server PUBLIC auvtune_experiments Boost::headers Threads::Threads)
+target_link_libraries(auvtune_server PUBLIC auvtune_experiments auvtune_report Boost::headers Threads::Threads)
 target_compile_definitions(auvtune_server PRIVATE
   AUVTUNE_WEB_DIR="${PROJECT_SOURCE_DIR}/web"
   BOOST_BEAST_USE_STD_STRING_VIEW)

@@ -17,6 +17,10 @@
 #include "io/atomic_file.hpp"
 #include "experiment_store.hpp"
 #include "sweep_store.hpp"
+#include "render_service.hpp"
+#include "report.hpp"
+#include "report_command.hpp"
+#include "io/results_json.hpp"
 #include "live_sim.hpp"
 #include "openapi.hpp"
 
@@ -200,6 +204,13 @@ struct Server::Impl {
   std::map<std::string, StaticFile> static_files;
   std::unique_ptr<ExperimentStore> experiments;
   std::unique_ptr<SweepStore> sweeps;
+  std::unique_ptr<RenderService> render;  // pictures: its own thread and OSMesa contexts
+
+  // What a live snapshot shows, kept from the batches as they pass (I/O thread only): the latest
+  // sample and a trail of positions at most kTrailSpacing_s apart, kTrailSeconds long.
+  static constexpr double kTrailSpacing_s = 0.05, kTrailSeconds = 120.0;
+  std::optional<engine::ControlSample> scene_latest;
+  std::deque<std::pair<double, engine::Vec3>> scene_trail;  // (t, p_N)
   asio::thread_pool disk_pool{1};  // experiment requests: fsyncs and file reads
   std::unique_ptr<LiveSim> live;
   std::set<std::shared_ptr<WsSession>> clients;
@@ -724,6 +735,7 @@ Server::Impl::Impl(ServerOptions o) : opt(std::move(o)) {
   experiments->set_listener(to_clients);
   sweeps = std::make_unique<SweepStore>(opt.data_dir, opt.config_dir, opt.workers);
   sweeps->set_listener(to_clients);
+  render = std::make_unique<RenderService>();
   engine::Config cfg = engine::io::load_config({opt.config_dir, opt.scenario, {}});
   live = std::make_unique<LiveSim>(
       cfg, opt.config_dir, opt.stream_rate_hz,
@@ -738,6 +750,14 @@ Server::Impl::Impl(ServerOptions o) : opt(std::move(o)) {
 
 void Server::Impl::broadcast_batch(std::shared_ptr<const StateBatch> batch) {
   const auto t0 = std::chrono::steady_clock::now();
+  for (const auto& smp : batch->samples) {
+    if (scene_latest && smp.t_s < scene_latest->t_s) scene_trail.clear();  // a reset
+    if (scene_trail.empty() || smp.t_s - scene_trail.back().first >= kTrailSpacing_s)
+      scene_trail.emplace_back(smp.t_s, smp.x.p_N_m);
+    while (!scene_trail.empty() && smp.t_s - scene_trail.front().first > kTrailSeconds)
+      scene_trail.pop_front();
+    scene_latest = smp;
+  }
   std::map<int, std::shared_ptr<const std::string>> by_rate;  // serialise once per decimation
   for (const auto& c : std::vector<std::shared_ptr<WsSession>>(clients.begin(), clients.end())) {
     auto& text = by_rate[c->decimation()];
@@ -1017,6 +1037,114 @@ void Server::Impl::register_routes() {
   add(http::verb::get, "/api/sweeps/{id}/summary.csv", [this, on_disk, csv_or_404](S s, const Request& req, P& p) {
     on_disk(s, req, [this, id = p["id"], csv_or_404](unsigned v, bool k) {
       return csv_or_404(sweeps->summary_csv_path(id), "no summary for sweep " + id + " (unknown, or not done)", v, k);
+    });
+  });
+
+  // Pictures (issue 5) run on the render thread; a full queue answers 503 at once.
+  auto on_render = [this, err](S s, const Request& req,
+                               std::function<Response(RenderService::Context&, unsigned, bool)> work) {
+    const unsigned version = req.version();
+    const bool keep = req.keep_alive();
+    const bool queued = render->post([s, work = std::move(work), version, keep](RenderService::Context& ctx) {
+      Response res;
+      try {
+        res = work(ctx, version, keep);
+      } catch (const std::exception& e) {
+        res = json_response(http::status::internal_server_error, error_json("internal", e.what(), ""),
+                            version, keep);
+      }
+      asio::post(s->executor(), [s, res = std::move(res)]() mutable { s->send(std::move(res)); });
+    });
+    if (!queued)
+      err(s, req, http::status::service_unavailable, "busy",
+          "the renderer has " + std::to_string(RenderService::kMaxQueued) + " pictures queued; retry later", "");
+  };
+  add(http::verb::post, "/api/snapshot", [this, err, on_render](S s, const Request& req, P&) {
+    auto b = body_of(s, req);
+    if (!b) return;
+    Json body = b->is_null() ? Json::object() : *b;
+    if (!body.is_object())
+      return err(s, req, http::status::bad_request, "malformed",
+                 "the body must be an object {\"camera\", \"size\", \"trail_s\"} (all optional)");
+    render::CameraPreset camera = render::CameraPreset::kIso;
+    int w = 1280, h = 720;
+    double trail_s = kTrailSeconds;
+    for (const auto& [k, v] : body.items()) {
+      if (k == "camera") {
+        const auto c = v.is_string() ? render::parse_camera(v.get<std::string>()) : std::nullopt;
+        if (!c)
+          return err(s, req, http::status::unprocessable_entity, "invalid",
+                     "camera = " + v.dump() + " is not a camera; valid: iso, side, top, chase", "camera");
+        camera = *c;
+      } else if (k == "size") {
+        try {
+          if (!v.is_string()) throw std::invalid_argument("size = " + v.dump() + " is not a string \"WxH\"");
+          std::tie(w, h) = render::parse_size("size", v.get<std::string>());
+        } catch (const std::invalid_argument& e) {
+          return err(s, req, http::status::unprocessable_entity, "invalid",
+                     std::string(e.what()) + " (each side 1 to " + std::to_string(render::kMaxImageSidePx) + ")",
+                     "size");
+        }
+      } else if (k == "trail_s") {
+        if (!v.is_number() || !(v.get<double>() >= 0.0) || v.get<double>() > kTrailSeconds)
+          return err(s, req, http::status::unprocessable_entity, "invalid",
+                     "trail_s = " + v.dump() + " is out of range; valid: [0, " + std::to_string(int(kTrailSeconds)) + "] s",
+                     "trail_s");
+        trail_s = v.get<double>();
+      } else {
+        return err(s, req, http::status::unprocessable_entity, "invalid",
+                   "unknown key " + k + "; valid keys: camera, size, trail_s", k);
+      }
+    }
+    if (!scene_latest)
+      return err(s, req, http::status::service_unavailable, "busy", "no sample yet; retry in a moment", "");
+    // The frame is copied here, on the I/O thread that owns it; the render thread gets the copy.
+    render::SceneFrame frame;
+    frame.q_NB = scene_latest->x.q_NB;
+    frame.p_N_m = scene_latest->x.p_N_m;
+    frame.q_NB_desired = scene_latest->setpoint.attitude.q_ND;
+    frame.t_s = scene_latest->t_s;
+    for (const auto& [t, p] : scene_trail)
+      if (scene_latest->t_s - t <= trail_s) frame.trail_N_m.push_back(p);
+    frame.trail_N_m.push_back(frame.p_N_m);
+    // The batches carry the contact flag, not the points: the marker goes at the vehicle.
+    if (scene_latest->contact) frame.contacts_N_m.push_back(frame.p_N_m);
+    const Json cfg_doc = live->config_json();
+    on_render(s, req, [frame, camera, w, h, cfg_doc](RenderService::Context& ctx, unsigned v, bool k) {
+      const engine::Config cfg = engine::io::config_from_json(cfg_doc);
+      render::SceneSetup setup;
+      setup.tank = cfg.tank;
+      setup.vehicle = cfg.vehicle;
+      const auto png = render::encode_png(ctx.renderer(setup, w, h).render(frame, camera));
+      Response res = text_response(http::status::ok, std::string(png.begin(), png.end()), "image/png", v, k);
+      char t[32];
+      std::snprintf(t, sizeof t, "%.6f", frame.t_s);
+      res.set("X-Auvtune-Sim-Time", t);
+      return res;
+    });
+  });
+  add(http::verb::get, "/api/experiments/{id}/report", [this, on_render](S s, const Request& req, P& p) {
+    on_render(s, req, [this, id = p["id"]](RenderService::Context&, unsigned v, bool k) {
+      const auto j = experiments->get(id);
+      if (!j)
+        return json_response(http::status::not_found, error_json("not_found", "no experiment " + id, "id"), v, k);
+      if ((*j)["metrics"].is_null() || (*j)["config"].is_null())
+        return json_response(http::status::conflict,
+                             error_json("conflict", "experiment " + id + " is " + (*j)["status"].get<std::string>() +
+                                                        "; a report needs a finished run", "id"),
+                             v, k);
+      // The stored config run again: the engine is deterministic, so this is the stored run at
+      // the full control rate; a difference from the stored metrics is reported, not hidden.
+      render::CapturedRun run = render::capture_run(engine::io::config_from_json((*j)["config"]));
+      render::Report rep = render::build_report({run});
+      rep.title += " (experiment " + id + ")";
+      if (engine::io::to_json(run.metrics) != (*j)["metrics"])
+        rep.notes.push_back("this engine's rerun gives metrics that differ from the stored ones "
+                            "(the engine changed since the experiment ran); the report shows the rerun");
+      Response res = text_response(http::status::ok, render::report_html(rep, true), "text/html; charset=utf-8", v, k);
+      // A standalone page: inline styles and data: images, no scripts.
+      res.set("Content-Security-Policy", "default-src 'none'; img-src data:; style-src 'unsafe-inline'");
+      return res;
     });
   });
 }

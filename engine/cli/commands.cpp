@@ -124,7 +124,6 @@ void print_usage() {
       "                [--workers N] [--web DIR]\n",
       stderr);
   print_sweep_usage();
-  std::fputs("exit codes: 0 ok, 2 bad input, 3 the run diverged (partial results written)\n", stderr);
 }
 
 int run_command(const std::vector<std::string>& args) {

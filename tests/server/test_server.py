@@ -1537,6 +1537,109 @@ class SweepApiTests(ServerTestCase):
 
 
 # ==============================================================================================
+# Pictures (issue 5): live snapshots over REST, reports of stored experiments.
+
+def png_size(data):
+    """(width, height) from a PNG's IHDR; fails the test's assertion if it is not a PNG."""
+    if data[:8] != b"\x89PNG\r\n\x1a\n" or data[12:16] != b"IHDR":
+        return None
+    return struct.unpack(">II", data[16:24])
+
+
+class PictureTests(ServerTestCase):
+    def test_snapshot_png_sizes_cameras_and_time(self):
+        r = self.s.post("/api/snapshot", {})
+        self.assertEqual(r.status, 200, r.describe())
+        self.assertEqual(r.header("Content-Type"), "image/png")
+        self.assertSecurityHeaders(r)
+        self.assertEqual(png_size(r.body), (1280, 720))
+        t0 = float(r.header("X-Auvtune-Sim-Time"))
+        seen = set()
+        for cam in ("iso", "side", "top", "chase"):
+            r2 = self.s.post("/api/snapshot", {"camera": cam, "size": "320x200", "trail_s": 5})
+            self.assertEqual(r2.status, 200, r2.describe())
+            self.assertEqual(png_size(r2.body), (320, 200))
+            seen.add(r2.body)
+        self.assertEqual(len(seen), 4, "two cameras gave the same picture")
+        self.assertGreater(float(r2.header("X-Auvtune-Sim-Time")), t0, "the picture is not of now")
+        # No body at all is the defaults too.
+        r3 = self.s.request("POST", "/api/snapshot", None)
+        self.assertEqual(r3.status, 200, r3.describe())
+
+    def test_snapshot_bad_input_422(self):
+        cases = [({"camera": "fisheye"}, "camera"), ({"camera": 3}, "camera"),
+                 ({"size": "5000x100"}, "size"), ({"size": "100x0"}, "size"), ({"size": "big"}, "size"),
+                 ({"size": [640, 480]}, "size"), ({"trail_s": -1}, "trail_s"), ({"trail_s": 1e9}, "trail_s"),
+                 ({"trail_s": "5"}, "trail_s"), ({"zoom": 2}, "zoom")]
+        for body, field in cases:
+            with self.subTest(body=body):
+                e = self.assertErrorShape(self.s.post("/api/snapshot", body), 422, "invalid", field)
+                if field == "size":
+                    self.assertIn("4096", e["message"])
+                if field == "camera":
+                    self.assertIn("iso, side, top, chase", e["message"])
+        self.assertErrorShape(self.s.post("/api/snapshot", [1]), 400, "malformed")
+        self.assertEqual(self.s.post("/api/snapshot", {"size": "64x48"}).status, 200)
+
+    def test_snapshots_while_ten_clients_stream_keep_real_time(self):
+        clients = []
+        for i in range(10):
+            c = self.ws()
+            hello_of(c)
+            clients.append(c)
+        recs = [StreamRecorder(c, "c%d" % i) for i, c in enumerate(clients)]
+        for r in recs:
+            r.start()
+            self.addCleanup(r.stop)
+        time.sleep(0.3)
+        h0, w0 = self.s.health(), time.monotonic()
+        lat = []
+        for i in range(15):
+            a = time.monotonic()
+            r = self.s.post("/api/snapshot", {"camera": ("iso", "chase", "side")[i % 3]})
+            lat.append(time.monotonic() - a)
+            self.assertEqual(r.status, 200, r.describe())
+            self.assertEqual(png_size(r.body), (1280, 720))
+        wall = time.monotonic() - w0
+        h1 = self.s.health()
+        ratio = (h1["sim"]["t"] - h0["sim"]["t"]) / wall
+        lat.sort()
+        figure("15 snapshots 1280x720 with 10 clients streaming", "median %.0f ms, max %.0f ms" % (
+            1e3 * lat[len(lat) // 2], 1e3 * lat[-1]))
+        figure("live sim during the snapshots", "ratio %.3f, missed deadlines %d -> %d" % (
+            ratio, h0["sim"]["missed_deadlines"], h1["sim"]["missed_deadlines"]))
+        for r in recs:
+            self.assertIsNone(r.error)
+            self.assertEqual(seq_gaps(r.snapshot()[0]), 0)
+        self.assertEqual(h1["sim"]["missed_deadlines"], h0["sim"]["missed_deadlines"])
+        self.assertGreater(ratio, 0.9)
+
+    def test_experiment_report_page(self):
+        r = self.s.post("/api/experiments", {"scenario": "paper-table4", "controller": "adaptive"})
+        self.assertEqual(r.status, 202, r.describe())
+        eid = r.json["id"]
+        early = self.s.get("/api/experiments/%s/report" % eid)
+        self.assertIn(early.status, (200, 409), early.describe())
+        wait_all_final(self.s, [eid], 30)
+        rep = self.s.get("/api/experiments/%s/report" % eid)
+        self.assertEqual(rep.status, 200, rep.describe())
+        self.assertTrue(rep.header("Content-Type").startswith("text/html"))
+        self.assertEqual(rep.header("Content-Security-Policy"),
+                         "default-src 'none'; img-src data:; style-src 'unsafe-inline'")
+        page = rep.body.decode()
+        imgs = re.findall(r'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', page)
+        self.assertGreaterEqual(len(imgs), 3 + 9, "3 figures and a snapshot per setpoint change")
+        import base64
+        for b64 in imgs:
+            self.assertIsNotNone(png_size(base64.b64decode(b64)))
+        self.assertIn("Fig. 5", page)
+        self.assertIn("settle 2%", page)
+        self.assertIn(eid, page)
+        self.assertNotIn("differ from the stored ones", page, "the rerun is not the stored run")
+        self.assertErrorShape(self.s.get("/api/experiments/nope/report"), 404, "not_found")
+
+
+# ==============================================================================================
 
 
 def main():

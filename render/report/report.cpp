@@ -1,0 +1,252 @@
+#include "report.hpp"
+
+#include <cstdio>
+#include <sstream>
+#include <stdexcept>
+
+#include "io/atomic_file.hpp"
+#include "io/metrics_tables.hpp"
+#include "plot/plot.hpp"
+#include "version.hpp"
+
+namespace auvtune::render {
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string html_escape(const std::string& s) {
+  std::string out;
+  out.reserve(s.size());
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+std::string base64(const std::vector<std::uint8_t>& in) {
+  static constexpr char kAlphabet[] =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((in.size() + 2) / 3 * 4);
+  size_t i = 0;
+  for (; i + 2 < in.size(); i += 3) {
+    const uint32_t v = (uint32_t(in[i]) << 16) | (uint32_t(in[i + 1]) << 8) | in[i + 2];
+    for (int k = 18; k >= 0; k -= 6) out += kAlphabet[(v >> k) & 63];
+  }
+  if (i < in.size()) {
+    uint32_t v = uint32_t(in[i]) << 16;
+    if (i + 1 < in.size()) v |= uint32_t(in[i + 1]) << 8;
+    out += kAlphabet[(v >> 18) & 63];
+    out += kAlphabet[(v >> 12) & 63];
+    out += i + 1 < in.size() ? kAlphabet[(v >> 6) & 63] : '=';
+    out += '=';
+  }
+  return out;
+}
+
+// The markdown tables of metrics_tables.hpp as HTML (a header row, a rule, then body rows).
+std::string md_table_to_html(const std::string& md) {
+  std::ostringstream out;
+  std::istringstream in(md);
+  std::string line;
+  int row = 0;
+  bool open = false;
+  auto cells = [](const std::string& l) {
+    std::vector<std::string> c;
+    std::string cur;
+    for (size_t i = 1; i < l.size(); ++i) {
+      if (l[i] == '|') {
+        const size_t a = cur.find_first_not_of(' '), b = cur.find_last_not_of(' ');
+        c.push_back(a == std::string::npos ? "" : cur.substr(a, b - a + 1));
+        cur.clear();
+      } else {
+        cur += l[i];
+      }
+    }
+    return c;
+  };
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] != '|') {
+      if (open) out << "</tbody></table>\n";
+      open = false;
+      row = 0;
+      if (!line.empty()) out << "<p>" << html_escape(line) << "</p>\n";
+      continue;
+    }
+    if (row == 0) {
+      out << "<table><thead><tr>";
+      for (const auto& c : cells(line)) out << "<th>" << html_escape(c) << "</th>";
+      out << "</tr></thead><tbody>\n";
+      open = true;
+    } else if (row > 1) {
+      out << "<tr>";
+      for (const auto& c : cells(line)) out << "<td>" << html_escape(c) << "</td>";
+      out << "</tr>\n";
+    }
+    ++row;
+  }
+  if (open) out << "</tbody></table>\n";
+  return out.str();
+}
+
+ReportImage figure_image(const std::string& file, const std::string& caption, const Figure& f,
+                         int level) {
+  return {file, caption, encode_png(f.image, level)};
+}
+
+std::string fmt_s(double t) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", t);
+  return buf;
+}
+
+}  // namespace
+
+Report build_report(const std::vector<CapturedRun>& runs, const ReportOptions& o) {
+  if (runs.empty()) throw std::invalid_argument("a report needs at least one run");
+  Report rep;
+  rep.scenario = runs.front().cfg.scenario.name;
+  for (const auto& r : runs) rep.controllers.push_back(r.label);
+  rep.engine_version = engine::engine_version();
+  std::string labels;
+  for (size_t i = 0; i < runs.size(); ++i)
+    labels += (i ? (i + 1 == runs.size() ? " and " : ", ") : "") + runs[i].label;
+  rep.title = rep.scenario + ": " + labels;
+
+  // Figures 5, 6, 7.
+  std::vector<RunTrace> traces;
+  for (const auto& r : runs)
+    traces.push_back(trace_from_samples(r.label, r.samples, r.cfg.controllers.torque_limit_Nm));
+  PlotStyle style;
+  style.width_px = o.figure_width_px;
+  style.height_px = o.figure_height_px;
+  rep.figures.push_back(figure_image("fig5-attitude.png",
+                                     "Fig. 5: attitude against the setpoints (dashed)",
+                                     plot_attitude(traces, style), o.png_level));
+  rep.figures.push_back(figure_image("fig6-rates.png", "Fig. 6: body angular velocities",
+                                     plot_rates(traces, style), o.png_level));
+  rep.figures.push_back(figure_image("fig7-moments.png",
+                                     "Fig. 7: control moments and the actuator limits",
+                                     plot_moments(traces, style), o.png_level));
+
+  // Snapshots: one renderer for all of them (same tank, vehicle and size).
+  SceneSetup setup;
+  setup.tank = runs.front().cfg.tank;
+  setup.vehicle = runs.front().cfg.vehicle;
+  setup.mesh_path = o.mesh_path;
+  setup.msaa_samples = o.msaa_samples;
+  SceneRenderer renderer(setup, o.snapshot_width_px, o.snapshot_height_px);
+  rep.snapshot_columns = static_cast<int>(runs.size());
+  const auto& rows = runs.front().cfg.scenario.schedule;
+  for (size_t k = 1; k < rows.size(); ++k) {
+    const double t = rows[k].t_s + o.snapshot_delay_s;
+    for (const auto& r : runs) {
+      if (t > run_end_s(r)) continue;
+      const SceneFrame f = frame_at(r, t);
+      char cap[200];
+      std::snprintf(cap, sizeof cap,
+                    "%s, t = %s s: %s s after the step to (%g, %g, %g) deg; ghost = desired",
+                    r.label.c_str(), fmt_s(f.t_s).c_str(), fmt_s(o.snapshot_delay_s).c_str(),
+                    rows[k].phi_deg, rows[k].theta_deg, rows[k].psi_deg);
+      char file[96];
+      std::snprintf(file, sizeof file, "snapshot-%s-step%zu.png",
+                    r.cfg.controller == engine::ControllerKind::kPid ? "pid" : "adaptive", k);
+      rep.snapshots.push_back({file, cap, encode_png(renderer.render(f, o.camera), o.png_level)});
+    }
+  }
+
+  // Metrics: compare's table for PID against adaptive, run's table otherwise.
+  const CapturedRun* pid = nullptr;
+  const CapturedRun* ad = nullptr;
+  for (const auto& r : runs)
+    (r.cfg.controller == engine::ControllerKind::kPid ? pid : ad) = &r;
+  if (runs.size() == 2 && pid && ad) {
+    const auto c = engine::io::compare_tables(pid->metrics, ad->metrics);
+    rep.metrics_md = c.table_md + "\nVerdict: " + c.verdict + ".\n";
+  } else {
+    for (const auto& r : runs) rep.metrics_md += "**" + r.label + "**\n\n" + engine::io::run_table_md(r.metrics) + "\n";
+  }
+  for (const auto& r : runs) {
+    if (r.fault) rep.notes.push_back(r.label + ": the run stopped early: " + *r.fault);
+    if (!r.contacts_N_m.empty())
+      rep.notes.push_back(r.label + ": contact with the tank in " +
+                          std::to_string(r.contacts_N_m.size()) + " control samples");
+  }
+  engine::io::Json cfg = engine::io::to_json(runs.front().cfg);
+  cfg.erase("controller");  // the report covers the controllers listed, not the file's default
+  rep.config_json = cfg.dump(2) + "\n";
+  return rep;
+}
+
+std::string report_markdown(const Report& r) {
+  std::ostringstream out;
+  out << "# " << r.title << "\n\nEngine " << r.engine_version << ".\n\n## Metrics\n\n"
+      << r.metrics_md << "\n";
+  for (const auto& n : r.notes) out << "- " << n << "\n";
+  out << "\n## Figures\n\n";
+  for (const auto& f : r.figures) out << "![" << f.caption << "](" << f.file << ")\n\n";
+  out << "## Scene at each setpoint change\n\n";
+  for (const auto& s : r.snapshots) out << "![" << s.caption << "](" << s.file << ")\n\n";
+  out << "## Config\n\nThe config of every run (also `config.json`):\n\n```json\n"
+      << r.config_json << "```\n";
+  return out.str();
+}
+
+std::string report_html(const Report& r, bool inline_images) {
+  auto src = [&](const ReportImage& img) {
+    return inline_images ? "data:image/png;base64," + base64(img.png) : html_escape(img.file);
+  };
+  std::ostringstream out;
+  out << "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>"
+      << html_escape(r.title) << "</title>\n<style>\n"
+      << "body{font-family:'DejaVu Sans',sans-serif;margin:2em auto;max-width:1250px;color:#111}\n"
+      << "table{border-collapse:collapse;font-size:12px;margin:1em 0}\n"
+      << "th,td{border:1px solid #bbb;padding:3px 6px;text-align:right}\n"
+      << "th{background:#eee}\nfigure{margin:1em 0}\nimg{max-width:100%;border:1px solid #ddd}\n"
+      << ".grid{display:grid;gap:8px;grid-template-columns:repeat(" << r.snapshot_columns
+      << ",1fr)}\n.grid figure{margin:0}\nfigcaption{font-size:12px;color:#444}\n"
+      << "pre{background:#f6f6f6;padding:1em;font-size:11px;overflow:auto;max-height:40em}\n"
+      << "</style></head><body>\n<h1>" << html_escape(r.title) << "</h1>\n<p>Engine "
+      << html_escape(r.engine_version) << ". Controllers: ";
+  for (size_t i = 0; i < r.controllers.size(); ++i)
+    out << (i ? ", " : "") << html_escape(r.controllers[i]);
+  out << ".</p>\n<h2>Metrics</h2>\n" << md_table_to_html(r.metrics_md);
+  if (!r.notes.empty()) {
+    out << "<ul>\n";
+    for (const auto& n : r.notes) out << "<li>" << html_escape(n) << "</li>\n";
+    out << "</ul>\n";
+  }
+  out << "<h2>Figures</h2>\n";
+  for (const auto& f : r.figures)
+    out << "<figure><img src=\"" << src(f) << "\" alt=\"" << html_escape(f.caption)
+        << "\"><figcaption>" << html_escape(f.caption) << "</figcaption></figure>\n";
+  out << "<h2>Scene at each setpoint change</h2>\n<div class=\"grid\">\n";
+  for (const auto& s : r.snapshots)
+    out << "<figure><img src=\"" << src(s) << "\" alt=\"" << html_escape(s.caption)
+        << "\"><figcaption>" << html_escape(s.caption) << "</figcaption></figure>\n";
+  out << "</div>\n<h2>Config</h2>\n<pre>" << html_escape(r.config_json) << "</pre>\n</body></html>\n";
+  return out.str();
+}
+
+void write_report_dir(const Report& r, const fs::path& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw std::runtime_error("cannot create " + dir.string() + ": " + ec.message());
+  auto bytes = [](const std::vector<std::uint8_t>& v) {
+    return std::string_view(reinterpret_cast<const char*>(v.data()), v.size());
+  };
+  for (const auto* list : {&r.figures, &r.snapshots})
+    for (const auto& img : *list) engine::io::write_file_atomic(dir / img.file, bytes(img.png));
+  engine::io::write_file_atomic(dir / "config.json", r.config_json);
+  engine::io::write_file_atomic(dir / "report.md", report_markdown(r));
+  // Last: a folder with index.html is a whole report.
+  engine::io::write_file_atomic(dir / "index.html", report_html(r, false));
+}
+
+}  // namespace auvtune::render

@@ -1,0 +1,62 @@
+// The report of a run or of PID against adaptive (issue 5, "Interfaces"): the paper's figures
+// (Figs. 5, 6, 7), scene snapshots at each setpoint change, the metrics table of `auvtune
+// compare` (or of `auvtune run` for one controller), the config used and the engine version.
+// Built in memory once, then either written as a folder (index.html, report.md, PNGs,
+// config.json) or served as one HTML page with its images inlined.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "capture.hpp"
+
+namespace auvtune::render {
+
+struct ReportOptions {
+  int figure_width_px = 1200;
+  int figure_height_px = 900;
+  int snapshot_width_px = 640;
+  int snapshot_height_px = 360;
+  CameraPreset camera = CameraPreset::kIso;
+  // Snapshots are taken this long after each setpoint change: the vehicle on its way, the ghost
+  // at the new target.
+  double snapshot_delay_s = 0.5;
+  std::filesystem::path mesh_path = default_mesh_path();
+  // Reports can afford 4x multisampling (about twice the render time of a frame, measured):
+  // smoother vehicle edges in print. Live snapshots keep it off for speed.
+  int msaa_samples = 4;
+  int png_level = 1;
+};
+
+struct ReportImage {
+  std::string file;     // name in the report folder
+  std::string caption;
+  std::vector<std::uint8_t> png;
+};
+
+struct Report {
+  std::string title;
+  std::string scenario;
+  std::vector<std::string> controllers;  // labels, in order
+  std::vector<ReportImage> figures;
+  std::vector<ReportImage> snapshots;    // per setpoint change, each run in turn
+  int snapshot_columns = 1;              // runs side by side
+  std::string metrics_md;                // the table, and the verdict for two runs
+  std::string config_json;               // the base config, pretty-printed
+  std::string engine_version;
+  std::vector<std::string> notes;        // faults, contacts
+};
+
+// Runs must share the scenario (the schedule the snapshots follow). Throws std::invalid_argument
+// for an empty list, RenderError or FontError if a picture cannot be made.
+Report build_report(const std::vector<CapturedRun>& runs, const ReportOptions& options = {});
+
+std::string report_markdown(const Report& r);
+// inline_images: the PNGs as data: URIs, so the page stands alone; otherwise by file name.
+std::string report_html(const Report& r, bool inline_images);
+// index.html, report.md, config.json and the PNGs into `dir` (created), each file atomically.
+void write_report_dir(const Report& r, const std::filesystem::path& dir);
+
+}  // namespace auvtune::render
