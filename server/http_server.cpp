@@ -238,6 +238,11 @@ struct Server::Impl {
   void broadcast_batch(std::shared_ptr<const StateBatch> batch);
   void broadcast_event(const Json& event);
   Json hello(const std::string& session) const;
+  void snapshot_when_ready(std::shared_ptr<HttpSessionBase> s, const Request& req,
+                           render::CameraPreset camera, int w, int h, double trail_s, int tries_left);
+  // Runs `work` on the render thread and sends its response from the session's executor.
+  void render_then_send(std::shared_ptr<HttpSessionBase> s, unsigned version, bool keep,
+                        std::function<Response(RenderService::Context&, unsigned, bool)> work);
 };
 
 namespace {
@@ -1040,26 +1045,8 @@ void Server::Impl::register_routes() {
     });
   });
 
-  // Pictures (issue 5) run on the render thread; a full queue answers 503 at once.
-  auto on_render = [this, err](S s, const Request& req,
-                               std::function<Response(RenderService::Context&, unsigned, bool)> work) {
-    const unsigned version = req.version();
-    const bool keep = req.keep_alive();
-    const bool queued = render->post([s, work = std::move(work), version, keep](RenderService::Context& ctx) {
-      Response res;
-      try {
-        res = work(ctx, version, keep);
-      } catch (const std::exception& e) {
-        res = json_response(http::status::internal_server_error, error_json("internal", e.what(), ""),
-                            version, keep);
-      }
-      asio::post(s->executor(), [s, res = std::move(res)]() mutable { s->send(std::move(res)); });
-    });
-    if (!queued)
-      err(s, req, http::status::service_unavailable, "busy",
-          "the renderer has " + std::to_string(RenderService::kMaxQueued) + " pictures queued; retry later", "");
-  };
-  add(http::verb::post, "/api/snapshot", [this, err, on_render](S s, const Request& req, P&) {
+  // Pictures (issue 5) run on the render thread (render_then_send); a full queue answers 503.
+  add(http::verb::post, "/api/snapshot", [this, err](S s, const Request& req, P&) {
     auto b = body_of(s, req);
     if (!b) return;
     Json body = b->is_null() ? Json::object() : *b;
@@ -1096,35 +1083,10 @@ void Server::Impl::register_routes() {
                    "unknown key " + k + "; valid keys: camera, size, trail_s", k);
       }
     }
-    if (!scene_latest)
-      return err(s, req, http::status::service_unavailable, "busy", "no sample yet; retry in a moment", "");
-    // The frame is copied here, on the I/O thread that owns it; the render thread gets the copy.
-    render::SceneFrame frame;
-    frame.q_NB = scene_latest->x.q_NB;
-    frame.p_N_m = scene_latest->x.p_N_m;
-    frame.q_NB_desired = scene_latest->setpoint.attitude.q_ND;
-    frame.t_s = scene_latest->t_s;
-    for (const auto& [t, p] : scene_trail)
-      if (scene_latest->t_s - t <= trail_s) frame.trail_N_m.push_back(p);
-    frame.trail_N_m.push_back(frame.p_N_m);
-    // The batches carry the contact flag, not the points: the marker goes at the vehicle.
-    if (scene_latest->contact) frame.contacts_N_m.push_back(frame.p_N_m);
-    const Json cfg_doc = live->config_json();
-    on_render(s, req, [frame, camera, w, h, cfg_doc](RenderService::Context& ctx, unsigned v, bool k) {
-      const engine::Config cfg = engine::io::config_from_json(cfg_doc);
-      render::SceneSetup setup;
-      setup.tank = cfg.tank;
-      setup.vehicle = cfg.vehicle;
-      const auto png = render::encode_png(ctx.renderer(setup, w, h).render(frame, camera));
-      Response res = text_response(http::status::ok, std::string(png.begin(), png.end()), "image/png", v, k);
-      char t[32];
-      std::snprintf(t, sizeof t, "%.6f", frame.t_s);
-      res.set("X-Auvtune-Sim-Time", t);
-      return res;
-    });
+    snapshot_when_ready(s, req, camera, w, h, trail_s, 10);
   });
-  add(http::verb::get, "/api/experiments/{id}/report", [this, on_render](S s, const Request& req, P& p) {
-    on_render(s, req, [this, id = p["id"]](RenderService::Context&, unsigned v, bool k) {
+  add(http::verb::get, "/api/experiments/{id}/report", [this](S s, const Request& req, P& p) {
+    render_then_send(s, req.version(), req.keep_alive(), [this, id = p["id"]](RenderService::Context&, unsigned v, bool k) {
       const auto j = experiments->get(id);
       if (!j)
         return json_response(http::status::not_found, error_json("not_found", "no experiment " + id, "id"), v, k);
@@ -1147,6 +1109,70 @@ void Server::Impl::register_routes() {
       return res;
     });
   });
+}
+
+
+// The live frame is copied here, on the I/O thread that owns the trail, and rendered on the
+// render thread. Right after start-up there may be no batch yet: wait for one, 20 ms at a time.
+void Server::Impl::snapshot_when_ready(std::shared_ptr<HttpSessionBase> s, const Request& req,
+                                       render::CameraPreset camera, int w, int h, double trail_s,
+                                       int tries_left) {
+  if (!scene_latest) {
+    if (tries_left <= 0) {
+      s->send(json_response(http::status::service_unavailable,
+                            error_json("busy", "no simulation sample yet; retry in a moment", ""),
+                            req.version(), req.keep_alive()));
+      return;
+    }
+    auto timer = std::make_shared<asio::steady_timer>(ioc, std::chrono::milliseconds(20));
+    timer->async_wait([this, s, req, camera, w, h, trail_s, tries_left, timer](beast::error_code) {
+      snapshot_when_ready(s, req, camera, w, h, trail_s, tries_left - 1);
+    });
+    return;
+  }
+  render::SceneFrame frame;
+  frame.q_NB = scene_latest->x.q_NB;
+  frame.p_N_m = scene_latest->x.p_N_m;
+  frame.q_NB_desired = scene_latest->setpoint.attitude.q_ND;
+  frame.t_s = scene_latest->t_s;
+  for (const auto& [t, p] : scene_trail)
+    if (scene_latest->t_s - t <= trail_s) frame.trail_N_m.push_back(p);
+  frame.trail_N_m.push_back(frame.p_N_m);
+  // The batches carry the contact flag, not the points: the marker goes at the vehicle.
+  if (scene_latest->contact) frame.contacts_N_m.push_back(frame.p_N_m);
+  Json cfg_doc = live->config_json();
+  cfg_doc.erase("live");  // the running schedule, not part of a Config
+  render_then_send(s, req.version(), req.keep_alive(),
+                   [frame, camera, w, h, cfg_doc](RenderService::Context& ctx, unsigned v, bool k) {
+    const engine::Config cfg = engine::io::config_from_json(cfg_doc);
+    render::SceneSetup setup;
+    setup.tank = cfg.tank;
+    setup.vehicle = cfg.vehicle;
+    const auto png = render::encode_png(ctx.renderer(setup, w, h).render(frame, camera));
+    Response res = text_response(http::status::ok, std::string(png.begin(), png.end()), "image/png", v, k);
+    char t[32];
+    std::snprintf(t, sizeof t, "%.6f", frame.t_s);
+    res.set("X-Auvtune-Sim-Time", t);
+    return res;
+  });
+}
+
+void Server::Impl::render_then_send(std::shared_ptr<HttpSessionBase> s, unsigned version, bool keep,
+                                    std::function<Response(RenderService::Context&, unsigned, bool)> work) {
+  const bool queued = render->post([s, work = std::move(work), version, keep](RenderService::Context& ctx) {
+    Response res;
+    try {
+      res = work(ctx, version, keep);
+    } catch (const std::exception& e) {
+      res = json_response(http::status::internal_server_error, error_json("internal", e.what(), ""), version, keep);
+    }
+    asio::post(s->executor(), [s, res = std::move(res)]() mutable { s->send(std::move(res)); });
+  });
+  if (!queued)
+    s->send(json_response(http::status::service_unavailable,
+                          error_json("busy", "the renderer has " + std::to_string(RenderService::kMaxQueued) +
+                                                 " pictures queued; retry later", ""),
+                          version, keep));
 }
 
 void Server::Impl::accept() {
