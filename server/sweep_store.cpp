@@ -83,16 +83,20 @@ void SweepStore::set_listener(Listener f) {
   listener_ = std::move(f);
 }
 
+// What status.json holds, and what GET starts from.
+Json SweepStore::status_fields(const Entry& e) {
+  return {{"id", e.id},
+          {"status", to_string(e.status)},
+          {"name", e.spec ? Json(e.spec->name) : Json()},
+          {"runs", e.spec ? Json(e.spec->runs) : Json()},
+          {"created", e.created},
+          {"started", e.started},
+          {"finished", e.finished},
+          {"error", e.error}};
+}
+
 void SweepStore::write_status(const Entry& e) const {
-  const Json j = {{"id", e.id},
-                  {"status", to_string(e.status)},
-                  {"name", e.spec ? Json(e.spec->name) : Json()},
-                  {"runs", e.spec ? Json(e.spec->runs) : Json()},
-                  {"created", e.created},
-                  {"started", e.started},
-                  {"finished", e.finished},
-                  {"error", e.error}};
-  write_file_atomic(e.dir / kStatusFile, j.dump(2) + "\n");
+  write_file_atomic(e.dir / kStatusFile, status_fields(e).dump(2) + "\n");
 }
 
 void SweepStore::emit(const Entry& e) {
@@ -333,22 +337,15 @@ std::optional<Json> SweepStore::get(const std::string& id) const {
     if (it == entries_.end()) return std::nullopt;
     e = it->second;
   }
-  Json j = {{"id", e.id},
-            {"status", to_string(e.status)},
-            {"name", e.spec ? Json(e.spec->name) : Json()},
-            {"runs", e.spec ? Json(e.spec->runs) : Json()},
-            {"created", e.created},
-            {"started", e.started},
-            {"finished", e.finished},
-            {"error", e.error},
-            {"progress",
+  Json j = status_fields(e);
+  j.update(Json{            {"progress",
              {{"done", e.progress.done},
               {"total", e.progress.total},
               {"elapsed_s", e.progress.elapsed_s},
               {"runs_per_s", e.progress.runs_per_s},
               {"eta_s", e.progress.eta_s}}},
             {"spec", e.spec ? e.spec->source : Json()},
-            {"summary", nullptr}};
+            {"summary", nullptr}});
   if (e.spec) {
     // Read without the lock the running sweep holds: whole lines only, so a run being appended
     // right now is simply not there yet.

@@ -87,6 +87,7 @@ class SweepStore {
   void load_existing();
   void sweep_main();
   void run_sweep(const std::string& id);
+  static Json status_fields(const Entry& e);
   void write_status(const Entry& e) const;
   void emit(const Entry& e);
 

@@ -119,12 +119,18 @@ TEST(CapturedRun, ContactsOfATankBumpAreKeptWithTheirPoints) {
 // ---------------------------------------------------------------------------------------------
 // The report
 
-TEST(Report, PaperReportHasTheFiguresASnapshotPerStepAndCompareTable) {
+// Small pictures: the tests check what is there, not how fine it is.
+r::ReportOptions Sizes(int snapshot_w, int snapshot_h, int figure_w, int figure_h) {
   r::ReportOptions o;
-  o.snapshot_width_px = 160;
-  o.snapshot_height_px = 90;
-  o.figure_width_px = 600;
-  o.figure_height_px = 450;
+  o.snapshot_width_px = snapshot_w;
+  o.snapshot_height_px = snapshot_h;
+  o.figure_width_px = figure_w;
+  o.figure_height_px = figure_h;
+  return o;
+}
+
+TEST(Report, PaperReportHasTheFiguresASnapshotPerStepAndCompareTable) {
+  const r::ReportOptions o = Sizes(160, 90, 600, 450);
   const r::Report rep = r::build_report(PaperRuns(), o);
   ASSERT_EQ(rep.figures.size(), 3u);
   for (const auto& f : rep.figures) {
@@ -176,11 +182,7 @@ TEST(Report, PaperReportHasTheFiguresASnapshotPerStepAndCompareTable) {
 }
 
 TEST(Report, OneControllerGetsTheRunTable) {
-  r::ReportOptions o;
-  o.snapshot_width_px = 64;
-  o.snapshot_height_px = 48;
-  o.figure_width_px = 400;
-  o.figure_height_px = 300;
+  const r::ReportOptions o = Sizes(64, 48, 400, 300);
   const r::Report rep = r::build_report({PaperRuns()[1]}, o);
   EXPECT_NE(rep.metrics_md.find(auvtune::engine::io::run_table_md(PaperRuns()[1].metrics)),
             std::string::npos);

@@ -81,6 +81,18 @@ class ServerTestCase(unittest.TestCase):
         self.addCleanup(c.close_socket)
         return c
 
+    def streaming_clients(self, n):
+        """n WebSocket clients past their hello, each read by a StreamRecorder thread."""
+        recs = []
+        for i in range(n):
+            c = self.ws()
+            hello_of(c)
+            r = StreamRecorder(c, "c%d" % i)
+            r.start()
+            self.addCleanup(r.stop)
+            recs.append(r)
+        return recs
+
     # Assertions ----------------------------------------------------------------------------------
     def assertErrorShape(self, r, status, code=None, field=Ellipsis):
         self.assertEqual(r.status, status, r.describe())
@@ -1096,15 +1108,7 @@ class ClientLoadTests(ServerTestCase):
         self.assertEqual(self.s.health()["clients"], 4)
 
     def test_twenty_clients(self):
-        clients = []
-        for i in range(20):
-            c = self.ws()
-            hello_of(c)
-            clients.append(c)
-        recs = [StreamRecorder(c, "c%d" % i) for i, c in enumerate(clients)]
-        for r in recs:
-            r.start()
-            self.addCleanup(r.stop)
+        recs = self.streaming_clients(20)
         self.assertEqual(self.s.health()["clients"], 20)
         time.sleep(0.3)
         start = time.monotonic()
@@ -1582,15 +1586,7 @@ class PictureTests(ServerTestCase):
         self.assertEqual(self.s.post("/api/snapshot", {"size": "64x48"}).status, 200)
 
     def test_snapshots_while_ten_clients_stream_keep_real_time(self):
-        clients = []
-        for i in range(10):
-            c = self.ws()
-            hello_of(c)
-            clients.append(c)
-        recs = [StreamRecorder(c, "c%d" % i) for i, c in enumerate(clients)]
-        for r in recs:
-            r.start()
-            self.addCleanup(r.stop)
+        recs = self.streaming_clients(10)
         time.sleep(0.3)
         h0, w0 = self.s.health(), time.monotonic()
         lat = []
