@@ -332,6 +332,33 @@ try {
     await page.locator("#experiments-panel").screenshot({ path: join(shots, "08-experiment.png") });
   });
 
+  await check("Snapshot shows the live scene at 1280x720 with its time and a download name; a refusal shows an error", async () => {
+    await page.selectOption("#snap-camera", "side");
+    const tPage = await ui(page, () => window.auvtune.tm.ring.lastT);
+    await page.click("#snap-take");
+    await page.waitForFunction(() => document.getElementById("snap-img").naturalWidth > 0, null, { timeout: 5000 });
+    const img = await ui(page, () => {
+      const i = document.getElementById("snap-img");
+      return { w: i.naturalWidth, h: i.naturalHeight, src: i.src.slice(0, 22), name: document.getElementById("snap-download").download, caption: document.getElementById("snap-caption").textContent };
+    });
+    assert(img.w === 1280 && img.h === 720, `natural size ${img.w}x${img.h}`);
+    assert(img.src === "data:image/png;base64,", `src ${img.src}`); // the CSP allows data:, not blob:
+    const m = /^auvtune-snapshot-t(\d+\.\d{3})-side\.png$/.exec(img.name);
+    assert(m && Math.abs(Number(m[1]) - tPage) < 2, `file name ${img.name}, page at t = ${tPage}`);
+    assert(img.caption.startsWith(`t = ${m[1]} s, side camera`), `caption ${img.caption}`);
+    await page.locator("#snapshot-panel").scrollIntoViewIfNeeded();
+    await page.locator("#snapshot-panel").screenshot({ path: join(shots, "10-snapshot.png") });
+    // A busy server (503), as the page sees it: the error line, the old picture kept.
+    await page.route("**/api/snapshot", (r) => r.fulfill({ status: 503, contentType: "application/json", body: JSON.stringify({ error: { code: "busy", message: "eight pictures are queued", field: null } }) }));
+    await page.click("#snap-take");
+    const err = page.locator("#snapshot-panel .error-line.shown");
+    await err.waitFor({ timeout: 2000 });
+    assert(/busy: eight pictures are queued/.test(await err.textContent()), `error: ${await err.textContent()}`);
+    assert(await page.isEnabled("#snap-take"), "the button stays disabled");
+    await page.unroute("**/api/snapshot");
+    await page.locator("#snapshot-panel").screenshot({ path: join(shots, "10-snapshot-busy.png") });
+  });
+
   await check("a wall contact is highlighted in the 3D view (tank-bump at 5x)", async () => {
     await page.selectOption("#scenario", "tank-bump");
     await page.click("#reset");

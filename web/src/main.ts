@@ -8,6 +8,7 @@ import { byId, h, setText } from "./dom";
 import { GainsPanel } from "./gains_panel";
 import { EventLog, ExperimentsPanel, MetricsPanel, RunsPanel, SchedulePanel, SetpointPanel, SimPanel } from "./panels";
 import { PlotBoard, PLOT_DEFS } from "./plots";
+import { SnapshotPanel } from "./snapshot_panel";
 import { ringToCsv } from "./csv";
 import { Telemetry } from "./telemetry";
 import { View3D } from "./view3d";
@@ -58,7 +59,8 @@ side.append(viewBar);
 const simPanel = new SimPanel(send);
 const setpoints = new SetpointPanel(send);
 const metrics = new MetricsPanel();
-side.append(simPanel.root, setpoints.root, metrics.root);
+const snapshot = new SnapshotPanel();
+side.append(simPanel.root, setpoints.root, metrics.root, snapshot.root);
 
 const gainPanels = {
   pid: new GainsPanel("pid", (g) => send("set_gains", { controller: "pid", gains: g }), () => conn.session),
