@@ -329,6 +329,16 @@ try {
     assert(status === "done", `status ${status}`);
     const rows = await page.locator("#exp-list li .exp-result tbody tr").count();
     assert(rows === 10, `${rows} segment rows`);
+    const id = await page.getAttribute("#exp-list li", "data-exp");
+    const report = page.locator("#exp-list li .exp-result a.exp-report");
+    assert(await report.getAttribute("href") === `/api/experiments/${id}/report`, `report link ${await report.getAttribute("href")}`);
+    assert(await report.getAttribute("target") === "_blank", "the report does not open in a new tab");
+    const [tab] = await Promise.all([browser.context.waitForEvent("page"), report.click()]);
+    await tab.waitForLoadState("load", { timeout: 15000 });
+    const title = await tab.title();
+    assert(title.includes(`experiment ${id}`), `report title ${title}`);
+    await tab.close();
+    await page.bringToFront();
     await page.locator("#experiments-panel").screenshot({ path: join(shots, "08-experiment.png") });
   });
 

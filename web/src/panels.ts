@@ -7,6 +7,7 @@ import { CommandError } from "./connection";
 import { ErrorLine, fmt, h, setText } from "./dom";
 import { NumField } from "./fields";
 import { parseCsv } from "./csv";
+import { reportPath } from "./pictures";
 import type { Ack, LiveSchedule, SegmentMetrics } from "./protocol";
 import type { Column, KeptRun, Telemetry } from "./telemetry";
 import {
@@ -579,7 +580,9 @@ export class ExperimentsPanel {
       const overlay = h("button", { type: "button", class: "exp-overlay" }, "Keep for overlay");
       overlay.addEventListener("click", () => void this.keep(x, overlay));
       const csv = h("a", { href: `/api/experiments/${x.id}/timeseries.csv`, download: `${x.id}.csv` }, "timeseries.csv");
-      x.result.replaceChildren(summary, h("div", { class: "table-wrap" }, table), h("div", { class: "actions" }, overlay, csv));
+      // The server reruns the experiment to draw its figures: a page of its own, in a new tab.
+      const report = h("a", { href: reportPath(x.id), target: "_blank", rel: "noopener", class: "exp-report", title: "figures, scene snapshots and metrics (takes a few seconds)" }, "report");
+      x.result.replaceChildren(summary, h("div", { class: "table-wrap" }, table), h("div", { class: "actions" }, overlay, csv, report));
     } catch (e) {
       x.result.replaceChildren(h("p", { class: "error-line shown" }, errorText(e)));
     } finally {

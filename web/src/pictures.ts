@@ -18,3 +18,9 @@ export function parseSimTime(header: string | null): number | null {
 export function snapshotFilename(t: number | null, camera: Camera): string {
   return t === null ? `auvtune-snapshot-${camera}.png` : `auvtune-snapshot-t${t.toFixed(3)}-${camera}.png`;
 }
+
+/** The report page of a finished experiment, opened in a tab of its own. */
+export function reportPath(id: string): string {
+  return `/api/experiments/${encodeURIComponent(id)}/report`;
+}
+

@@ -1,5 +1,5 @@
 import { describe, expect, it } from "vitest";
-import { CAMERAS, parseSimTime, snapshotFilename } from "../src/pictures";
+import { CAMERAS, parseSimTime, reportPath, snapshotFilename } from "../src/pictures";
 
 describe("parseSimTime", () => {
   it("reads the server's %.6f seconds", () => {
@@ -22,5 +22,12 @@ describe("snapshotFilename", () => {
   });
   it("covers the server's four cameras", () => {
     expect([...CAMERAS]).toEqual(["iso", "side", "top", "chase"]);
+  });
+});
+
+describe("reportPath", () => {
+  it("is the experiment's report, the id escaped", () => {
+    expect(reportPath("e-20240101-0001")).toBe("/api/experiments/e-20240101-0001/report");
+    expect(reportPath("a/b")).toBe("/api/experiments/a%2Fb/report");
   });
 });
