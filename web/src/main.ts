@@ -9,6 +9,7 @@ import { GainsPanel } from "./gains_panel";
 import { EventLog, ExperimentsPanel, MetricsPanel, RunsPanel, SchedulePanel, SetpointPanel, SimPanel } from "./panels";
 import { PlotBoard, PLOT_DEFS } from "./plots";
 import { SnapshotPanel } from "./snapshot_panel";
+import { sweepFromEvent, SweepTracker } from "./sweeps";
 import { ringToCsv } from "./csv";
 import { Telemetry } from "./telemetry";
 import { View3D } from "./view3d";
@@ -61,6 +62,7 @@ const setpoints = new SetpointPanel(send);
 const metrics = new MetricsPanel();
 const snapshot = new SnapshotPanel();
 side.append(simPanel.root, setpoints.root, metrics.root, snapshot.root);
+const sweeps = new SweepTracker();
 
 const gainPanels = {
   pid: new GainsPanel("pid", (g) => send("set_gains", { controller: "pid", gains: g }), () => conn.session),
@@ -187,8 +189,9 @@ function onHello(m: Hello): void {
   if (m.state?.metrics) tm.metrics = m.state.metrics;
   board.invalidate();
   log.add(`hello: session ${m.session}, ${m.controller}, stream ${m.stream_rate_hz} Hz${conn.connects > 1 ? " (reconnected, resynchronised)" : ""}`);
-  // The running/paused state and speed are not in hello; ask.
+  // The running/paused state and speed are not in hello; ask. So for sweeps' progress.
   void refreshStatus();
+  void refreshSweeps();
   requestFrame();
 }
 
@@ -217,6 +220,17 @@ async function refreshConfig(): Promise<void> {
     board.invalidate();
   } catch {
     /* keep the old one */
+  }
+}
+
+/** Sweeps that started or ended while this page was not connected (their events are not repeated). */
+async function refreshSweeps(): Promise<void> {
+  try {
+    const s = await api<{ sweeps: { id: string; status: string; runs: number; done: number }[] }>("GET", "/api/sweeps");
+    sweeps.sync(s.sweeps);
+    setText(byId("sweep-info"), sweeps.text());
+  } catch {
+    /* the events fill it in */
   }
 }
 
@@ -291,6 +305,13 @@ function onEvent(m: EventMsg): void {
     case "segment":
       log.add(`segment ${m.segment}${at}`);
       break;
+    case "sweep": {
+      const p = sweepFromEvent(m);
+      if (!p) break;
+      if (sweeps.apply(p)) log.add(`sweep ${p.id} ${p.status} (${p.done}/${p.total} runs)`, p.status === "failed" ? "bad" : "");
+      setText(byId("sweep-info"), sweeps.text());
+      break;
+    }
     case "experiment":
       experiments.onEvent(String(m.id), String(m.status));
       log.add(`experiment ${m.id} ${m.status}`);
