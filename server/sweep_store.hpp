@@ -40,7 +40,8 @@ class SweepStore {
   // Throws std::runtime_error if data_dir/sweeps cannot be made, std::invalid_argument for
   // workers < 0 (0: one per usable core).
   SweepStore(std::filesystem::path data_dir, std::string config_dir, int workers);
-  // Stops: the running sweep finishes the runs it has started and stays resumable on disk.
+  // Stops: the running sweep abandons its runs under way (at their next control sample) and
+  // stays resumable on disk.
   ~SweepStore();
   SweepStore(const SweepStore&) = delete;
   SweepStore& operator=(const SweepStore&) = delete;

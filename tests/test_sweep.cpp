@@ -345,6 +345,36 @@ TEST(SweepExecutor, CancelStopsEarlyAndLeavesTheFileResumable) {
   fs::remove_all(dir);
 }
 
+// A cancel also stops the runs under way, at their next control sample: the server's shutdown
+// must not wait for a long run (20,000 s of simulated time here, ~25 s of wall time) to end.
+// The abandoned run is not recorded, so a later run redoes it.
+TEST(SweepExecutor, CancelAbandonsRunsUnderWay) {
+  const sw::SweepSpec spec = Parse(R"({
+    "scenario": "paper-table4", "set": {"scenario.duration": 20000},
+    "metrics": ["run.geodesic_iae_deg_s"]})");
+  std::string tmpl = ::testing::TempDir() + "auvtune_abandon_XXXXXX";
+  ASSERT_NE(mkdtemp(tmpl.data()), nullptr);
+  const fs::path dir = tmpl, results = dir / "results.jsonl";
+  std::atomic<bool> cancel{false};
+  sw::ExecuteOptions opt;
+  opt.jobs = 1;
+  opt.cancel = &cancel;
+  opt.progress_interval_s = 0.01;
+  opt.on_progress = [&](const sw::Progress& p) {
+    if (p.elapsed_s > 0.2) cancel = true;
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  const sw::RunReport r = sw::run_into(spec, results, {0}, dir / "ts", opt);
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_TRUE(r.cancelled);
+  EXPECT_LT(wall_s, 3.0) << "the cancel waited for the run to end";
+  EXPECT_EQ(r.records.size(), 0u);
+  EXPECT_EQ(r.failed, 0u) << "an abandoned run is not a failed one";
+  EXPECT_EQ(ReadFile(results), "");
+  fs::remove_all(dir);
+}
+
 // ---------------------------------------------------------------------------------------------
 // The binary
 

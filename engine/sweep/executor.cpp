@@ -39,7 +39,9 @@ void execute(const SweepSpec& spec, const std::vector<uint64_t>& todo, ResultsFi
       const size_t k = next.fetch_add(1);
       if (k >= todo.size()) return;
       try {
-        out.append(run_one(spec, todo[k], timeseries_dir));
+        out.append(run_one(spec, todo[k], timeseries_dir, options.cancel));
+      } catch (const RunAbandoned&) {
+        return;  // cancelled mid-run: nothing to record
       } catch (...) {
         std::lock_guard lk(mu);
         if (!error) error = std::current_exception();

@@ -23,7 +23,8 @@ struct ExecuteOptions {
   std::function<void(const Progress&)> on_progress;  // from the calling thread, every interval
   double progress_interval_s = 0.5;
   // Set by another thread to stop early (the server shutting down): no new run starts, the
-  // running ones finish and are appended, and execute() returns. Null: never.
+  // running ones are abandoned at their next control sample (no record; a rerun redoes them),
+  // and execute() returns. Null: never.
   const std::atomic<bool>* cancel = nullptr;
 };
 

@@ -87,7 +87,7 @@ Json metric_value(const Json& doc, const std::string& name) {
 }
 
 RunRecord run_one(const SweepSpec& spec, uint64_t index,
-                  const std::filesystem::path& timeseries_dir) {
+                  const std::filesystem::path& timeseries_dir, const std::atomic<bool>* cancel) {
   RunRecord rec;
   rec.index = index;
   Json out;
@@ -118,10 +118,13 @@ RunRecord run_one(const SweepSpec& spec, uint64_t index,
       const long every = spec.timeseries_every;
       Simulation sim(cfg);
       const auto t0 = std::chrono::steady_clock::now();
-      RunResult r = run_to_end(sim, csv ? SampleSink([&](const ControlSample& s) {
-                                 if (n++ % every == 0) csv->write(s);
+      // run_to_end has no cancellation of its own; unwinding out of the sink is clean.
+      RunResult r = run_to_end(sim, csv || cancel ? SampleSink([&](const ControlSample& s) {
+                                 if (cancel && cancel->load(std::memory_order_relaxed))
+                                   throw RunAbandoned{};
+                                 if (csv && n++ % every == 0) csv->write(s);
                                })
-                                        : SampleSink{});
+                                                  : SampleSink{});
       wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       if (csv) {
         if (!csv->close())

@@ -4,6 +4,7 @@
 // bytes on any machine, in any order, in any shard.
 #pragma once
 
+#include <atomic>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -41,10 +42,15 @@ std::string check_metric_name(const std::string& name, const Config& base);
 // The metric's value in a run's document: a number (a flag as 0 or 1), or null.
 Json metric_value(const Json& doc, const std::string& name);
 
+// Thrown out of run_one when `cancel` is set while the run is under way: the run is abandoned and
+// has no record (a rerun redoes it). Not a std::exception, so nothing takes it for a failed run.
+struct RunAbandoned {};
+
 // Runs one index. With time series on, writes timeseries_dir/run-<index>.csv (through a .part
-// file renamed when complete).
+// file renamed when complete). Checks `cancel` (if not null) at every control sample.
 RunRecord run_one(const SweepSpec& spec, uint64_t index,
-                  const std::filesystem::path& timeseries_dir);
+                  const std::filesystem::path& timeseries_dir,
+                  const std::atomic<bool>* cancel = nullptr);
 
 // A line read back from a results file. Empty when the line is torn, is the completion record,
 // or does not belong to this sweep (an index out of range, a seed that is not the run's).
