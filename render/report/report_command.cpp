@@ -1,6 +1,7 @@
 #include "report_command.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -135,7 +136,8 @@ std::pair<int, int> parse_size(const std::string& flag, const std::string& text)
   auto side = [&](const std::string& s) {
     char* end = nullptr;
     const long v = std::strtol(s.c_str(), &end, 10);
-    if (s.empty() || *end != '\0' || s[0] == '-' || s[0] == '+')
+    // strtol alone would take a sign or leading white space ("12x 12").
+    if (s.empty() || *end != '\0' || !std::isdigit(static_cast<unsigned char>(s[0])))
       throw UsageError(flag + " " + text + " is not WxH" + range);
     if (v < 1 || v > kMaxImageSidePx) throw UsageError(flag + " " + text + " is out of range" + range);
     return static_cast<int>(v);

@@ -14,6 +14,7 @@
 #include "io/config_json.hpp"
 #include "io/metrics_tables.hpp"
 #include "report.hpp"
+#include "report_command.hpp"
 
 namespace {
 
@@ -239,6 +240,16 @@ TEST(SnapshotCommand, BadInputExitsTwoNamingTheFlagAndWritesNothing) {
   EXPECT_EQ(o.status, 2);
   EXPECT_NE(o.err.find("--out"), std::string::npos) << o.err;
   EXPECT_FALSE(fs::exists(out)) << "bad input created the output folder";
+}
+
+// --size and the server's "size": digits, an x, digits; strtol alone would take " 12" for 12.
+TEST(SnapshotCommand, SizeIsTwoWholeNumbersAndNothingElse) {
+  EXPECT_EQ(r::parse_size("--size", "640x360"), std::make_pair(640, 360));
+  EXPECT_EQ(r::parse_size("--size", "0012x0034"), std::make_pair(12, 34));
+  EXPECT_EQ(r::parse_size("--size", "4096x1"), std::make_pair(4096, 1));
+  for (const char* bad : {" 12x12", "12x 12", "\t12x12", "12x\n12", "12x12 ", "+12x12", "12x-1",
+                          "12x", "x12", "12X12", "4097x1", "0x5"})
+    EXPECT_THROW(r::parse_size("--size", bad), std::invalid_argument) << "'" << bad << "'";
 }
 
 TEST(ReportCommand, WritesAReportFolderAndRefusesBadControllers) {
