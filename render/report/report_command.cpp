@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <stdexcept>
 #include <tuple>
 
@@ -102,6 +103,10 @@ void check_out(const fs::path& dir) {
   if (ec || !fs::is_directory(dir))
     throw UsageError("--out " + dir.string() + " cannot be created: " +
                      (ec ? ec.message() : std::string("not a directory")));
+  // A folder that exists may still refuse files (read-only, /proc): try one.
+  const fs::path probe = dir / ".auvtune-write-test";
+  if (!std::ofstream(probe)) throw UsageError("--out " + dir.string() + " is not writable");
+  fs::remove(probe, ec);
 }
 
 std::string time_tag(double t) {

@@ -240,6 +240,13 @@ TEST(SnapshotCommand, BadInputExitsTwoNamingTheFlagAndWritesNothing) {
   EXPECT_EQ(o.status, 2);
   EXPECT_NE(o.err.find("--out"), std::string::npos) << o.err;
   EXPECT_FALSE(fs::exists(out)) << "bad input created the output folder";
+  // A folder that exists but takes no files (even for root) is bad input too, found before the
+  // run rather than after it.
+  for (const char* cmd : {"snapshot --size 64x64", "report"}) {
+    const Outcome p = RunCli(tmp, std::string(cmd) + " --scenario paper-table4 --out /proc");
+    EXPECT_EQ(p.status, 2) << cmd << ": " << p.err;
+    EXPECT_NE(p.err.find("--out /proc"), std::string::npos) << cmd << ": " << p.err;
+  }
 }
 
 // --size and the server's "size": digits, an x, digits; strtol alone would take " 12" for 12.
