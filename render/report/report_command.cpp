@@ -1,11 +1,13 @@
 #include "report_command.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <stdexcept>
 #include <tuple>
 
@@ -101,6 +103,10 @@ void check_out(const fs::path& dir) {
   if (ec || !fs::is_directory(dir))
     throw UsageError("--out " + dir.string() + " cannot be created: " +
                      (ec ? ec.message() : std::string("not a directory")));
+  // A folder that exists may still refuse files (read-only, /proc): try one.
+  const fs::path probe = dir / ".auvtune-write-test";
+  if (!std::ofstream(probe)) throw UsageError("--out " + dir.string() + " is not writable");
+  fs::remove(probe, ec);
 }
 
 std::string time_tag(double t) {
@@ -135,7 +141,8 @@ std::pair<int, int> parse_size(const std::string& flag, const std::string& text)
   auto side = [&](const std::string& s) {
     char* end = nullptr;
     const long v = std::strtol(s.c_str(), &end, 10);
-    if (s.empty() || *end != '\0' || s[0] == '-' || s[0] == '+')
+    // strtol alone would take a sign or leading white space ("12x 12").
+    if (s.empty() || *end != '\0' || !std::isdigit(static_cast<unsigned char>(s[0])))
       throw UsageError(flag + " " + text + " is not WxH" + range);
     if (v < 1 || v > kMaxImageSidePx) throw UsageError(flag + " " + text + " is out of range" + range);
     return static_cast<int>(v);
