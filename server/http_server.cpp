@@ -793,7 +793,7 @@ Json Server::Impl::hello(const std::string& session) const {
   return {{"type", "hello"},
           {"protocol", kProtocolVersion},
           {"session", session},
-          {"capabilities", Json::array({"state", "events", "commands", "stream_rate", "experiments", "sweeps"})},
+          {"capabilities", Json::array({"state", "events", "commands", "stream_rate", "experiments", "sweeps", "pictures"})},
           {"config", cfg},
           {"controller", cfg["controller"]},
           {"gains", {{"pid", cfg["controllers"]["pid"]}, {"adaptive", cfg["controllers"]["adaptive"]}}},
@@ -1036,6 +1036,22 @@ void Server::Impl::register_routes() {
   add(http::verb::get, "/api/sweeps/{id}", [this, on_disk, no_sweep](S s, const Request& req, P& p) {
     on_disk(s, req, [this, id = p["id"], no_sweep](unsigned v, bool k) {
       if (auto j = sweeps->get(id)) return json_response(http::status::ok, *j, v, k);
+      return no_sweep(id, v, k);
+    });
+  });
+  add(http::verb::post, "/api/sweeps/{id}/cancel", [this, on_disk, no_sweep](S s, const Request& req, P& p) {
+    on_disk(s, req, [this, id = p["id"], no_sweep](unsigned v, bool k) {
+      switch (sweeps->cancel(id)) {
+        case SweepStore::CancelResult::kCancelled:
+          return json_response(http::status::ok, {{"id", id}, {"status", "cancelled"}}, v, k);
+        case SweepStore::CancelResult::kCancelling:
+          return json_response(http::status::accepted, {{"id", id}, {"status", "cancelling"}}, v, k);
+        case SweepStore::CancelResult::kFinal:
+          return json_response(http::status::conflict,
+                               error_json("conflict", "sweep " + id + " has already ended", "id"), v, k);
+        case SweepStore::CancelResult::kNotFound:
+          break;
+      }
       return no_sweep(id, v, k);
     });
   });

@@ -1,5 +1,6 @@
 #include "sweep_store.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <stdexcept>
 
@@ -40,11 +41,6 @@ ConfigError in_spec(const ConfigError& e) {
   return ConfigError(f.rfind("spec", 0) == 0 ? f : "spec." + f, msg);
 }
 
-std::vector<uint64_t> all_indices(uint64_t n) {
-  std::vector<uint64_t> v(n);
-  for (uint64_t i = 0; i < n; ++i) v[i] = i;
-  return v;
-}
 
 }  // namespace
 
@@ -54,6 +50,7 @@ const char* to_string(SweepStatus s) {
     case SweepStatus::kRunning: return "running";
     case SweepStatus::kDone: return "done";
     case SweepStatus::kFailed: return "failed";
+    case SweepStatus::kCancelled: return "cancelled";
   }
   return "?";
 }
@@ -72,6 +69,7 @@ SweepStore::~SweepStore() {
   {
     std::lock_guard lk(mu_);
     stopping_ = true;
+    abort_run_ = true;
     listener_ = nullptr;
   }
   work_cv_.notify_all();
@@ -148,8 +146,10 @@ void SweepStore::load_existing() {
       continue;
     }
     e.progress.total = e.spec->runs;
-    if (status == "done" || status == "failed") {
-      e.status = status == "done" ? SweepStatus::kDone : SweepStatus::kFailed;
+    if (status == "done" || status == "failed" || status == "cancelled") {
+      e.status = status == "done"     ? SweepStatus::kDone
+                 : status == "failed" ? SweepStatus::kFailed
+                                      : SweepStatus::kCancelled;
       if (e.status == SweepStatus::kDone) e.progress.done = e.spec->runs;
     } else {
       // Queued or running when the server stopped: resumable, so it runs again.
@@ -239,11 +239,14 @@ void SweepStore::sweep_main() {
       id = queue_.front();
       queue_.pop_front();
       busy_ = true;
+      running_id_ = id;
+      abort_run_ = false;
     }
     run_sweep(id);
     {
       std::lock_guard lk(mu_);
       busy_ = false;
+      running_id_.clear();
     }
     idle_cv_.notify_all();
   }
@@ -272,7 +275,7 @@ void SweepStore::run_sweep(const std::string& id) {
     sw::ExecuteOptions opt;
     opt.jobs = workers_;
     opt.progress_interval_s = kProgressInterval_s;
-    opt.cancel = &stopping_;
+    opt.cancel = &abort_run_;
     opt.on_progress = [&](const sw::Progress& p) {
       e.progress.done = before + p.done;
       e.progress.elapsed_s = p.elapsed_s;
@@ -284,11 +287,14 @@ void SweepStore::run_sweep(const std::string& id) {
       emit(e);
     };
     const sw::RunReport r =
-        sw::run_into(spec, results, all_indices(spec.runs), e.dir / sw::kTimeseriesDir, opt);
-    if (r.cancelled) return;  // stays "running" on disk: the next start resumes it
+        sw::run_into(spec, results, sw::all_indices(spec.runs), e.dir / sw::kTimeseriesDir, opt);
+    // Stopped by the shutdown: it stays "running" on disk, and the next start resumes it.
+    if (r.cancelled && stopping_) return;
     e.progress.done = r.records.size();
     e.progress.eta_s = 0.0;
-    if (r.failed > 0) {
+    if (r.cancelled) {
+      e.status = SweepStatus::kCancelled;  // by cancel(): the finished runs stay on disk
+    } else if (r.failed > 0) {
       e.status = SweepStatus::kFailed;
       e.error = std::to_string(r.failed) + " runs failed (first: " + r.first_error + ")";
     } else {
@@ -346,6 +352,15 @@ std::optional<Json> SweepStore::get(const std::string& id) const {
               {"eta_s", e.progress.eta_s}}},
             {"spec", e.spec ? e.spec->source : Json()},
             {"summary", nullptr}});
+  const bool final = e.status != SweepStatus::kQueued && e.status != SweepStatus::kRunning;
+  if (final) {
+    // A finished sweep's results no longer change: its summary is computed once.
+    std::lock_guard lk(mu_);
+    if (auto c = summary_cache_.find(id); c != summary_cache_.end()) {
+      j["summary"] = c->second;
+      return j;
+    }
+  }
   if (e.spec) {
     // Read without the lock the running sweep holds: whole lines only, so a run being appended
     // right now is simply not there yet.
@@ -353,10 +368,37 @@ std::optional<Json> SweepStore::get(const std::string& id) const {
     if (!back.records.empty()) {
       Json s = sw::summary_json(*e.spec, back.records);
       s["table"] = sw::summary_table(*e.spec, back.records);
+      if (final) {
+        std::lock_guard lk(mu_);
+        summary_cache_[id] = s;
+      }
       j["summary"] = std::move(s);
     }
   }
   return j;
+}
+
+SweepStore::CancelResult SweepStore::cancel(const std::string& id) {
+  Entry snapshot;
+  {
+    std::lock_guard lk(mu_);
+    auto it = entries_.find(id);
+    if (it == entries_.end()) return CancelResult::kNotFound;
+    Entry& e = it->second;
+    if (e.status == SweepStatus::kRunning || running_id_ == id) {
+      abort_run_ = true;  // the sweep thread records "cancelled" once its runs have stopped
+      return CancelResult::kCancelling;
+    }
+    if (e.status != SweepStatus::kQueued) return CancelResult::kFinal;
+    queue_.erase(std::remove(queue_.begin(), queue_.end(), id), queue_.end());
+    e.status = SweepStatus::kCancelled;
+    e.finished = now_rfc3339();
+    snapshot = e;
+  }
+  write_status(snapshot);
+  emit(snapshot);
+  idle_cv_.notify_all();
+  return CancelResult::kCancelled;
 }
 
 std::optional<fs::path> SweepStore::summary_csv_path(const std::string& id) const {

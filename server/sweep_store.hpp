@@ -8,6 +8,7 @@
 //                  written at submit, when the sweep starts and LAST when it ends.
 // Sweeps are resumable, so a sweep found queued or running at start-up (the server was stopped
 // or killed) is queued again and resumes where it was: finished runs are kept, torn lines redone.
+// Statuses: queued, running, done, failed, cancelled (by cancel(); ended, never resumed).
 //
 // Ids are random ("s" + 12 hex digits) and only looked up in the in-memory index.
 #pragma once
@@ -29,7 +30,7 @@
 
 namespace auvtune::server {
 
-enum class SweepStatus { kQueued, kRunning, kDone, kFailed };
+enum class SweepStatus { kQueued, kRunning, kDone, kFailed, kCancelled };
 const char* to_string(SweepStatus s);
 
 class SweepStore {
@@ -59,6 +60,12 @@ class SweepStore {
   // engine::sweep::summary_json over the runs finished so far (null before the first), and its
   // "table" the markdown `sweep run` prints. Empty if the id is unknown.
   std::optional<Json> get(const std::string& id) const;
+  enum class CancelResult { kCancelled, kCancelling, kNotFound, kFinal };
+  // Queued: dequeued and "cancelled" at once. Running: its runs under way are abandoned at their
+  // next control sample and it becomes "cancelled" (kCancelling; the finished runs stay in its
+  // folder, and `auvtune sweep run SPEC --out DIR` would resume it). Ended already: kFinal.
+  CancelResult cancel(const std::string& id);
+
   // summary.csv once the sweep is done.
   std::optional<std::filesystem::path> summary_csv_path(const std::string& id) const;
 
@@ -101,8 +108,12 @@ class SweepStore {
   std::map<std::string, Entry> entries_;
   std::deque<std::string> queue_;
   bool busy_ = false;
+  std::string running_id_;                         // the sweep on the thread now
+  mutable std::map<std::string, Json> summary_cache_;  // ended sweeps' summaries
   Listener listener_;
   std::atomic<bool> stopping_{false};
+  // The running sweep's cancel flag (engine/sweep/executor.hpp): set by cancel() or the shutdown.
+  std::atomic<bool> abort_run_{false};
   std::thread thread_;
 };
 

@@ -126,11 +126,6 @@ LoadedSpec load_spec(const Args& a) {
   return {sw::parse_spec(sw::read_spec_file(path), ctx), ctx.force};
 }
 
-std::vector<uint64_t> all_indices(uint64_t n) {
-  std::vector<uint64_t> v(n);
-  for (uint64_t i = 0; i < n; ++i) v[i] = i;
-  return v;
-}
 
 // The end of a run or run-shard: what was done, and exit 1 if some runs failed.
 int report_run(const sw::RunReport& r, const std::string& what) {
@@ -162,7 +157,7 @@ int sweep_run(const std::vector<std::string>& args) {
   sw::prepare_dir(dir, sw::make_plan(spec, 0, ls.force));
   const sw::ReadBack before = sw::read_results(dir / sw::kResultsFile, spec);
   const sw::RunReport r =
-      sw::run_into(spec, dir / sw::kResultsFile, all_indices(spec.runs), dir / sw::kTimeseriesDir,
+      sw::run_into(spec, dir / sw::kResultsFile, sw::all_indices(spec.runs), dir / sw::kTimeseriesDir,
                    execute_options(a, before.records.size(), spec.runs));
   const int rc = report_run(r, "sweep " + spec.name);
   if (rc != kExitOk) return rc;

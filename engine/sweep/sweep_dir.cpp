@@ -85,6 +85,12 @@ LoadedPlan load_plan(const fs::path& dir) {
   return out;
 }
 
+std::vector<uint64_t> all_indices(uint64_t runs) {
+  std::vector<uint64_t> v(runs);
+  for (uint64_t i = 0; i < runs; ++i) v[i] = i;
+  return v;
+}
+
 std::vector<uint64_t> shard_indices(uint64_t runs, uint64_t shards, uint64_t shard) {
   std::vector<uint64_t> v;
   for (uint64_t i = shard; i < runs; i += shards) v.push_back(i);

@@ -44,6 +44,9 @@ struct LoadedPlan {
 // ConfigError("DIR") when the folder has no readable plan.json.
 LoadedPlan load_plan(const std::filesystem::path& dir);
 
+// 0, 1, ..., runs - 1: every index of a sweep.
+std::vector<uint64_t> all_indices(uint64_t runs);
+
 // Shard k of n holds the indices i with i % n == k: strided, so that a slow corner of a grid
 // (say, the high gains that saturate) spreads over every shard.
 std::vector<uint64_t> shard_indices(uint64_t runs, uint64_t shards, uint64_t shard);

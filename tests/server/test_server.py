@@ -1411,7 +1411,7 @@ def sweep_lines(path):
 
 class SweepApiTests(ServerTestCase):
     def wait_sweep(self, s, sid, timeout):
-        return wait_for(lambda: (lambda j: j if j["status"] in ("done", "failed") else None)(
+        return wait_for(lambda: (lambda j: j if j["status"] in ("done", "failed", "cancelled") else None)(
             s.get("/api/sweeps/" + sid).json), timeout, 0.05, "sweep to end")
 
     def test_post_runs_with_progress_events_and_summary(self):
@@ -1518,6 +1518,35 @@ class SweepApiTests(ServerTestCase):
         r = self.s.post("/api/sweeps", {"spec": good})
         self.assertEqual(r.status, 202, r.describe())
         self.assertEqual(self.wait_sweep(self.s, r.json["id"], 30)["status"], "done")
+
+    def test_cancel_running_and_queued_sweeps(self):
+        s = self.start_server(args=["--workers", "2"])
+        long_spec = sweep_spec([30 + i for i in range(40)], duration_s=300)
+        a = s.post("/api/sweeps", {"spec": long_spec}).json["id"]
+        b = s.post("/api/sweeps", {"spec": sweep_spec([40, 60])}).json["id"]
+        wait_for(lambda: s.get("/api/sweeps/" + a).json["progress"]["done"] >= 2, 60, 0.02, "2 runs done")
+        r = s.post("/api/sweeps/%s/cancel" % b)  # still queued behind a
+        self.assertEqual((r.status, r.json["status"]), (200, "cancelled"), r.describe())
+        r = s.post("/api/sweeps/%s/cancel" % a)
+        self.assertEqual((r.status, r.json["status"]), (202, "cancelling"), r.describe())
+        j = self.wait_sweep_status(s, a, "cancelled", 10)
+        self.assertLess(j["progress"]["done"], 80)
+        self.assertEqual(j["summary"]["runs"], j["progress"]["done"], "finished runs kept in the summary")
+        self.assertErrorShape(s.post("/api/sweeps/%s/cancel" % a), 409, "conflict")
+        self.assertErrorShape(s.post("/api/sweeps/nope/cancel"), 404, "not_found")
+        self.assertEqual(s.get("/api/sweeps/" + b).json["status"], "cancelled")
+        # Not resumed by a restart; the server takes new sweeps after a cancel.
+        s.stop()
+        s2 = self.start_server(data_dir=s.data_dir, args=["--workers", "2"])
+        time.sleep(0.5)
+        self.assertEqual({x["id"]: x["status"] for x in s2.get("/api/sweeps").json["sweeps"]},
+                         {a: "cancelled", b: "cancelled"})
+        c = s2.post("/api/sweeps", {"spec": sweep_spec([50])}).json["id"]
+        self.assertEqual(self.wait_sweep(s2, c, 30)["status"], "done")
+
+    def wait_sweep_status(self, s, sid, status, timeout):
+        return wait_for(lambda: (lambda j: j if j["status"] == status else None)(
+            s.get("/api/sweeps/" + sid).json), timeout, 0.05, "sweep " + status)
 
     def test_kill9_mid_sweep_resumes_to_the_same_results(self):
         s = self.start_server(args=["--workers", "2"])
