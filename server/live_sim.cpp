@@ -100,12 +100,7 @@ void LiveSim::post(Command c) {
 }
 
 std::vector<std::string> LiveSim::scenario_names() const {
-  std::vector<std::string> names;
-  std::error_code ec;
-  for (const auto& e : std::filesystem::directory_iterator(config_dir_ + "/scenarios", ec))
-    if (e.path().extension() == ".json") names.push_back(e.path().stem().string());
-  std::sort(names.begin(), names.end());
-  return names;
+  return engine::io::scenario_names(config_dir_);
 }
 
 void LiveSim::rebuild(engine::Config cfg) {

@@ -30,15 +30,9 @@ Json or_null(const Json& obj, const char* key) {
 
 // Every ConfigError of the spec names its field as `sweep run` does ("parameters[0].values");
 // over REST the spec is one member of the body, so the field is prefixed with "spec.".
-// A scenario is looked up by name only here, so the engine's "valid: a file, or one of" loses
-// its first option.
 ConfigError in_spec(const ConfigError& e) {
   const std::string f = e.field();
-  std::string msg = e.what();
-  const std::string file_option = "valid: a file, or one of";
-  if (const auto at = msg.find(file_option); at != std::string::npos)
-    msg.replace(at, file_option.size(), "valid: one of");
-  return ConfigError(f.rfind("spec", 0) == 0 ? f : "spec." + f, msg);
+  return ConfigError(f.rfind("spec", 0) == 0 ? f : "spec." + f, e.what());
 }
 
 
@@ -183,17 +177,10 @@ Json SweepStore::submit(const Json& body) {
     force = body["force"].get<bool>();
   }
   const Json& spec_doc = body["spec"];
-  if (spec_doc.contains("scenario") && spec_doc["scenario"].is_string()) {
-    const std::string sc = spec_doc["scenario"].get<std::string>();
-    if (sc.find('/') != std::string::npos || fs::path(sc).extension() == ".json")
-      throw ConfigError("spec.scenario",
-                        "config error: spec.scenario = \"" + sc +
-                            "\": the server takes a scenario name from config/scenarios/, not a path");
-  }
   std::shared_ptr<const sw::SweepSpec> spec;
   try {
     spec = std::make_shared<const sw::SweepSpec>(
-        sw::parse_spec(spec_doc, {config_dir_, config_dir_, force}));
+        sw::parse_spec(spec_doc, {config_dir_, config_dir_, force, /*names_only=*/true}));
   } catch (const ConfigError& e) {
     throw in_spec(e);
   }

@@ -665,17 +665,12 @@ Json load_config_json(const LoadRequest& req) {
   const bool is_path = req.scenario.find('/') != std::string::npos ||
                        scenario_file.extension() == ".json";
   if (!is_path) scenario_file = dir / "scenarios" / (req.scenario + ".json");
-  if (!fs::exists(scenario_file)) {
+  if ((is_path && req.names_only) || !fs::exists(scenario_file)) {
     std::string available;
-    if (fs::is_directory(dir / "scenarios")) {
-      std::vector<std::string> names;
-      for (const auto& e : fs::directory_iterator(dir / "scenarios"))
-        if (e.path().extension() == ".json") names.push_back(e.path().stem().string());
-      std::sort(names.begin(), names.end());
-      for (const auto& n : names) available += (available.empty() ? "" : ", ") + n;
-    }
+    for (const auto& n : scenario_names(req.config_dir)) available += (available.empty() ? "" : ", ") + n;
     throw ConfigError("--scenario", "config error: --scenario " + req.scenario +
-                                        " not found; valid: a file, or one of: " + available);
+                                        (is_path ? " is a path" : " not found") + "; valid: " +
+                                        (req.names_only ? "" : "a file, or ") + "one of: " + available);
   }
   Json scenario = parse_file(scenario_file);
   merge_checked(doc, scenario, scenario_file.string());
@@ -683,6 +678,15 @@ Json load_config_json(const LoadRequest& req) {
     doc["scenario"]["name"] = scenario_file.stem().string();
   for (const auto& s : req.sets) apply_set(doc, s);
   return doc;
+}
+
+std::vector<std::string> scenario_names(const std::string& config_dir) {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(config_dir) / "scenarios", ec))
+    if (e.path().extension() == ".json") names.push_back(e.path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
 }
 
 Config load_config(const LoadRequest& req) { return config_from_json(load_config_json(req)); }

@@ -61,7 +61,13 @@ struct LoadRequest {
   std::string config_dir;             // holds vehicle.json, controllers.json, ... scenarios/
   std::string scenario = "paper-table4";  // a name under scenarios/, or a path to a file
   std::vector<std::string> sets;      // --set overrides, applied last, in order
+  // Names under scenarios/ only, never a path: for servers, which must not open a file that a
+  // client names.
+  bool names_only = false;
 };
+
+// The stems of config_dir/scenarios/*.json, sorted (empty if there is no such folder).
+std::vector<std::string> scenario_names(const std::string& config_dir);
 
 // Defaults <- config/{vehicle,controllers,tank,physics}.json <- scenario file <- --set.
 Json load_config_json(const LoadRequest& req);

@@ -453,11 +453,11 @@ SweepSpec parse_spec(const Json& spec, const SpecContext& ctx) {
   std::string scenario = read_string(spec, "scenario", "paper-table4");
   const bool is_path =
       scenario.find('/') != std::string::npos || fs::path(scenario).extension() == ".json";
-  if (is_path && fs::path(scenario).is_relative())
+  if (is_path && !ctx.names_only && fs::path(scenario).is_relative())
     scenario = (fs::path(ctx.spec_dir) / scenario).string();
   Json doc;
   try {
-    doc = io::load_config_json({ctx.config_dir, scenario, {}});
+    doc = io::load_config_json({ctx.config_dir, scenario, {}, ctx.names_only});
   } catch (const ConfigError& e) {
     // The engine names the CLI flag; here the field is the spec's "scenario".
     const std::string msg = e.what(), from = "config error: --scenario ";

@@ -81,6 +81,7 @@ struct SpecContext {
   std::string config_dir;
   std::string spec_dir = ".";
   bool force = false;  // allow more than kMaxRunsWithoutForce runs
+  bool names_only = false;  // the scenario must be a name (io::LoadRequest::names_only)
 };
 
 // Resolves the base config (defaults <- config files <- scenario <- controller <- set) and
