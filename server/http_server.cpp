@@ -20,6 +20,7 @@
 #include "render_service.hpp"
 #include "report.hpp"
 #include "report_command.hpp"
+#include "cli_errors.hpp"
 #include "io/results_json.hpp"
 #include "live_sim.hpp"
 #include "openapi.hpp"
@@ -1081,9 +1082,9 @@ void Server::Impl::register_routes() {
         camera = *c;
       } else if (k == "size") {
         try {
-          if (!v.is_string()) throw std::invalid_argument("size = " + v.dump() + " is not a string \"WxH\"");
+          if (!v.is_string()) throw cli::UsageError("size = " + v.dump() + " is not a string \"WxH\"");
           std::tie(w, h) = render::parse_size("size", v.get<std::string>());
-        } catch (const std::invalid_argument& e) {
+        } catch (const cli::UsageError& e) {
           return err(s, req, http::status::unprocessable_entity, "invalid",
                      std::string(e.what()) + " (each side 1 to " + std::to_string(render::kMaxImageSidePx) + ")",
                      "size");

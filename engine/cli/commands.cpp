@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "cli_errors.hpp"
 #include "io/config_json.hpp"
 #include "io/csv_writer.hpp"
 #include "io/metrics_tables.hpp"
@@ -20,10 +21,6 @@ using engine::Config;
 using engine::ConfigError;
 using engine::RunResult;
 using engine::io::Json;
-
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
 
 struct Options {
   engine::io::LoadRequest load{engine::io::default_config_dir(), "paper-table4", {}};

@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "io/atomic_file.hpp"
+#include "cli_errors.hpp"
 #include "commands.hpp"
 #include "io/config_json.hpp"
 #include "sweep/sweep_dir.hpp"
@@ -24,10 +25,6 @@ namespace {
 namespace fs = std::filesystem;
 namespace sw = engine::sweep;
 using engine::ConfigError;
-
-struct UsageError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
 
 // Flags of one subcommand: those in `valued` take a value, those in `switches` none; the one
 // other word is the operand (SPEC or DIR).
@@ -321,7 +318,7 @@ void print_sweep_usage() {
 
 int sweep_command(const std::vector<std::string>& args) {
   const std::string sub = args.empty() ? "" : args[0];
-  try {
+  return exit_code_of("error", [&] {
     if (sub == "run") return sweep_run(args);
     if (sub == "plan") return sweep_plan(args);
     if (sub == "run-shard") return sweep_run_shard(args);
@@ -331,16 +328,7 @@ int sweep_command(const std::vector<std::string>& args) {
                          ? "sweep needs a subcommand; valid: run, plan, run-shard, merge, slurm"
                          : "unknown sweep subcommand '" + sub +
                                "'; valid: run, plan, run-shard, merge, slurm");
-  } catch (const UsageError& e) {
-    std::fprintf(stderr, "usage error: %s (auvtune --help shows the usage)\n", e.what());
-    return kExitBadInput;
-  } catch (const ConfigError& e) {
-    std::fprintf(stderr, "%s\n", e.what());
-    return kExitBadInput;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return kExitFailure;
-  }
+  });
 }
 
 }  // namespace auvtune::cli

@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "cli_errors.hpp"
 #include "io/atomic_file.hpp"
 #include "io/config_json.hpp"
 #include "plot/font.hpp"
@@ -20,11 +21,10 @@ namespace auvtune::render {
 namespace fs = std::filesystem;
 namespace {
 
-constexpr int kExitOk = 0, kExitFailure = 1, kExitBadInput = 2, kExitDiverged = 3;
-
-struct UsageError : std::invalid_argument {
-  using std::invalid_argument::invalid_argument;
-};
+using cli::exit_code_of;
+using cli::kExitDiverged;
+using cli::kExitOk;
+using cli::UsageError;
 
 struct Options {
   engine::io::LoadRequest load;
@@ -115,23 +115,6 @@ std::string time_tag(double t) {
   return buf;
 }
 
-// Shared by both commands: parse, load, and turn bad input into exit 2 with one line.
-template <typename Body>
-int guarded(const char* name, Body&& body) {
-  try {
-    return body();
-  } catch (const UsageError& e) {
-    std::fprintf(stderr, "usage error: %s (auvtune --help shows the usage)\n", e.what());
-    return kExitBadInput;
-  } catch (const engine::ConfigError& e) {
-    std::fprintf(stderr, "%s\n", e.what());
-    return kExitBadInput;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s failed: %s\n", name, e.what());
-    return kExitFailure;
-  }
-}
-
 }  // namespace
 
 std::pair<int, int> parse_size(const std::string& flag, const std::string& text) {
@@ -161,7 +144,7 @@ void print_render_usage() {
 }
 
 int snapshot_command(const std::vector<std::string>& args) {
-  return guarded("snapshot", [&] {
+  return exit_code_of("snapshot failed", [&] {
     const Options o = parse(args, true);
     const engine::Config cfg = engine::io::load_config(o.load);
     std::vector<double> times = o.times_s;
@@ -192,7 +175,7 @@ int snapshot_command(const std::vector<std::string>& args) {
 }
 
 int report_command(const std::vector<std::string>& args) {
-  return guarded("report", [&] {
+  return exit_code_of("report failed", [&] {
     const auto t0 = std::chrono::steady_clock::now();
     const Options o = parse(args, false);
     const engine::Config base = engine::io::load_config(o.load);

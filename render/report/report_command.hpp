@@ -13,7 +13,8 @@ int snapshot_command(const std::vector<std::string>& args);
 int report_command(const std::vector<std::string>& args);
 void print_render_usage();
 
-// "WxH" with each side in 1..4096; throws std::invalid_argument naming `flag` and the range.
+// "WxH" with each side in 1..4096; throws cli::UsageError (a std::invalid_argument)
+// naming `flag` and the range.
 std::pair<int, int> parse_size(const std::string& flag, const std::string& text);
 
 }  // namespace auvtune::render
