@@ -63,11 +63,6 @@ std::optional<ExperimentStatus> status_from_string(const std::string& s) {
 
 std::string random_suffix() { return new_id('e').substr(1); }
 
-Json string_or_null(const Json& obj, const char* key) {
-  if (obj.is_object() && obj.contains(key) && obj[key].is_string()) return obj[key];
-  return nullptr;
-}
-
 std::string show(const Json& v) {
   std::string s = v.dump(-1, ' ', false, Json::error_handler_t::replace);
   if (s.size() > 60) s = s.substr(0, 57) + "...";

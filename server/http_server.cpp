@@ -756,13 +756,14 @@ Server::Impl::Impl(ServerOptions o) : opt(std::move(o)) {
 
 void Server::Impl::broadcast_batch(std::shared_ptr<const StateBatch> batch) {
   const auto t0 = std::chrono::steady_clock::now();
-  for (const auto& smp : batch->samples) {
-    if (scene_latest && smp.t_s < scene_latest->t_s) scene_trail.clear();  // a reset
-    if (scene_trail.empty() || smp.t_s - scene_trail.back().first >= kTrailSpacing_s)
-      scene_trail.emplace_back(smp.t_s, smp.x.p_N_m);
-    while (!scene_trail.empty() && smp.t_s - scene_trail.front().first > kTrailSeconds)
-      scene_trail.pop_front();
-    scene_latest = smp;
+  // The snapshot's trail: a point every kTrailSpacing_s; only the last sample is kept whole.
+  if (!batch->samples.empty()) {
+    if (scene_latest && batch->samples.front().t_s < scene_latest->t_s) scene_trail.clear();  // a reset
+    for (const auto& smp : batch->samples)
+      if (scene_trail.empty() || smp.t_s - scene_trail.back().first >= kTrailSpacing_s)
+        scene_trail.emplace_back(smp.t_s, smp.x.p_N_m);
+    scene_latest = batch->samples.back();
+    while (scene_latest->t_s - scene_trail.front().first > kTrailSeconds) scene_trail.pop_front();
   }
   std::map<int, std::shared_ptr<const std::string>> by_rate;  // serialise once per decimation
   for (const auto& c : std::vector<std::shared_ptr<WsSession>>(clients.begin(), clients.end())) {

@@ -43,6 +43,11 @@ bool looks_like_id(const std::string& s, char prefix) {
                      [](char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'); });
 }
 
+engine::io::Json string_or_null(const engine::io::Json& obj, const char* key) {
+  if (obj.is_object() && obj.contains(key) && obj[key].is_string()) return obj[key];
+  return nullptr;
+}
+
 void lower_thread_priority(int delta) {
   // On Linux the nice value is per thread: PRIO_PROCESS with a thread id changes that thread.
   errno = 0;

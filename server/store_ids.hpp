@@ -4,6 +4,8 @@
 #include <chrono>
 #include <string>
 
+#include "io/config_json.hpp"
+
 namespace auvtune::server {
 
 inline constexpr int kIdHexDigits = 12;
@@ -18,6 +20,10 @@ std::string now_rfc3339();
 std::string new_id(char prefix);
 // Only folders named like our ids are ours; anything else in the folder is left alone.
 bool looks_like_id(const std::string& s, char prefix);
+
+// obj[key] if obj is an object holding a string there, else null: fields of a status file that
+// may be missing or damaged after a crash.
+engine::io::Json string_or_null(const engine::io::Json& obj, const char* key);
 
 // Lowers the calling thread's priority by `delta` nice levels (threads it creates inherit it):
 // batch work must not steal CPU from the live simulation's real-time deadline.

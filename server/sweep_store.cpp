@@ -24,10 +24,6 @@ constexpr double kProgressInterval_s = 0.5;
 
 void log_error(const std::string& what) { std::fprintf(stderr, "sweeps: %s\n", what.c_str()); }
 
-Json or_null(const Json& obj, const char* key) {
-  return obj.is_object() && obj.contains(key) && obj[key].is_string() ? obj[key] : Json();
-}
-
 // Every ConfigError of the spec names its field as `sweep run` does ("parameters[0].values");
 // over REST the spec is one member of the body, so the field is prefixed with "spec.".
 ConfigError in_spec(const ConfigError& e) {
@@ -124,12 +120,12 @@ void SweepStore::load_existing() {
     e.id = name;
     e.dir = it->path();
     const auto st = engine::io::read_json_file(e.dir / kStatusFile);
-    const Json created = st ? or_null(*st, "created") : Json();
+    const Json created = st ? string_or_null(*st, "created") : Json();
     e.created = created.is_string() ? created.get<std::string>() : rfc3339({});
-    e.started = st ? or_null(*st, "started") : Json();
-    e.finished = st ? or_null(*st, "finished") : Json();
-    e.error = st ? or_null(*st, "error") : Json();
-    const Json status = st ? or_null(*st, "status") : Json();
+    e.started = st ? string_or_null(*st, "started") : Json();
+    e.finished = st ? string_or_null(*st, "finished") : Json();
+    e.error = st ? string_or_null(*st, "error") : Json();
+    const Json status = st ? string_or_null(*st, "status") : Json();
     try {
       e.spec = std::make_shared<const sw::SweepSpec>(sw::load_plan(e.dir).spec);
     } catch (const std::exception& ex) {
