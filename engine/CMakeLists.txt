@@ -17,6 +17,7 @@ target_link_libraries(auvtune_engine PUBLIC Eigen3::Eigen PRIVATE PkgConfig::BUL
 
 add_library(auvtune_io STATIC
   io/config_json.cpp
+  io/json_text.cpp
   io/results_json.cpp
   io/csv_writer.cpp
   io/metrics_tables.cpp

@@ -33,6 +33,9 @@ struct ExperimentStore::Job {
   double rate_hz = 0.0;  // the resulting timeseries rate
 };
 
+// Thrown out of the sample callback when a client cancels the run.
+struct CancelledByClient {};
+
 namespace {
 
 constexpr const char* kStatusFile = "status.json";
@@ -55,7 +58,8 @@ bool is_final(ExperimentStatus s) {
 std::optional<ExperimentStatus> status_from_string(const std::string& s) {
   for (auto st :
        {ExperimentStatus::kQueued, ExperimentStatus::kRunning, ExperimentStatus::kDone,
-        ExperimentStatus::kFailed, ExperimentStatus::kDiverged, ExperimentStatus::kInterrupted}) {
+        ExperimentStatus::kFailed, ExperimentStatus::kDiverged, ExperimentStatus::kInterrupted,
+        ExperimentStatus::kCancelled}) {
     if (s == to_string(st)) return st;
   }
   return std::nullopt;
@@ -129,10 +133,39 @@ struct Prepared {
   engine::Config cfg;
   long every = 1;
   double rate_hz = 0.0;
+  double csv_bytes = 0.0;  // the most the CSV can take
 };
 
+// A run's cost against the server's limits: its physics steps and its CSV rows.
+// The field named is the override that made the run long, if one did, as for any config error.
+void check_limits(Prepared& p, const ExperimentLimits& lim, const std::vector<std::string>& override_paths) {
+  auto field = [&](std::initializer_list<const char*> paths) {
+    for (const char* f : paths)
+      for (const auto& o : override_paths)
+        if (engine::io::config_paths_overlap(f, o)) return "overrides." + std::string(f);
+    return std::string(*paths.begin());
+  };
+  const double duration_s = p.cfg.scenario.duration_s;
+  const double steps = std::ceil(duration_s / p.cfg.physics.dt_s - 1e-9);
+  if (steps > lim.max_steps) {
+    throw ConfigError(field({"scenario.duration", "physics.dt"}),
+                      "config error: scenario.duration = " + fmt_num(duration_s) + " s at physics.dt = " +
+                          fmt_num(p.cfg.physics.dt_s) + " s is " + fmt_num(steps) + " steps; valid: at most " +
+                          fmt_num(lim.max_steps) + " steps per run (this server's --max-steps)");
+  }
+  const double samples = std::ceil(duration_s / p.cfg.control_period_s() - 1e-9);
+  const double rows = std::ceil(samples / static_cast<double>(p.every));
+  if (rows > lim.max_rows) {
+    fail("timeseries_rate_hz",
+         "= " + fmt_num(p.rate_hz) + " Hz over " + fmt_num(duration_s) + " s is " + fmt_num(rows) +
+             " CSV rows; valid: at most " + fmt_num(lim.max_rows) +
+             " rows per run (this server's --max-rows): a lower rate or a shorter scenario.duration");
+  }
+  p.csv_bytes = (rows + 1.0) * ExperimentLimits::kCsvRowBytes;
+}
+
 // All of submit's validation: nothing is written until this has returned.
-Prepared prepare(const Json& body, const std::string& config_dir) {
+Prepared prepare(const Json& body, const std::string& config_dir, const ExperimentLimits& limits) {
   if (!body.is_object()) {
     throw ConfigError(
         "", "config error: the experiment request = " + show(body) + " is not a JSON object");
@@ -147,12 +180,6 @@ Prepared prepare(const Json& body, const std::string& config_dir) {
     }
   }
   Prepared p;
-  try {
-    p.request_text = body.dump(2) + "\n";
-  } catch (const Json::exception&) {
-    throw ConfigError("", "config error: the experiment request holds a string that is not UTF-8");
-  }
-
   if (!body.contains("scenario")) fail("scenario", "is missing; valid: a scenario name");
   const Json& scen = body["scenario"];
   std::string available;
@@ -235,6 +262,14 @@ Prepared prepare(const Json& body, const std::string& config_dir) {
     p.every = std::max(1L, static_cast<long>(std::ceil(control_hz / kDefaultTimeseriesHz - 1e-9)));
   }
   p.rate_hz = control_hz / static_cast<double>(p.every);
+  check_limits(p, limits, override_paths);
+  // Formatted only now that it is known to be a request: pretty-printing an arbitrary body costs
+  // time and memory quadratic in its depth (13 s and 1.9 GB for a 50 KB nested one).
+  try {
+    p.request_text = body.dump(2) + "\n";
+  } catch (const Json::exception&) {
+    throw ConfigError("", "config error: the experiment request holds a string that is not UTF-8");
+  }
   return p;
 }
 
@@ -270,6 +305,8 @@ const char* to_string(ExperimentStatus s) {
       return "diverged";
     case ExperimentStatus::kInterrupted:
       return "interrupted";
+    case ExperimentStatus::kCancelled:
+      return "cancelled";
   }
   return "unknown";
 }
@@ -291,12 +328,23 @@ Json status_json(const std::string& id, ExperimentStatus status, const Json& sce
   return j;
 }
 
+// status.json of an entry (ExperimentStore::Entry, private; hence the template).
+template <class Entry>
+std::string status_text(const Entry& e) {
+  return status_json(e.id, e.status, e.scenario, e.controller, e.created, e.started, e.finished,
+                     e.error)
+             .dump(2) +
+         "\n";
+}
+
 }  // namespace
 
-ExperimentStore::ExperimentStore(fs::path data_dir, std::string config_dir, int workers)
+ExperimentStore::ExperimentStore(fs::path data_dir, std::string config_dir, int workers,
+                                 ExperimentLimits limits)
     : data_dir_(std::move(data_dir)),
       experiments_dir_(data_dir_ / "experiments"),
-      config_dir_(std::move(config_dir)) {
+      config_dir_(std::move(config_dir)),
+      limits_(limits) {
   if (workers < 0) throw std::invalid_argument("workers must be >= 0 (0: one per core)");
   // A missing config folder is the server's misconfiguration; found now, it cannot pass for a
   // client's bad scenario name later.
@@ -383,10 +431,7 @@ void ExperimentStore::load_existing() {
       sweep_temporaries(e.dir);
       try {
         write_file_atomic(e.dir / kStatusFile,
-                          status_json(e.id, e.status, e.scenario, e.controller, e.created,
-                                      e.started, e.finished, e.error)
-                                  .dump(2) +
-                              "\n");
+                          status_text(e));
       } catch (const std::exception& ex) {
         // Still listed as interrupted; the next start-up tries again.
         log_error(ex.what());
@@ -404,8 +449,32 @@ void ExperimentStore::load_existing() {
   }
 }
 
+double ExperimentStore::data_bytes_committed() const {
+  double bytes = 0.0;
+  std::error_code ec;
+  for (fs::recursive_directory_iterator it(data_dir_, ec), end; !ec && it != end; it.increment(ec)) {
+    std::error_code e2;
+    if (it->is_regular_file(e2)) bytes += static_cast<double>(it->file_size(e2));
+  }
+  std::lock_guard lk(mu_);
+  for (const auto& [id, e] : entries_) bytes += e.reserved_bytes;
+  return bytes;
+}
+
 std::string ExperimentStore::submit(const Json& body) {
-  Prepared p = prepare(body, config_dir_);
+  Prepared p = prepare(body, config_dir_, limits_);
+  // Counted before anything is written: the folder as it is, what queued and running runs may
+  // still add (their partial CSVs are counted twice: the bound errs on the safe side), and this
+  // run's CSV at its longest row.
+  const double committed = data_bytes_committed();
+  if (committed + p.csv_bytes > limits_.max_data_bytes) {
+    fail("timeseries_rate_hz",
+         "= " + fmt_num(p.rate_hz) + " Hz needs up to " + fmt_num(std::ceil(p.csv_bytes)) +
+             " bytes of CSV and the data folder holds or has promised " + fmt_num(std::ceil(committed)) +
+             " of its " + fmt_num(limits_.max_data_bytes) +
+             " bytes (this server's --max-data-bytes); valid: a lower rate, a shorter "
+             "scenario.duration, or delete experiments first");
+  }
 
   Entry e;
   {
@@ -427,9 +496,8 @@ std::string ExperimentStore::submit(const Json& body) {
       e.id = std::move(id);
       break;
     }
-    if (ec)
-      throw std::runtime_error("cannot create " + (experiments_dir_ / id).string() + ": " +
-                               ec.message());
+    // A filesystem_error keeps the errno: a full or read-only disk is told as such (507, 503).
+    if (ec) throw fs::filesystem_error("cannot create", experiments_dir_ / id, ec);
   }
   e.dir = experiments_dir_ / e.id;
   e.status = ExperimentStatus::kQueued;
@@ -439,10 +507,7 @@ std::string ExperimentStore::submit(const Json& body) {
     fsync_directory(experiments_dir_);  // the new folder's own entry
     write_file_atomic(e.dir / kRequestFile, p.request_text);
     write_file_atomic(e.dir / kConfigFile, engine::io::to_json(p.cfg).dump(2) + "\n");
-    write_file_atomic(e.dir / kStatusFile, status_json(e.id, e.status, e.scenario, e.controller,
-                                                       e.created, e.started, e.finished, e.error)
-                                                   .dump(2) +
-                                               "\n");
+    write_file_atomic(e.dir / kStatusFile, status_text(e));
   } catch (const std::exception&) {
     std::error_code ec;
     fs::remove_all(e.dir, ec);
@@ -454,6 +519,7 @@ std::string ExperimentStore::submit(const Json& body) {
   job->every = p.every;
   job->rate_hz = p.rate_hz;
   e.job = std::move(job);
+  e.reserved_bytes = p.csv_bytes;
   const std::string id = e.id;
   {
     std::lock_guard lk(mu_);
@@ -500,10 +566,7 @@ void ExperimentStore::worker_main() {
 
 void ExperimentStore::run_one(Entry e, const Job& job) {
   auto write_status = [&] {
-    write_file_atomic(e.dir / kStatusFile, status_json(e.id, e.status, e.scenario, e.controller,
-                                                       e.created, e.started, e.finished, e.error)
-                                                   .dump(2) +
-                                               "\n");
+    write_file_atomic(e.dir / kStatusFile, status_text(e));
   };
   const fs::path part = e.dir / kCsvPartFile;
   try {
@@ -517,6 +580,7 @@ void ExperimentStore::run_one(Entry e, const Job& job) {
     const auto t0 = std::chrono::steady_clock::now();
     const engine::RunResult r = engine::run_to_end(sim, [&](const engine::ControlSample& s) {
       if (stopping_.load(std::memory_order_relaxed)) throw Abandoned{};
+      if (e.cancel->load(std::memory_order_relaxed)) throw CancelledByClient{};
       if (n++ % job.every == 0) {
         csv.write(s);
         ++rows;
@@ -536,6 +600,17 @@ void ExperimentStore::run_one(Entry e, const Job& job) {
     e.status = r.fault ? ExperimentStatus::kDiverged : ExperimentStatus::kDone;
     e.finished = now_rfc3339();
     write_status();  // the completion record, last
+  } catch (const CancelledByClient&) {
+    std::error_code ec;
+    fs::remove(part, ec);
+    e.status = ExperimentStatus::kCancelled;
+    e.finished = now_rfc3339();
+    e.error = "cancelled by a client";
+    try {
+      write_status();
+    } catch (const std::exception& ex) {
+      log_error(ex.what());  // status.json says running: the next start-up marks it interrupted
+    }
   } catch (const Abandoned&) {
     std::error_code ec;
     fs::remove(part, ec);
@@ -570,6 +645,7 @@ void ExperimentStore::finish(const Entry& e) {
       it->second.status = e.status;
       it->second.finished = e.finished;
       it->second.error = e.error;
+      it->second.reserved_bytes = 0.0;
     }
     --running_;
   }
@@ -653,10 +729,19 @@ std::optional<fs::path> ExperimentStore::timeseries_path(const std::string& id) 
 ExperimentStore::RemoveResult ExperimentStore::remove(const std::string& id) {
   fs::path trash;
   {
-    std::lock_guard lk(mu_);
-    const auto it = entries_.find(id);
+    std::unique_lock lk(mu_);
+    auto it = entries_.find(id);
     if (it == entries_.end()) return RemoveResult::kNotFound;
-    if (it->second.status == ExperimentStatus::kRunning) return RemoveResult::kRunning;
+    if (it->second.status == ExperimentStatus::kRunning) {
+      // Its worker stops at the next control sample (microseconds away) and then owns nothing
+      // in the folder; finish() wakes us.
+      it->second.cancel->store(true);
+      idle_cv_.wait(lk, [&] {
+        it = entries_.find(id);
+        return it == entries_.end() || it->second.status != ExperimentStatus::kRunning;
+      });
+      if (it == entries_.end()) return RemoveResult::kRemoved;  // a concurrent remove won
+    }
     // One rename takes the whole folder away, so a crash mid-delete leaves it whole or gone;
     // done under the lock so no worker can pick a queued run up meanwhile.
     trash = experiments_dir_ / (kTrashPrefix + it->second.id + "-" + random_suffix());
@@ -682,6 +767,39 @@ ExperimentStore::RemoveResult ExperimentStore::remove(const std::string& id) {
   if (ec)
     log_error("cannot delete " + trash.string() + ": " + ec.message() + " (swept at start-up)");
   return RemoveResult::kRemoved;
+}
+
+ExperimentStore::CancelResult ExperimentStore::cancel(const std::string& id) {
+  Entry snapshot;
+  {
+    std::lock_guard lk(mu_);
+    const auto it = entries_.find(id);
+    if (it == entries_.end()) return CancelResult::kNotFound;
+    Entry& e = it->second;
+    if (e.status == ExperimentStatus::kRunning) {
+      e.cancel->store(true);
+      return CancelResult::kCancelling;
+    }
+    if (e.status != ExperimentStatus::kQueued) return CancelResult::kFinal;
+    // Out of the queue under the lock, so no worker can take it meanwhile.
+    if (const auto q = std::find(queue_.begin(), queue_.end(), id); q != queue_.end()) queue_.erase(q);
+    --queued_;
+    e.status = ExperimentStatus::kCancelled;
+    e.finished = now_rfc3339();
+    e.error = "cancelled by a client";
+    e.job.reset();
+    e.reserved_bytes = 0.0;
+    snapshot = e;
+  }
+  idle_cv_.notify_all();
+  try {
+    write_file_atomic(snapshot.dir / kStatusFile,
+                      status_text(snapshot));
+  } catch (const std::exception& ex) {
+    log_error(ex.what());  // status.json says queued: the next start-up marks it interrupted
+  }
+  emit(id, ExperimentStatus::kCancelled);
+  return CancelResult::kCancelled;
 }
 
 void ExperimentStore::set_listener(Listener f) {

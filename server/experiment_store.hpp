@@ -39,8 +39,19 @@
 
 namespace auvtune::server {
 
-enum class ExperimentStatus { kQueued, kRunning, kDone, kFailed, kDiverged, kInterrupted };
+enum class ExperimentStatus { kQueued, kRunning, kDone, kFailed, kDiverged, kInterrupted, kCancelled };
 const char* to_string(ExperimentStatus s);
+
+// What one request may cost the server (issue 10): a run's length and its CSV, and the data
+// folder as a whole. Each is a `serve` flag; a request over one is refused at submit (422).
+struct ExperimentLimits {
+  double max_steps = 2e7;                  // physics steps per run: 20,000 s at 1 ms (--max-steps)
+  double max_rows = 2e6;                   // CSV rows per run, ~0.4 GB (--max-rows)
+  double max_data_bytes = 20.0 * (1ull << 30);  // the data folder with every run's CSV (--max-data-bytes)
+  // The longest row the CSV writer makes in practice (21 columns, %.6f): 198 bytes on the paper
+  // run, 264 with every position and angle in the thousands.
+  static constexpr double kCsvRowBytes = 264.0;
+};
 
 class ExperimentStore {
  public:
@@ -52,7 +63,8 @@ class ExperimentStore {
   // (0 = std::thread::hardware_concurrency()). Scans data_dir/experiments/ and marks unfinished
   // runs interrupted. Throws std::runtime_error if either directory is unusable, or
   // std::invalid_argument for workers < 0.
-  ExperimentStore(std::filesystem::path data_dir, std::string config_dir, int workers);
+  ExperimentStore(std::filesystem::path data_dir, std::string config_dir, int workers,
+                  ExperimentLimits limits = {});
   // Stops accepting work; running runs are abandoned at their next control sample and recorded
   // as interrupted, queued ones stay queued on disk (so the next start-up shows them
   // interrupted, as after a crash); joins the workers. No listener calls once stopping.
@@ -67,7 +79,9 @@ class ExperimentStore {
   // controller; timeseries_rate_hz must be in (0, control rate] and divide it whole (1000/N at
   // 1 kHz); if absent it is 100 Hz, or the largest whole divisor of the control rate below that.
   // Throws engine::ConfigError naming the field ("scenario", "controller", "timeseries_rate_hz",
-  // "overrides.<config path>", or the unknown key) and creates nothing. Throws
+  // "overrides.<config path>", or the unknown key) and creates nothing; also for a request over
+  // the limits (field "scenario.duration" for the steps, "timeseries_rate_hz" for the rows and
+  // the data folder's bytes, each message naming the limit and its flag). Throws
   // std::runtime_error if the files cannot be written (nothing is left behind either).
   // Returns the new id; the run is queued.
   std::string submit(const Json& body);
@@ -85,10 +99,17 @@ class ExperimentStore {
   // is removed concurrently; callers must treat a failed open as not found.
   std::optional<std::filesystem::path> timeseries_path(const std::string& id) const;
 
-  enum class RemoveResult { kRemoved, kNotFound, kRunning };
-  // Queued: dequeued and removed. Running: refused (kRunning, HTTP 409). Otherwise the folder is
-  // deleted. Throws std::runtime_error if the folder cannot be moved away (nothing changes then).
+  enum class RemoveResult { kRemoved, kNotFound };
+  // Queued: dequeued and removed. Running: cancelled, and removed once its worker has let go of
+  // it (at its next control sample). Otherwise the folder is deleted. Throws std::runtime_error
+  // if the folder cannot be moved away (nothing changes then).
   RemoveResult remove(const std::string& id);
+
+  enum class CancelResult { kCancelled, kCancelling, kFinal, kNotFound };
+  // Queued: dequeued and recorded cancelled at once (kCancelled). Running: asked to stop; the
+  // worker records it cancelled at its next control sample (kCancelling). Ended: kFinal.
+  // A cancelled run keeps its request and config, not its partial CSV.
+  CancelResult cancel(const std::string& id);
 
   // Called on every status change, from the submitting thread (queued) or a worker thread,
   // never with the store's lock held: {"event": "experiment", "id", "status"}. Exceptions it
@@ -110,6 +131,9 @@ class ExperimentStore {
     std::string created;
     Json started, finished, error;   // string or null
     std::shared_ptr<const Job> job;  // set while queued
+    // Set by cancel() or remove(); the running worker polls it at every control sample.
+    std::shared_ptr<std::atomic<bool>> cancel = std::make_shared<std::atomic<bool>>(false);
+    double reserved_bytes = 0.0;  // the CSV it may write, while queued or running
   };
 
   void load_existing();
@@ -118,10 +142,13 @@ class ExperimentStore {
   // Records the end of a run in memory (after status.json is on disk) and wakes wait_idle.
   void finish(const Entry& snapshot);
   void emit(const std::string& id, ExperimentStatus status);
+  // Bytes under the data folder now, plus what the queued and running runs may still write.
+  double data_bytes_committed() const;
 
   const std::filesystem::path data_dir_;
   const std::filesystem::path experiments_dir_;
   const std::string config_dir_;
+  const ExperimentLimits limits_;
 
   mutable std::mutex mu_;
   std::condition_variable work_cv_;  // queue_ non-empty or stopping_

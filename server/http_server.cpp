@@ -21,6 +21,7 @@
 #include "report.hpp"
 #include "report_command.hpp"
 #include "cli_errors.hpp"
+#include "io/json_text.hpp"
 #include "io/results_json.hpp"
 #include "live_sim.hpp"
 #include "openapi.hpp"
@@ -44,6 +45,9 @@ constexpr size_t kBodyLimit = 1 << 20;          // 1 MiB
 constexpr size_t kWsMessageLimit = 64 << 10;    // 64 KiB
 constexpr size_t kMaxQueuedStateBatches = 32;   // ~0.6 s of batches per client
 constexpr size_t kMaxQueuedControl = 1024;      // acks and events a client may owe
+constexpr size_t kHeaderLimit = 16 << 10;       // 16 KiB
+constexpr auto kWriteTimeout = std::chrono::seconds(30);
+constexpr const char* kTokenCookie = "auvtune_token";
 constexpr const char* kCsp =
     "default-src 'self'; connect-src 'self'; img-src 'self' data:; style-src 'self'; "
     "script-src 'self'; object-src 'none'; base-uri 'none'; frame-ancestors 'none'";
@@ -107,6 +111,31 @@ std::optional<std::string> query_param(const std::string& target, const std::str
   return std::nullopt;
 }
 
+// The query without one parameter: "/x?token=T&a=1" -> "/x?a=1", "/?token=T" -> "/".
+std::string without_query_param(const std::string& target, const std::string& name) {
+  const auto q = target.find('?');
+  if (q == std::string::npos) return target;
+  std::string kept;
+  std::stringstream ss(target.substr(q + 1));
+  for (std::string kv; std::getline(ss, kv, '&');)
+    if (kv.substr(0, kv.find('=')) != name) kept += (kept.empty() ? "" : "&") + kv;
+  return target.substr(0, q) + (kept.empty() ? "" : "?" + kept);
+}
+
+// The value of one cookie of the request's Cookie headers, or nullopt.
+std::optional<std::string> cookie_value(const Request& req, const std::string& name) {
+  for (auto it = req.find(http::field::cookie); it != req.end() && it->name() == http::field::cookie; ++it) {
+    std::stringstream ss{std::string(it->value())};
+    for (std::string kv; std::getline(ss, kv, ';');) {
+      const auto b = kv.find_first_not_of(' ');
+      if (b == std::string::npos) continue;
+      const auto eq = kv.find('=', b);
+      if (eq != std::string::npos && kv.substr(b, eq - b) == name) return kv.substr(eq + 1);
+    }
+  }
+  return std::nullopt;
+}
+
 // Messages quote what clients sent (a Host header, a path), which need not be UTF-8: replace
 // bad bytes instead of letting the serialiser throw.
 std::string dump(const Json& j) { return j.dump(-1, ' ', false, Json::error_handler_t::replace); }
@@ -121,7 +150,8 @@ Json error_json(const std::string& code, const std::string& message, const std::
                      {"field", field.empty() ? Json(nullptr) : Json(field)}}}};
 }
 
-void secure_headers(Response& res) {
+template <class Body>
+void secure_headers(http::response<Body>& res) {
   res.set(http::field::server, "auvtune");
   res.set("X-Content-Type-Options", "nosniff");
   res.set("X-Frame-Options", "DENY");
@@ -142,6 +172,45 @@ Response text_response(http::status st, std::string body, const std::string& typ
 
 Response json_response(http::status st, const Json& j, unsigned version, bool keep_alive) {
   return text_response(st, dump(j), "application/json", version, keep_alive);
+}
+
+// An exception out of a handler's work. A full or read-only disk is the server's state, not a
+// bug: 507 and 503 with a message that says so, as for any other client-visible condition.
+Response failure_response(const std::exception& e, unsigned version, bool keep_alive) {
+  if (const auto* se = dynamic_cast<const std::system_error*>(&e)) {
+    const int err = se->code().value();
+    if (se->code().category() == std::generic_category() || se->code().category() == std::system_category()) {
+      if (err == ENOSPC || err == EDQUOT)
+        return json_response(http::status::insufficient_storage,
+                             error_json("disk_full", std::string("the data folder's disk is full: ") + e.what(), ""),
+                             version, keep_alive);
+      if (err == EROFS || err == EACCES || err == EPERM)
+        return json_response(http::status::service_unavailable,
+                             error_json("read_only",
+                                        std::string("the data folder is read-only or not writable: ") + e.what(), ""),
+                             version, keep_alive);
+    }
+  }
+  return json_response(http::status::internal_server_error, error_json("internal", e.what(), ""), version,
+                       keep_alive);
+}
+
+// A stored file, streamed from disk a buffer at a time (a result's CSV can be hundreds of MB);
+// nullopt if it cannot be opened (it may have been deleted a moment ago).
+std::optional<http::response<http::file_body>> file_response(const std::filesystem::path& path,
+                                                             const std::string& type, unsigned version,
+                                                             bool keep_alive) {
+  beast::error_code ec;
+  http::file_body::value_type file;
+  file.open(path.c_str(), beast::file_mode::scan, ec);
+  if (ec) return std::nullopt;
+  http::response<http::file_body> res{http::status::ok, version};
+  secure_headers(res);
+  res.set(http::field::content_type, type);
+  res.keep_alive(keep_alive);
+  res.body() = std::move(file);
+  res.prepare_payload();
+  return res;
 }
 
 std::string content_type_for(const std::filesystem::path& p) {
@@ -184,7 +253,8 @@ std::map<std::string, StaticFile> load_static(const std::filesystem::path& root)
 class HttpSessionBase : public std::enable_shared_from_this<HttpSessionBase> {
  public:
   virtual ~HttpSessionBase() = default;
-  virtual void send(Response res) = 0;
+  // Any response: a string body, or a file streamed from disk (http::file_body).
+  virtual void send(http::message_generator res) = 0;
   virtual std::string who() const = 0;
   virtual asio::any_io_executor executor() = 0;
 };
@@ -192,6 +262,17 @@ class HttpSessionBase : public std::enable_shared_from_this<HttpSessionBase> {
 class WsSession;
 
 }  // namespace
+
+// A connection's place in the server's counts, by address; given back when the last of its
+// HTTP session or its WebSocket lets go of it (all on the I/O thread).
+struct ConnectionSlot {
+  Server::Impl& srv;
+  asio::ip::address address;
+  ConnectionSlot(Server::Impl& s, asio::ip::address a);
+  ~ConnectionSlot();
+  ConnectionSlot(const ConnectionSlot&) = delete;
+  ConnectionSlot& operator=(const ConnectionSlot&) = delete;
+};
 
 // ----------------------------------------------------------------------------------------------
 
@@ -216,6 +297,8 @@ struct Server::Impl {
   std::unique_ptr<LiveSim> live;
   std::set<std::shared_ptr<WsSession>> clients;
   size_t connections = 0;
+  std::map<asio::ip::address, size_t> connections_by_address;
+  size_t unauthenticated_ws = 0;
   long session_counter = 0;
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
   double broadcast_us_max = 0.0, broadcast_us_sum = 0.0;  // fan-out cost on the I/O thread
@@ -235,7 +318,12 @@ struct Server::Impl {
   void accept();
   void add(http::verb m, std::string pattern, decltype(Route::handler) h);
   void register_routes();
-  std::optional<ErrorBody> check(const Request& req, bool websocket) const;
+  // Host and Origin: before anything else, for every request and upgrade.
+  std::optional<ErrorBody> check_host_origin(const Request& req, bool websocket) const;
+  // The token (bearer header or cookie) and the Content-Type of a REST request.
+  std::optional<ErrorBody> check_request(const Request& req) const;
+  // The request proves the token (header, cookie or ?token=), or none is needed.
+  bool authenticated(const Request& req) const;
   void broadcast_batch(std::shared_ptr<const StateBatch> batch);
   void broadcast_event(const Json& event);
   Json hello(const std::string& session) const;
@@ -243,7 +331,7 @@ struct Server::Impl {
                            render::CameraPreset camera, int w, int h, double trail_s, int tries_left);
   // Runs `work` on the render thread and sends its response from the session's executor.
   void render_then_send(std::shared_ptr<HttpSessionBase> s, unsigned version, bool keep,
-                        std::function<Response(RenderService::Context&, unsigned, bool)> work);
+                        std::function<http::message_generator(RenderService::Context&, unsigned, bool)> work);
 };
 
 namespace {
@@ -312,14 +400,29 @@ std::shared_ptr<const std::string> batch_text(const StateBatch& b, int n) {
 
 class WsSession : public std::enable_shared_from_this<WsSession> {
  public:
-  WsSession(tcp::socket socket, Server::Impl& srv, std::string id)
-      : ws_(std::move(socket)), srv_(srv), id_(std::move(id)) {}
+  WsSession(tcp::socket socket, Server::Impl& srv, std::shared_ptr<ConnectionSlot> slot, std::string id)
+      : ws_(std::move(socket)), srv_(srv), slot_(std::move(slot)), id_(std::move(id)), auth_timer_(ws_.get_executor()) {}
 
   const std::string& id() const { return id_; }
   int decimation() const { return decimation_; }
+  bool authed() const { return authed_; }
 
   void run(Request req, bool authed) {
     authed_ = authed;
+    if (!authed_) {
+      // Until it authenticates a socket counts against its own small budget and gets nothing
+      // but the auth exchange; it has ws_auth_timeout_s to send the token.
+      ++srv_.unauthenticated_ws;
+      waiting_auth_ = true;
+      auth_timer_.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+          std::chrono::duration<double>(srv_.opt.ws_auth_timeout_s)));
+      auth_timer_.async_wait([weak = std::weak_ptr<WsSession>(shared_from_this())](beast::error_code ec) {
+        auto self = weak.lock();
+        if (ec || !self || self->authed_) return;
+        self->reply_error(nullptr, 401, "unauthorized", "no {\"type\": \"auth\"} in time; closing", "token");
+        self->close(websocket::close_code::policy_error);
+      });
+    }
     ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
     ws_.read_message_max(kWsMessageLimit);
     ws_.set_option(websocket::stream_base::decorator([](websocket::response_type& res) {
@@ -402,9 +505,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   void handle(const std::string& text) {
     Json m;
     try {
-      m = Json::parse(text);
-    } catch (const std::exception&) {
-      return reply_error(nullptr, 400, "malformed", "the message is not JSON", "");
+      m = engine::io::parse_json(text);
+    } catch (const engine::io::JsonTextError& e) {
+      return reply_error(nullptr, 400, "malformed", std::string("the message is not JSON this server reads: ") + e.what(), "");
     }
     if (!m.is_object() || !m.contains("type") || !m["type"].is_string())
       return reply_error(m.is_object() && m.contains("id") ? m["id"] : Json(nullptr), 400,
@@ -414,7 +517,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     if (!authed_) {
       if (type == "auth" && m.contains("token") && m["token"].is_string() &&
           constant_time_equal(m["token"].get<std::string>(), srv_.token)) {
-        authed_ = true;
+        authenticated();
         send_control(srv_.hello(id_));
         return;
       }
@@ -488,18 +591,30 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     ws_.async_close(code, [self = shared_from_this()](beast::error_code) { self->finish(); });
   }
 
+  void authenticated() {
+    authed_ = true;
+    stop_waiting_auth();
+  }
+
+  void stop_waiting_auth() {
+    if (!waiting_auth_) return;
+    waiting_auth_ = false;
+    --srv_.unauthenticated_ws;
+    auth_timer_.cancel();
+  }
+
   void finish() {
     open_ = false;
     srv_.clients.erase(shared_from_this());
-    if (!counted_off_) {
-      counted_off_ = true;
-      --srv_.connections;
-    }
+    stop_waiting_auth();
+    slot_.reset();  // the connection's slot is free again
   }
 
   websocket::stream<beast::tcp_stream> ws_;
   Server::Impl& srv_;
+  std::shared_ptr<ConnectionSlot> slot_;
   std::string id_;
+  asio::steady_timer auth_timer_;
   beast::flat_buffer buffer_;
   std::deque<Item> queue_;
   Item inflight_;
@@ -509,13 +624,14 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   bool writing_ = false;
   bool open_ = false;
   bool authed_ = false;
-  bool counted_off_ = false;
+  bool waiting_auth_ = false;  // counted in srv_.unauthenticated_ws
   int decimation_ = 1;
 };
 
 class HttpSession : public HttpSessionBase {
  public:
-  HttpSession(tcp::socket socket, Server::Impl& srv) : stream_(std::move(socket)), srv_(srv) {
+  HttpSession(tcp::socket socket, Server::Impl& srv, std::shared_ptr<ConnectionSlot> slot, bool reserved_only)
+      : stream_(std::move(socket)), srv_(srv), slot_(std::move(slot)), reserved_only_(reserved_only) {
     beast::error_code ec;
     // Small acks behind unacknowledged batches would otherwise wait for the peer's delayed
     // ACK (Nagle): 40 ms on loopback, measured.
@@ -523,36 +639,67 @@ class HttpSession : public HttpSessionBase {
     const auto ep = stream_.socket().remote_endpoint(ec);
     who_ = ec ? "rest" : "rest:" + ep.address().to_string() + ":" + std::to_string(ep.port());
   }
-  ~HttpSession() override {
-    if (!handed_over_) --srv_.connections;
-  }
 
   void start() { read(); }
   std::string who() const override { return who_; }
   asio::any_io_executor executor() override { return stream_.get_executor(); }
 
-  void send(Response res) override {
+  void send(http::message_generator res) override {
     const bool keep = res.keep_alive();
-    auto sp = std::make_shared<Response>(std::move(res));
-    http::async_write(stream_, *sp,
-                      [self = std::static_pointer_cast<HttpSession>(shared_from_this()), sp, keep](
-                          beast::error_code ec, size_t) {
-                        if (ec) return;
-                        if (!keep) {
-                          beast::error_code ignored;
-                          self->stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
-                          return;
-                        }
-                        self->read();
-                      });
+    stream_.expires_after(kWriteTimeout);  // a reader that stalls is let go
+    beast::async_write(stream_, std::move(res),
+                       [self = std::static_pointer_cast<HttpSession>(shared_from_this()), keep](
+                           beast::error_code ec, size_t) {
+                         if (ec) return;
+                         if (!keep) {
+                           beast::error_code ignored;
+                           self->stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+                           return;
+                         }
+                         self->read();
+                       });
   }
 
  private:
+  // One deadline for the whole request, header and body: a client that trickles bytes
+  // (slowloris) holds its slot for request_timeout_s at most.
   void read() {
+    stream_.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(srv_.opt.request_timeout_s)));
+    read_header_bytes();
+  }
+
+  // The raw header is read and looked at before Beast parses it: Beast unfolds obsolete line
+  // folding silently, and RFC 9112 (5.2) lets a server refuse it, which is safer than two
+  // parties reading one header differently.
+  void read_header_bytes() {
+    const std::string_view have(static_cast<const char*>(buffer_.data().data()), buffer_.size());
+    size_t start = 0;
+    while (have.substr(start, 2) == "\r\n") start += 2;  // empty lines before a request are allowed
+    const auto end = have.find("\r\n\r\n", start);
+    if (end != std::string_view::npos) {
+      const std::string_view header = have.substr(start, end + 2 - start);
+      if (header.find("\r\n ") != std::string_view::npos || header.find("\r\n\t") != std::string_view::npos) {
+        return send(json_response(http::status::bad_request,
+                                  error_json("malformed", "a header line is folded (obs-fold); valid: one line a field", ""),
+                                  11, false));
+      }
+      return parse();
+    }
+    if (have.size() > kHeaderLimit) return on_read(http::error::header_limit);
+    stream_.async_read_some(buffer_.prepare(4096),
+                            [self = std::static_pointer_cast<HttpSession>(shared_from_this())](
+                                beast::error_code ec, size_t n) {
+                              self->buffer_.commit(n);
+                              if (ec) return self->on_read(ec);
+                              self->read_header_bytes();
+                            });
+  }
+
+  void parse() {
     parser_.emplace();
     parser_->body_limit(kBodyLimit);
-    parser_->header_limit(16 << 10);
-    stream_.expires_after(std::chrono::seconds(30));
+    parser_->header_limit(kHeaderLimit);
     http::async_read(stream_, buffer_, *parser_,
                      [self = std::static_pointer_cast<HttpSession>(shared_from_this())](
                          beast::error_code ec, size_t) { self->on_read(ec); });
@@ -582,6 +729,12 @@ class HttpSession : public HttpSessionBase {
       return;
     }
     Request req = parser_->release();
+    // The last slots are kept for clients that prove the token: an unproven request there
+    // is turned away as if the server were full.
+    if (reserved_only_ && !srv_.authenticated(req)) {
+      return send(json_response(http::status::service_unavailable,
+                                error_json("busy", "too many connections; retry later", ""), req.version(), false));
+    }
     if (websocket::is_upgrade(req)) return upgrade(std::move(req));
     dispatch(std::move(req));
   }
@@ -593,34 +746,61 @@ class HttpSession : public HttpSessionBase {
       return send(json_response(http::status::not_found, error_json("not_found", "no WebSocket at " + path, ""),
                                 req.version(), false));
     }
-    if (auto err = srv_.check(req, true)) {
+    if (auto err = srv_.check_host_origin(req, true)) {
       return send(json_response(err->status, error_json(err->code, err->message, err->field),
                                 req.version(), false));
     }
-    bool authed = srv_.token.empty();
     const auto t = query_param(target, "token");
-    if (!authed && t) {
-      if (!constant_time_equal(*t, srv_.token)) {
-        return send(json_response(http::status::unauthorized,
-                                  error_json("unauthorized", "wrong token", "token"), req.version(), false));
-      }
-      authed = true;
+    if (!srv_.token.empty() && t && !constant_time_equal(*t, srv_.token)) {
+      return send(json_response(http::status::unauthorized,
+                                error_json("unauthorized", "wrong token", "token"), req.version(), false));
     }
-    handed_over_ = true;
+    const bool authed = srv_.authenticated(req);
+    if (!authed && srv_.unauthenticated_ws >= srv_.opt.max_unauthenticated_ws) {
+      return send(json_response(http::status::service_unavailable,
+                                error_json("busy",
+                                           "too many WebSockets waiting to authenticate (at most " +
+                                               std::to_string(srv_.opt.max_unauthenticated_ws) + "); retry later",
+                                           "token"),
+                                req.version(), false));
+    }
     stream_.expires_never();
-    auto ws = std::make_shared<WsSession>(stream_.release_socket(), srv_,
+    auto ws = std::make_shared<WsSession>(stream_.release_socket(), srv_, std::move(slot_),
                                           "s-" + std::to_string(++srv_.session_counter) + "-" + random_hex(4));
     ws->run(std::move(req), authed);
+  }
+
+  // ?token= on a page load: the token goes into an HttpOnly, SameSite=Strict cookie and the
+  // browser is sent to the same URL without it, so the token leaves the address bar and the
+  // history, and the page's own requests and WebSocket carry the cookie.
+  std::optional<Response> token_redirect(const Request& req, const std::string& target) {
+    if (srv_.token.empty() || (req.method() != http::verb::get && req.method() != http::verb::head)) return std::nullopt;
+    const auto t = query_param(target, "token");
+    if (!t || target.rfind("/api/", 0) == 0) return std::nullopt;
+    if (!constant_time_equal(*t, srv_.token)) {
+      return json_response(http::status::unauthorized, error_json("unauthorized", "wrong token", "token"),
+                           req.version(), req.keep_alive());
+    }
+    Response res = text_response(http::status::found, "", "text/plain; charset=utf-8", req.version(), req.keep_alive());
+    res.set(http::field::location, without_query_param(target, "token"));
+    res.set(http::field::set_cookie, std::string(kTokenCookie) + "=" + srv_.token +
+                                         "; Path=/; HttpOnly; SameSite=Strict");
+    return res;
   }
 
   void dispatch(Request req) {
     const unsigned version = req.version();
     const bool keep = req.keep_alive();
     auto reply = [&](http::status st, const Json& j) { send(json_response(st, j, version, keep)); };
-    if (auto err = srv_.check(req, false)) {
+    std::string target(req.target());
+    // Who may ask comes before what is asked: no body is parsed before these checks.
+    if (auto err = srv_.check_host_origin(req, false)) {
       return reply(err->status, error_json(err->code, err->message, err->field));
     }
-    std::string target(req.target());
+    if (auto redirect = token_redirect(req, target)) return send(std::move(*redirect));
+    if (auto err = srv_.check_request(req)) {
+      return reply(err->status, error_json(err->code, err->message, err->field));
+    }
     const std::string path = target.substr(0, target.find('?'));
 
     // API routes
@@ -676,23 +856,24 @@ class HttpSession : public HttpSessionBase {
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
   std::string who_;
-  bool handed_over_ = false;
+  std::shared_ptr<ConnectionSlot> slot_;  // handed to the WebSocket on an upgrade
+  bool reserved_only_;
 };
 
 // Parses a JSON body (empty means null); answers 400 itself and returns nullopt on failure.
 std::optional<Json> body_of(const std::shared_ptr<HttpSessionBase>& s, const Request& req) {
   if (req.body().empty()) return Json(nullptr);
   try {
-    return Json::parse(req.body());
-  } catch (const Json::out_of_range& e) {
-    // A numeral beyond double's range: valid JSON text, a non-finite value.
-    s->send(json_response(http::status::unprocessable_entity,
-                          error_json("invalid", "a number in the body is not finite (beyond double's range)", ""),
-                          req.version(), req.keep_alive()));
-    return std::nullopt;
-  } catch (const std::exception& e) {
-    s->send(json_response(http::status::bad_request,
-                          error_json("malformed", std::string("the body is not JSON: ") + e.what(), ""),
+    return engine::io::parse_json(req.body());
+  } catch (const engine::io::JsonTextError& e) {
+    // A numeral beyond double's range is valid JSON text with a non-finite value: 422, as for
+    // any value out of range. Anything else is not a body this server reads: 400.
+    const bool not_finite = e.kind() == engine::io::JsonTextError::Kind::kNotFinite;
+    s->send(json_response(not_finite ? http::status::unprocessable_entity : http::status::bad_request,
+                          error_json(not_finite ? "invalid" : "malformed",
+                                     std::string(not_finite ? "" : "the body is not JSON this server reads: ") +
+                                         e.what(),
+                                     ""),
                           req.version(), req.keep_alive()));
     return std::nullopt;
   }
@@ -732,7 +913,7 @@ Server::Impl::Impl(ServerOptions o) : opt(std::move(o)) {
   if (!addr.is_loopback() && !addr.is_unspecified()) opt.allow_hosts.push_back(opt.host);
   static_files = load_static(opt.web_dir);
 
-  experiments = std::make_unique<ExperimentStore>(opt.data_dir, opt.config_dir, opt.workers);
+  experiments = std::make_unique<ExperimentStore>(opt.data_dir, opt.config_dir, opt.workers, opt.experiment_limits);
   auto to_clients = [this](const Json& e) {
     Json ev = e;
     ev["type"] = "event";
@@ -750,7 +931,8 @@ Server::Impl::Impl(ServerOptions o) : opt(std::move(o)) {
                      },
                      [this](Json e) {
                        asio::post(ioc, [this, e = std::move(e)] { broadcast_event(e); });
-                     }});
+                     }},
+      opt.max_schedule_rows);
   register_routes();
 }
 
@@ -781,7 +963,7 @@ void Server::Impl::broadcast_batch(std::shared_ptr<const StateBatch> batch) {
 void Server::Impl::broadcast_event(const Json& event) {
   auto text = std::make_shared<const std::string>(dump(event));
   for (const auto& c : std::vector<std::shared_ptr<WsSession>>(clients.begin(), clients.end()))
-    c->send_control(text);
+    if (c->authed()) c->send_control(text);  // events name gains, ids and clients' addresses
 }
 
 Json status_json(const LiveStatus& st) {
@@ -806,7 +988,12 @@ Json Server::Impl::hello(const std::string& session) const {
           {"status", status_json(live->status())}};
 }
 
-std::optional<ErrorBody> Server::Impl::check(const Request& req, bool ws) const {
+std::optional<ErrorBody> Server::Impl::check_host_origin(const Request& req, bool ws) const {
+  // Two Host headers: two parties could each read a different one.
+  if (req.count(http::field::host) > 1) {
+    return ErrorBody{http::status::bad_request, "bad_host", "the request has more than one Host header; valid: one",
+                     "Host"};
+  }
   const std::string host = host_of(req[http::field::host]);
   const bool host_ok = is_loopback_host(host) ||
                        std::find(opt.allow_hosts.begin(), opt.allow_hosts.end(), host) != opt.allow_hosts.end();
@@ -823,14 +1010,33 @@ std::optional<ErrorBody> Server::Impl::check(const Request& req, bool ws) const 
     return ErrorBody{http::status::forbidden, "bad_origin",
                      "Origin " + std::string(origin->value()) + " may not change this server", "Origin"};
   }
-  if (!ws && !token.empty()) {
+  return std::nullopt;
+}
+
+bool Server::Impl::authenticated(const Request& req) const {
+  if (token.empty()) return true;
+  const std::string auth(req[http::field::authorization]);
+  if (auth.rfind("Bearer ", 0) == 0 && constant_time_equal(auth.substr(7), token)) return true;
+  if (const auto c = cookie_value(req, kTokenCookie); c && constant_time_equal(*c, token)) return true;
+  const auto q = query_param(std::string(req.target()), "token");
+  return q && constant_time_equal(*q, token);
+}
+
+std::optional<ErrorBody> Server::Impl::check_request(const Request& req) const {
+  if (!token.empty()) {
     const std::string auth(req[http::field::authorization]);
-    if (auth.rfind("Bearer ", 0) != 0 || !constant_time_equal(auth.substr(7), token)) {
+    const bool bearer = auth.rfind("Bearer ", 0) == 0 && constant_time_equal(auth.substr(7), token);
+    // The cookie is set by a page load with ?token= (see token_redirect); SameSite=Strict keeps
+    // other sites' pages from sending it, and the Origin check above stands as well.
+    const auto c = cookie_value(req, kTokenCookie);
+    if (!bearer && !(c && constant_time_equal(*c, token))) {
       return ErrorBody{http::status::unauthorized, "unauthorized",
-                       "this server needs Authorization: Bearer TOKEN (printed at start-up)", "Authorization"};
+                       "this server needs Authorization: Bearer TOKEN (printed at start-up), or open "
+                       "/?token=TOKEN once in a browser",
+                       "Authorization"};
     }
   }
-  if (!ws && (req.method() == http::verb::put || req.method() == http::verb::post)) {
+  if (req.method() == http::verb::put || req.method() == http::verb::post) {
     const std::string ct(req[http::field::content_type]);
     const std::string media = ct.substr(0, ct.find(';'));
     if (media != "application/json") {
@@ -841,6 +1047,17 @@ std::optional<ErrorBody> Server::Impl::check(const Request& req, bool ws) const 
     }
   }
   return std::nullopt;
+}
+
+ConnectionSlot::ConnectionSlot(Server::Impl& s, asio::ip::address a) : srv(s), address(std::move(a)) {
+  ++srv.connections;
+  ++srv.connections_by_address[address];
+}
+
+ConnectionSlot::~ConnectionSlot() {
+  --srv.connections;
+  if (auto it = srv.connections_by_address.find(address); it != srv.connections_by_address.end() && --it->second == 0)
+    srv.connections_by_address.erase(it);
 }
 
 void Server::Impl::add(http::verb m, std::string pattern, decltype(Route::handler) h) {
@@ -934,18 +1151,17 @@ void Server::Impl::register_routes() {
 
   // Experiments touch the disk (fsyncs, result files): that work runs on the disk thread, so
   // the I/O thread that streams the live simulation never waits for it.
-  auto on_disk = [this](S s, const Request& req, std::function<Response(unsigned, bool)> work) {
+  auto on_disk = [this](S s, const Request& req, std::function<http::message_generator(unsigned, bool)> work) {
     const unsigned version = req.version();
     const bool keep = req.keep_alive();
     asio::post(disk_pool, [s, work = std::move(work), version, keep] {
-      Response res;
+      std::optional<http::message_generator> res;
       try {
-        res = work(version, keep);
+        res.emplace(work(version, keep));
       } catch (const std::exception& e) {
-        res = json_response(http::status::internal_server_error, error_json("internal", e.what(), ""),
-                            version, keep);
+        res.emplace(failure_response(e, version, keep));
       }
-      asio::post(s->executor(), [s, res = std::move(res)]() mutable { s->send(std::move(res)); });
+      asio::post(s->executor(), [s, res = std::move(res)]() mutable { s->send(std::move(*res)); });
     });
   };
   auto not_found = [](const std::string& id, unsigned v, bool k) {
@@ -953,14 +1169,9 @@ void Server::Impl::register_routes() {
   };
   // A CSV file of a stored result; it can vanish under a concurrent delete, hence the open check.
   auto csv_or_404 = [](const std::optional<std::filesystem::path>& path, const std::string& missing,
-                       unsigned v, bool k) {
+                       unsigned v, bool k) -> http::message_generator {
     if (path) {
-      std::ifstream in(*path, std::ios::binary);
-      if (in) {
-        std::stringstream ss;
-        ss << in.rdbuf();
-        return text_response(http::status::ok, ss.str(), "text/csv; charset=utf-8", v, k);
-      }
+      if (auto res = file_response(*path, "text/csv; charset=utf-8", v, k)) return std::move(*res);
     }
     return json_response(http::status::not_found, error_json("not_found", missing, "id"), v, k);
   };
@@ -1004,10 +1215,23 @@ void Server::Impl::register_routes() {
       switch (experiments->remove(id)) {
         case ExperimentStore::RemoveResult::kRemoved:
           return json_response(http::status::ok, {{"ok", true}, {"id", id}}, v, k);
-        case ExperimentStore::RemoveResult::kRunning:
-          return json_response(http::status::conflict,
-                               error_json("conflict", "experiment " + id + " is running", "id"), v, k);
         case ExperimentStore::RemoveResult::kNotFound:
+          break;
+      }
+      return not_found(id, v, k);
+    });
+  });
+  add(http::verb::post, "/api/experiments/{id}/cancel", [this, on_disk, not_found](S s, const Request& req, P& p) {
+    on_disk(s, req, [this, id = p["id"], not_found](unsigned v, bool k) {
+      switch (experiments->cancel(id)) {
+        case ExperimentStore::CancelResult::kCancelled:
+          return json_response(http::status::ok, {{"id", id}, {"status", "cancelled"}}, v, k);
+        case ExperimentStore::CancelResult::kCancelling:
+          return json_response(http::status::accepted, {{"id", id}, {"status", "cancelling"}}, v, k);
+        case ExperimentStore::CancelResult::kFinal:
+          return json_response(http::status::conflict,
+                               error_json("conflict", "experiment " + id + " has already ended", "id"), v, k);
+        case ExperimentStore::CancelResult::kNotFound:
           break;
       }
       return not_found(id, v, k);
@@ -1176,15 +1400,15 @@ void Server::Impl::snapshot_when_ready(std::shared_ptr<HttpSessionBase> s, const
 }
 
 void Server::Impl::render_then_send(std::shared_ptr<HttpSessionBase> s, unsigned version, bool keep,
-                                    std::function<Response(RenderService::Context&, unsigned, bool)> work) {
+                                    std::function<http::message_generator(RenderService::Context&, unsigned, bool)> work) {
   const bool queued = render->post([s, work = std::move(work), version, keep](RenderService::Context& ctx) {
-    Response res;
+    std::optional<http::message_generator> res;
     try {
-      res = work(ctx, version, keep);
+      res.emplace(work(ctx, version, keep));
     } catch (const std::exception& e) {
-      res = json_response(http::status::internal_server_error, error_json("internal", e.what(), ""), version, keep);
+      res.emplace(failure_response(e, version, keep));
     }
-    asio::post(s->executor(), [s, res = std::move(res)]() mutable { s->send(std::move(res)); });
+    asio::post(s->executor(), [s, res = std::move(res)]() mutable { s->send(std::move(*res)); });
   });
   if (!queued)
     s->send(json_response(http::status::service_unavailable,
@@ -1193,47 +1417,63 @@ void Server::Impl::render_then_send(std::shared_ptr<HttpSessionBase> s, unsigned
                           version, keep));
 }
 
+namespace {
+// Over a limit: a complete 503, then a graceful close (drain what the client sent, so the close
+// is not a reset that loses the answer).
+void refuse_busy(tcp::socket socket, const std::string& message) {
+  auto sock = std::make_shared<tcp::socket>(std::move(socket));
+  Response res = json_response(http::status::service_unavailable, error_json("busy", message, ""), 11, false);
+  auto text = std::make_shared<std::string>();
+  {
+    std::ostringstream os;
+    os << res;
+    *text = os.str();
+  }
+  asio::async_write(*sock, asio::buffer(*text), [sock, text](beast::error_code ec, size_t) {
+    if (ec) return;
+    beast::error_code ignored;
+    sock->shutdown(tcp::socket::shutdown_send, ignored);
+    auto drain = std::make_shared<std::array<char, 4096>>();
+    auto timer = std::make_shared<asio::steady_timer>(sock->get_executor(), std::chrono::seconds(2));
+    timer->async_wait([sock](beast::error_code) { beast::error_code e; sock->close(e); });
+    auto loop = std::make_shared<std::function<void()>>();
+    *loop = [sock, drain, timer, loop] {
+      sock->async_read_some(asio::buffer(*drain), [sock, drain, timer, loop](beast::error_code e2, size_t) {
+        if (e2) {
+          timer->cancel();
+          *loop = nullptr;  // break the cycle
+          return;
+        }
+        (*loop)();
+      });
+    };
+    (*loop)();
+  });
+}
+}  // namespace
+
 void Server::Impl::accept() {
   acceptor.async_accept([this](beast::error_code ec, tcp::socket socket) {
     if (ec) {
       if (ec != asio::error::operation_aborted) accept();
       return;
     }
+    beast::error_code ep_ec;
+    const auto address = socket.remote_endpoint(ep_ec).address();
+    const auto by_address = connections_by_address.find(address);
+    const size_t from_address = by_address == connections_by_address.end() ? 0 : by_address->second;
     if (connections >= opt.max_connections) {
-      // Over the limit: a complete 503, then a graceful close (drain what the client sent, so
-      // the close is not a reset that loses the answer).
-      auto sock = std::make_shared<tcp::socket>(std::move(socket));
-      Response res = json_response(http::status::service_unavailable,
-                                   error_json("busy", "too many connections; retry later", ""), 11, false);
-      auto text = std::make_shared<std::string>();
-      {
-        std::ostringstream os;
-        os << res;
-        *text = os.str();
-      }
-      asio::async_write(*sock, asio::buffer(*text), [sock, text](beast::error_code ec, size_t) {
-        if (ec) return;
-        beast::error_code ignored;
-        sock->shutdown(tcp::socket::shutdown_send, ignored);
-        auto drain = std::make_shared<std::array<char, 4096>>();
-        auto timer = std::make_shared<asio::steady_timer>(sock->get_executor(), std::chrono::seconds(2));
-        timer->async_wait([sock](beast::error_code) { beast::error_code e; sock->close(e); });
-        auto loop = std::make_shared<std::function<void()>>();
-        *loop = [sock, drain, timer, loop] {
-          sock->async_read_some(asio::buffer(*drain), [sock, drain, timer, loop](beast::error_code e2, size_t) {
-            if (e2) {
-              timer->cancel();
-              *loop = nullptr;  // break the cycle
-              return;
-            }
-            (*loop)();
-          });
-        };
-        (*loop)();
-      });
+      refuse_busy(std::move(socket), "too many connections; retry later");
+    } else if (from_address >= opt.max_connections_per_address) {
+      refuse_busy(std::move(socket), "too many connections from " + address.to_string() + " (at most " +
+                                         std::to_string(opt.max_connections_per_address) + "); retry later");
     } else {
-      ++connections;
-      std::make_shared<HttpSession>(std::move(socket), *this)->start();
+      // The last reserved_auth_connections slots: only for a request that proves the token.
+      const bool reserved_only =
+          !token.empty() && connections + opt.reserved_auth_connections >= opt.max_connections;
+      std::make_shared<HttpSession>(std::move(socket), *this, std::make_shared<ConnectionSlot>(*this, address),
+                                    reserved_only)
+          ->start();
     }
     accept();
   });

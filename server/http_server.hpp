@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "experiment_store.hpp"
+
 namespace auvtune::server {
 
 struct ServerOptions {
@@ -21,7 +23,18 @@ struct ServerOptions {
   int workers = 0;                           // experiment workers; 0 = one per core
   std::filesystem::path web_dir;             // static files (the web build output)
   std::string config_dir;
+  // What one client can hold (issue 10). Connections: all of them, from one address, and the
+  // last few kept for clients that prove the token (off loopback; on loopback all are trusted).
   size_t max_connections = 256;
+  size_t max_connections_per_address = 64;   // --max-connections-per-address
+  size_t reserved_auth_connections = 16;     // of max_connections
+  // WebSockets that have not authenticated yet: a budget of their own, and a deadline.
+  size_t max_unauthenticated_ws = 16;
+  double ws_auth_timeout_s = 5.0;
+  // A request's header and body must arrive within this (slow clients hold a slot no longer).
+  double request_timeout_s = 10.0;
+  size_t max_schedule_rows = 1000;           // --max-schedule-rows
+  ExperimentLimits experiment_limits;        // --max-steps, --max-rows, --max-data-bytes
 };
 
 struct RouteInfo {

@@ -72,8 +72,12 @@ Json sample_json(const engine::ControlSample& s) {
               {"segment", s.setpoint.segment}};
 }
 
-LiveSim::LiveSim(engine::Config cfg, std::string config_dir, double stream_rate_hz, Hooks hooks)
-    : config_dir_(std::move(config_dir)), stream_rate_hz_(stream_rate_hz), hooks_(std::move(hooks)) {
+LiveSim::LiveSim(engine::Config cfg, std::string config_dir, double stream_rate_hz, Hooks hooks,
+                 size_t max_schedule_rows)
+    : config_dir_(std::move(config_dir)),
+      stream_rate_hz_(stream_rate_hz),
+      hooks_(std::move(hooks)),
+      max_schedule_rows_(max_schedule_rows) {
   base_cfg_ = cfg;
   rebuild(std::move(cfg));
 }
@@ -119,7 +123,7 @@ void LiveSim::rebuild(engine::Config cfg) {
   schedule_rows_ = cfg.scenario.schedule;
   anchor_clock();
   std::lock_guard lock(mutex_);
-  update_snapshots_locked();
+  update_snapshots_locked(true);
 }
 
 void LiveSim::anchor_clock() {
@@ -142,13 +146,15 @@ LiveStatus LiveSim::status() const {
   return status_snapshot_;
 }
 
-void LiveSim::update_snapshots_locked() {
-  const engine::Config& cfg = sim_->config();
-  Json c = engine::io::to_json(cfg);
-  c["live"] = {{"schedule_start_s", schedule_start_s_},
-               {"schedule", engine::io::to_json(schedule_rows_)},
-               {"smoothing", engine::io::to_json(cfg.scenario.smoothing)}};
-  config_snapshot_ = std::move(c);
+void LiveSim::update_snapshots_locked(bool config_changed) {
+  if (config_changed) {
+    const engine::Config& cfg = sim_->config();
+    Json c = engine::io::to_json(cfg);
+    c["live"] = {{"schedule_start_s", schedule_start_s_},
+                 {"schedule", engine::io::to_json(schedule_rows_)},
+                 {"smoothing", engine::io::to_json(cfg.scenario.smoothing)}};
+    config_snapshot_ = std::move(c);
+  }
   status_snapshot_.t_s = sim_->time_s();
   status_snapshot_.running = running_;
   status_snapshot_.speed = speed_;
@@ -194,7 +200,7 @@ void LiveSim::publish(bool force) {
       state_snapshot_["sample"] = std::move(st);
     }
     state_snapshot_["metrics"] = pending_->metrics;
-    update_snapshots_locked();
+    update_snapshots_locked(false);
   }
   std::shared_ptr<const StateBatch> out = std::move(pending_);
   pending_ = std::make_shared<StateBatch>();
@@ -309,7 +315,7 @@ void LiveSim::apply(Command& c) {
   if (r.ok) r.body["t"] = sim_->time_s();
   {
     std::lock_guard lock(mutex_);
-    update_snapshots_locked();
+    update_snapshots_locked(r.ok);  // a refused command changed nothing
   }
   if (c.done) c.done(std::move(r));
 }
@@ -371,6 +377,12 @@ CommandResult LiveSim::apply_checked(Command& c) {
       check_keys(b, {"schedule", "smoothing"});
       if (!b.contains("schedule"))
         fail(422, "invalid", "schedule is missing; valid: a list of rows {t, u, phi_deg, theta_deg, psi_deg}",
+             "schedule");
+      // Counted before a row is read: the rows of a huge schedule are never built.
+      if (b["schedule"].is_array() && b["schedule"].size() > max_schedule_rows_)
+        fail(422, "invalid",
+             "schedule has " + std::to_string(b["schedule"].size()) + " rows; valid: 1 to " +
+                 std::to_string(max_schedule_rows_) + " rows (this server's --max-schedule-rows)",
              "schedule");
       auto rows = engine::io::schedule_from_json(b["schedule"], "schedule");
       const auto smoothing = b.contains("smoothing")

@@ -78,7 +78,9 @@ class LiveSim {
     std::function<void(Json event)> on_event;
   };
 
-  LiveSim(engine::Config cfg, std::string config_dir, double stream_rate_hz, Hooks hooks);
+  // max_schedule_rows: the longest schedule set_schedule accepts (the flag --max-schedule-rows).
+  LiveSim(engine::Config cfg, std::string config_dir, double stream_rate_hz, Hooks hooks,
+          size_t max_schedule_rows = kDefaultMaxScheduleRows);
   ~LiveSim();
 
   void start();
@@ -94,6 +96,7 @@ class LiveSim {
   // Names of the scenarios under config_dir/scenarios (the only ones `reset` accepts).
   std::vector<std::string> scenario_names() const;
 
+  static constexpr size_t kDefaultMaxScheduleRows = 1000;
   static constexpr double kBatchPeriod_s = 0.02;  // about 50 batches a second
   static constexpr double kMaxSpeed = 100.0, kMinSpeed = 0.1;
   // Faster than real time the stream thins out to at most this many times the stream rate in
@@ -108,13 +111,16 @@ class LiveSim {
   void publish(bool force);
   void emit(Json event);
   void anchor_clock();
-  void update_snapshots_locked();
+  // The status and, when `config_changed`, the config snapshot: the config (with the live
+  // schedule) is serialised only when a command or a reset changed it, never per batch.
+  void update_snapshots_locked(bool config_changed);
   void step_once();
 
   // Immutable after construction.
   const std::string config_dir_;
   const double stream_rate_hz_;
   Hooks hooks_;
+  const size_t max_schedule_rows_;
 
   // Owned by the simulation thread.
   engine::Config base_cfg_;  // the config resets go back to (live gains kept)

@@ -55,16 +55,22 @@ render::SceneRenderer& RenderService::Context::renderer(const render::SceneSetup
   const engine::io::Json j = engine::io::to_json(keyed);
   const std::string key = std::to_string(width_px) + "x" + std::to_string(height_px) + " " +
                           j["tank"].dump() + j["vehicle"].dump() + setup.mesh_path.string();
-  auto& slot = cache_[key];
-  if (!slot) {
-    // A handful of sizes at most in practice; past that, start over rather than grow.
-    if (cache_.size() > 4) {
-      cache_.clear();
-      return renderer(setup, width_px, height_px);
+  for (auto it = cache_.begin(); it != cache_.end(); ++it) {
+    if (it->key == key) {
+      cache_.splice(cache_.begin(), cache_, it);  // now the most recent
+      return *cache_.front().renderer;
     }
-    slot = std::make_unique<render::SceneRenderer>(setup, width_px, height_px);
   }
-  return *slot;
+  const size_t bytes = static_cast<size_t>(width_px) * static_cast<size_t>(height_px) * kBytesPerPixel;
+  while (!cache_.empty() && cached_bytes() + bytes > budget_bytes_) cache_.pop_back();
+  cache_.push_front({key, bytes, std::make_unique<render::SceneRenderer>(setup, width_px, height_px)});
+  return *cache_.front().renderer;
+}
+
+size_t RenderService::Context::cached_bytes() const {
+  size_t total = 0;
+  for (const auto& e : cache_) total += e.bytes;
+  return total;
 }
 
 }  // namespace auvtune::server

@@ -1,4 +1,5 @@
 // `auvtune serve`: the live server.
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -27,23 +28,32 @@ int serve_command(const std::vector<std::string>& args) {
         if (i + 1 >= args.size()) throw std::invalid_argument(a + " needs a value");
         return args[++i];
       };
-      auto number = [&](double lo, double hi) {
+      auto number = [&](double lo, double hi, bool whole = false) {
         const std::string v = value();
         char* end = nullptr;
         const double x = std::strtod(v.c_str(), &end);
-        if (v.empty() || *end || !(x >= lo && x <= hi))
-          throw std::invalid_argument(a + " " + v + " is out of range; valid: [" + std::to_string(lo) + ", " +
-                                      std::to_string(hi) + "]");
+        char range[96];
+        std::snprintf(range, sizeof range, "%s[%.15g, %.15g]", whole ? "a whole number in " : "", lo, hi);
+        if (v.empty() || *end || !(x >= lo && x <= hi) || (whole && x != std::floor(x)))
+          throw std::invalid_argument(a + " " + v + " is out of range; valid: " + range);
         return x;
       };
+      auto integer = [&](double lo, double hi) { return number(lo, hi, true); };
       if (a == "--host") o.host = value();
-      else if (a == "--port") o.port = static_cast<unsigned short>(number(0, 65535));
+      else if (a == "--port") o.port = static_cast<unsigned short>(integer(0, 65535));
       else if (a == "--data") o.data_dir = value();
       else if (a == "--scenario") o.scenario = value();
       else if (a == "--allow-host") o.allow_hosts.push_back(value());
       else if (a == "--allow-origin") o.allow_origins.push_back(value());
       else if (a == "--stream-rate") o.stream_rate_hz = number(1, 100000);
-      else if (a == "--workers") o.workers = static_cast<int>(number(0, 256));
+      else if (a == "--workers") o.workers = static_cast<int>(integer(0, 256));
+      else if (a == "--max-steps") o.experiment_limits.max_steps = integer(1, 1e12);
+      else if (a == "--max-rows") o.experiment_limits.max_rows = integer(1, 1e12);
+      else if (a == "--max-data-bytes") o.experiment_limits.max_data_bytes = integer(1, 1e15);
+      else if (a == "--max-schedule-rows") o.max_schedule_rows = static_cast<size_t>(integer(1, 1e6));
+      else if (a == "--max-connections") o.max_connections = static_cast<size_t>(integer(1, 65536));
+      else if (a == "--max-connections-per-address")
+        o.max_connections_per_address = static_cast<size_t>(integer(1, 65536));
       else if (a == "--web") o.web_dir = value();
       else if (a == "--config-dir") o.config_dir = value();
       else throw std::invalid_argument("unknown option '" + a + "'");

@@ -27,6 +27,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using auvtune::engine::ConfigError;
+using auvtune::server::ExperimentLimits;
 using auvtune::server::ExperimentStore;
 using Json = auvtune::engine::io::Json;
 using namespace std::chrono_literals;
@@ -432,7 +433,7 @@ TEST(ExperimentStoreRun, RunThatCannotWriteEndsFailed) {
 // ---------------------------------------------------------------------------------------------
 // Removal
 
-TEST(ExperimentStoreRemove, RemovesFinishedAndQueuedRefusesRunning) {
+TEST(ExperimentStoreRemove, RemovesFinishedAndQueued) {
   TempDir tmp;
   std::optional<ExperimentStore> store;
   store.emplace(tmp.path(), kConfigDir, 1);
@@ -456,8 +457,6 @@ TEST(ExperimentStoreRemove, RemovesFinishedAndQueuedRefusesRunning) {
   const std::string long_id = store->submit(long_run);
   const std::string queued = store->submit(PaperPid(61));
   ASSERT_TRUE(Eventually([&] { return (*store->get(long_id))["status"] == "running"; }, 5s));
-  EXPECT_EQ(store->remove(long_id), ExperimentStore::RemoveResult::kRunning);
-  EXPECT_TRUE(fs::exists(tmp.experiments() / long_id));
   EXPECT_FALSE(store->timeseries_path(long_id).has_value()) << "no CSV while running";
   EXPECT_TRUE((*store->get(long_id))["metrics"].is_null());
   EXPECT_EQ((*store->get(queued))["status"], "queued");
@@ -476,6 +475,123 @@ TEST(ExperimentStoreRemove, RemovesFinishedAndQueuedRefusesRunning) {
       << "the abandoned run's partial CSV is gone";
   store.emplace(tmp.path(), kConfigDir, 1);
   EXPECT_EQ(store->list()["experiments"][0]["status"], "interrupted");
+}
+
+// Removing a running experiment cancels it and removes it once its worker has let go.
+TEST(ExperimentStoreRemove, RemovingARunningRunCancelsIt) {
+  TempDir tmp;
+  ExperimentStore store(tmp.path(), kConfigDir, 1);
+  Json long_run = PaperPid(60);
+  long_run["overrides"]["scenario.duration"] = 5000;
+  const std::string id = store.submit(long_run);
+  ASSERT_TRUE(Eventually([&] { return (*store.get(id))["status"] == "running"; }, 5s));
+  EXPECT_EQ(store.remove(id), ExperimentStore::RemoveResult::kRemoved);
+  EXPECT_FALSE(store.get(id).has_value());
+  EXPECT_FALSE(fs::exists(tmp.experiments() / id));
+  EXPECT_TRUE(store.wait_idle(5s));
+  EXPECT_TRUE(FolderNames(tmp.experiments()).empty()) << "no trash, no partial CSV left behind";
+}
+
+TEST(ExperimentStoreCancel, RunningQueuedAndEnded) {
+  TempDir tmp;
+  std::optional<ExperimentStore> store;
+  store.emplace(tmp.path(), kConfigDir, 1);
+  std::vector<Json> events;
+  std::mutex mu;
+  store->set_listener([&](const Json& e) {
+    std::lock_guard lk(mu);
+    events.push_back(e);
+  });
+  Json long_run = PaperPid(60);
+  long_run["overrides"]["scenario.duration"] = 5000;
+  const std::string running = store->submit(long_run);
+  const std::string queued = store->submit(PaperPid(61));
+  ASSERT_TRUE(Eventually([&] { return (*store->get(running))["status"] == "running"; }, 5s));
+
+  // A queued run is cancelled at once and never starts.
+  EXPECT_EQ(store->cancel(queued), ExperimentStore::CancelResult::kCancelled);
+  EXPECT_EQ((*store->get(queued))["status"], "cancelled");
+  EXPECT_EQ(StatusOnDisk(tmp.experiments() / queued), "cancelled");
+  // A running one stops at its next control sample, keeping its request and config only.
+  EXPECT_EQ(store->cancel(running), ExperimentStore::CancelResult::kCancelling);
+  ASSERT_TRUE(store->wait_idle(5s));
+  const Json j = *store->get(running);
+  EXPECT_EQ(j["status"], "cancelled");
+  EXPECT_TRUE(j["metrics"].is_null());
+  EXPECT_TRUE(j["finished"].is_string());
+  EXPECT_EQ(j["error"], "cancelled by a client");
+  EXPECT_FALSE(store->timeseries_path(running).has_value());
+  EXPECT_EQ(FolderNames(tmp.experiments() / running),
+            (std::vector<std::string>{"config.json", "request.json", "status.json"}));
+  EXPECT_EQ((*store->get(queued))["started"], nullptr) << "the queued run never started";
+  // Ended runs, and ids that are not there.
+  EXPECT_EQ(store->cancel(running), ExperimentStore::CancelResult::kFinal);
+  EXPECT_EQ(store->cancel(queued), ExperimentStore::CancelResult::kFinal);
+  EXPECT_EQ(store->cancel("e000000000000"), ExperimentStore::CancelResult::kNotFound);
+  {
+    std::lock_guard lk(mu);
+    int cancelled = 0;
+    for (const auto& e : events) cancelled += e["status"] == "cancelled";
+    EXPECT_EQ(cancelled, 2);
+  }
+  // A cancel is final across a restart.
+  store.emplace(tmp.path(), kConfigDir, 1);
+  EXPECT_EQ((*store->get(running))["status"], "cancelled");
+  EXPECT_EQ((*store->get(queued))["status"], "cancelled");
+}
+
+// The server's limits (issue 10): each refused at submit with its field and the limit named,
+// and nothing created.
+TEST(ExperimentStoreLimits, StepsRowsAndDataBytes) {
+  TempDir tmp;
+  ExperimentLimits lim;
+  lim.max_steps = 100000;  // 100 s at 1 ms
+  lim.max_rows = 4000;     // 40 s at 100 Hz
+  ExperimentStore store(tmp.path(), kConfigDir, 1, lim);
+  auto refused = [&](const Json& body, const std::string& field, const std::string& says) {
+    try {
+      store.submit(body);
+      ADD_FAILURE() << "accepted: " << body.dump();
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(e.field(), field) << e.what();
+      EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
+    }
+  };
+  Json steps = PaperPid(60);
+  steps["overrides"]["scenario.duration"] = 1000;
+  refused(steps, "overrides.scenario.duration", "1000000 steps; valid: at most 100000 steps per run (this server's --max-steps)");
+  Json dt = PaperPid(60);
+  dt["overrides"]["scenario.duration"] = 50;
+  dt["overrides"]["physics.dt"] = 0.0001;
+  dt["overrides"]["controllers.rate_hz"] = 1000;
+  refused(dt, "overrides.scenario.duration", "500000 steps");
+  Json dt_only = PaperPid(60);
+  dt_only["overrides"]["physics.dt"] = 0.0001;
+  dt_only["overrides"]["controllers.rate_hz"] = 1000;
+  refused(dt_only, "overrides.physics.dt", "scenario.duration = 50 s at physics.dt = 0.0001 s is 500000 steps");
+  refused(PaperPid(60), "timeseries_rate_hz",
+          "5000 CSV rows; valid: at most 4000 rows per run (this server's --max-rows)");
+  Json ok = PaperPid(60);
+  ok["timeseries_rate_hz"] = 50;  // 2500 rows
+  EXPECT_NO_THROW(store.submit(ok));
+  ASSERT_TRUE(store.wait_idle(10s));
+  EXPECT_EQ(store.list()["experiments"].size(), 1u) << "nothing created by the refused ones";
+
+  // The data folder: what is there counts, plus each queued run's CSV at its longest.
+  TempDir tmp2;
+  ExperimentLimits small;
+  small.max_data_bytes = 1.5e6;  // the 50 s paper run at 100 Hz may need 5001 x 264 = 1.32 MB
+  ExperimentStore store2(tmp2.path(), kConfigDir, 1, small);
+  EXPECT_NO_THROW(store2.submit(PaperPid(60)));
+  ASSERT_TRUE(store2.wait_idle(10s));
+  try {
+    store2.submit(PaperPid(60));
+    ADD_FAILURE() << "a second run fitted in 1.5 MB";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field(), "timeseries_rate_hz");
+    EXPECT_NE(std::string(e.what()).find("this server's --max-data-bytes"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(store2.list()["experiments"].size(), 1u);
 }
 
 // ---------------------------------------------------------------------------------------------

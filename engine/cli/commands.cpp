@@ -118,7 +118,9 @@ void print_usage() {
       "  auvtune compare --scenario NAME|FILE [--set PATH=JSON]... [--json FILE]\n"
       "  auvtune serve [--host ADDR] [--port N] [--data DIR] [--scenario NAME|FILE]\n"
       "                [--allow-host NAME]... [--allow-origin ORIGIN]... [--stream-rate HZ]\n"
-      "                [--workers N] [--web DIR]\n",
+      "                [--workers N] [--web DIR] [--max-steps N] [--max-rows N]\n"
+      "                [--max-data-bytes N] [--max-schedule-rows N] [--max-connections N]\n"
+      "                [--max-connections-per-address N]\n",
       stderr);
   print_sweep_usage();
 }

@@ -9,14 +9,16 @@
 #include <cstring>
 #include <stdexcept>
 #include <string>
+#include <system_error>
 #include <vector>
 
 namespace auvtune::engine::io {
 namespace fs = std::filesystem;
 namespace {
 
+// A std::system_error keeps errno, so a caller can tell a full disk from a read-only one.
 [[noreturn]] void fail(const std::string& what, const fs::path& path, int err) {
-  throw std::runtime_error(what + " " + path.string() + ": " + std::strerror(err));
+  throw std::system_error(err, std::generic_category(), what + " " + path.string());
 }
 
 fs::path parent_or_dot(const fs::path& path) {

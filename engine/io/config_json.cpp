@@ -1,4 +1,5 @@
 #include "config_json.hpp"
+#include "json_text.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -393,14 +394,13 @@ T read(const Json& j, T value, const std::string& path) {
 Json parse_file(const std::filesystem::path& file) {
   if (!std::filesystem::is_regular_file(file))
     throw ConfigError(file.string(), "config error: " + file.string() + " is not a file");
-  std::ifstream in(file);
-  if (!in) throw ConfigError(file.string(), "config error: cannot read " + file.string());
   try {
-    return Json::parse(in);
-  } catch (const std::exception& e) {  // parse errors, number overflow, read errors
+    if (auto j = parse_json_file(file)) return *j;
+  } catch (const JsonTextError& e) {  // not JSON, too deep, a duplicate key, number overflow
     throw ConfigError(file.string(), "config error: " + file.string() + " is not valid JSON: " +
                                          e.what());
   }
+  throw ConfigError(file.string(), "config error: cannot read " + file.string());
 }
 
 }  // namespace
@@ -591,11 +591,9 @@ bool config_paths_overlap(const std::string& a, const std::string& b) {
 }
 
 std::optional<Json> read_json_file(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return std::nullopt;
   try {
-    return Json::parse(in);
-  } catch (const Json::exception&) {
+    return parse_json_file(path);
+  } catch (const JsonTextError&) {
     return std::nullopt;
   }
 }
@@ -640,8 +638,10 @@ void apply_set(Json& doc, const std::string& assignment) {
   }
   Json value;
   try {
-    value = Json::parse(text);
-  } catch (const Json::exception&) {
+    value = parse_json(text);
+  } catch (const JsonTextError& e) {
+    if (e.kind() == JsonTextError::Kind::kTooDeep || e.kind() == JsonTextError::Kind::kDuplicateKey)
+      throw ConfigError(path, "config error: --set " + path + "=...: " + e.what());
     // A bare word (--set controllers.pid.error_frame=ned), or a numeral out of double's range,
     // which the reader then reports as not finite, with the field's valid range.
     value = text;

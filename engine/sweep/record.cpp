@@ -5,6 +5,7 @@
 
 #include "io/atomic_file.hpp"
 #include "io/csv_writer.hpp"
+#include "io/json_text.hpp"
 #include "io/results_json.hpp"
 
 namespace auvtune::engine::sweep {
@@ -158,8 +159,8 @@ RunRecord run_one(const SweepSpec& spec, uint64_t index,
 std::optional<RunRecord> parse_record(const SweepSpec& spec, const std::string& line) {
   Json j;
   try {
-    j = Json::parse(line);
-  } catch (const Json::exception&) {
+    j = io::parse_json(line);
+  } catch (const io::JsonTextError&) {
     return std::nullopt;
   }
   if (!j.is_object() || !j.contains("index") || !j["index"].is_number_unsigned())

@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "io/atomic_file.hpp"
+#include "io/json_text.hpp"
 
 namespace auvtune::engine::sweep {
 namespace fs = std::filesystem;
@@ -151,13 +152,13 @@ ReadBack read_results(const fs::path& path, const SweepSpec& spec) {
       }
     } else {
       try {
-        const Json j = Json::parse(line);
+        const Json j = io::parse_json(line);
         if (j.is_object() && j.value("complete", false) &&
             j.value("runs", uint64_t{0}) == back.records.size()) {
           completion_last = completion_seen = true;
           continue;
         }
-      } catch (const Json::exception&) {
+      } catch (const io::JsonTextError&) {
       }
     }
     ++back.dropped;
@@ -385,7 +386,7 @@ Json summary_json(const SweepSpec& spec, const std::map<uint64_t, RunRecord>& re
     rank.push_back({{"metric", k.metric}, {"order", k.descending ? "max" : "min"}});
   Json best = Json::array();
   for (const auto* r : best_runs(spec, records))
-    best.push_back(without_timing(Json::parse(r->line)));
+    best.push_back(without_timing(io::parse_json(r->line)));
   Json spread = Json::array();
   for (const auto& g : spread_groups(spec, records)) {
     Json metrics = Json::object();

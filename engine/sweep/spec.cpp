@@ -7,6 +7,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "io/json_text.hpp"
 #include "random.hpp"
 #include "record.hpp"
 
@@ -436,14 +437,14 @@ const Json* find_path(const Json& doc, const std::string& name) {
 }
 
 Json read_spec_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!fs::is_regular_file(path) || !in)
-    throw ConfigError("SPEC", "spec error: " + path + " is not a readable file");
+  std::optional<Json> spec;
   try {
-    return Json::parse(in);
-  } catch (const std::exception& e) {
+    if (fs::is_regular_file(path)) spec = io::parse_json_file(path);
+  } catch (const io::JsonTextError& e) {
     throw ConfigError("SPEC", "spec error: " + path + " is not valid JSON: " + e.what());
   }
+  if (!spec) throw ConfigError("SPEC", "spec error: " + path + " is not a readable file");
+  return *spec;
 }
 
 SweepSpec parse_spec(const Json& spec, const SpecContext& ctx) {
