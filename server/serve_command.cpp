@@ -52,6 +52,8 @@ int serve_command(const std::vector<std::string>& args) {
       else if (a == "--max-data-bytes") o.experiment_limits.max_data_bytes = integer(1, 1e15);
       else if (a == "--max-schedule-rows") o.max_schedule_rows = static_cast<size_t>(integer(1, 1e6));
       else if (a == "--max-connections") o.max_connections = static_cast<size_t>(integer(1, 65536));
+      else if (a == "--request-timeout") o.request_timeout_s = number(0.1, 600);
+      else if (a == "--auth-timeout") o.ws_auth_timeout_s = number(0.1, 600);
       else if (a == "--max-connections-per-address")
         o.max_connections_per_address = static_cast<size_t>(integer(1, 65536));
       else if (a == "--web") o.web_dir = value();

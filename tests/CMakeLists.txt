@@ -29,6 +29,10 @@ add_test(NAME server_e2e
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_server.py $<TARGET_FILE:auvtune>)
 # Serial: its real-time figures should not share the two cores with other tests.
 set_tests_properties(server_e2e PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+# Hostile and careless input (issue 10): deep JSON, limits, budgets, cookie, full disk.
+add_test(NAME server_e2e_hardening
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_hardening.py $<TARGET_FILE:auvtune>)
+set_tests_properties(server_e2e_hardening PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 add_dependencies(test_cli auvtune)
 
 # Server layer: in-process tests of the live simulation and the route table.

@@ -120,7 +120,7 @@ void print_usage() {
       "                [--allow-host NAME]... [--allow-origin ORIGIN]... [--stream-rate HZ]\n"
       "                [--workers N] [--web DIR] [--max-steps N] [--max-rows N]\n"
       "                [--max-data-bytes N] [--max-schedule-rows N] [--max-connections N]\n"
-      "                [--max-connections-per-address N]\n",
+      "                [--max-connections-per-address N] [--request-timeout S] [--auth-timeout S]\n",
       stderr);
   print_sweep_usage();
 }
