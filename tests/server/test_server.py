@@ -435,6 +435,9 @@ class RestErrorTests(ServerTestCase):
         self.assertEqual(self.s.get("/api/experiments").json["experiments"], [])
 
     def test_connection_limit_503(self):
+        # The limit of all connections; from one address fewer are allowed by default
+        # (test_hardening.py tests that one).
+        self.s = self.start_server(args=["--max-connections-per-address", "256"])
         socks = []
         try:
             for _ in range(256):
