@@ -115,6 +115,191 @@ TEST(Trace, FromSamplesCopiesEveryField) {
   EXPECT_EQ(tr.tau_B_Nm[1], Eigen::Vector3d(1, 1, 1));
 }
 
+// ---------------------------------------------------------------------------------------------
+// TraceDecimator: a trace of any length in bounded memory, peaks kept
+
+// A smooth run of n samples at 1 kHz, tau_y = `spike` at one sample and tau_z = -`spike` at
+// another; `wobble` scales what differs between two controllers (not the setpoint).
+struct Synthetic {
+  std::size_t spike_y = 0, spike_z = 0;
+  double spike = 0.0, wobble = 1.0;
+  void sample(std::size_t i, double& t, Eigen::Vector3d& e, Eigen::Vector3d& ed, Eigen::Vector3d& w,
+              Eigen::Vector3d& tau) const {
+    t = i * 1e-3;
+    const double a = 2 * std::numbers::pi * t / 37.0;
+    ed = Eigen::Vector3d(0.0, std::floor(t / 5.0) * 0.01, -0.2);  // a staircase schedule
+    e = ed + wobble * Eigen::Vector3d(0.01 * std::sin(7 * a), 0.1 * std::sin(a), 0.05 * std::cos(a));
+    w = wobble * Eigen::Vector3d(0.2 * std::sin(3 * a), 0.3 * std::cos(a), -0.1 * std::sin(a));
+    tau = wobble * Eigen::Vector3d(20 * std::sin(a), 30 * std::cos(2 * a), -25 * std::sin(5 * a));
+    if (i == spike_y) tau.y() = spike;
+    if (i == spike_z) tau.z() = -spike;
+  }
+  void feed(TraceDecimator& d, std::size_t n) const {
+    for (std::size_t i = d.samples(); i < n; ++i) {
+      double t;
+      Eigen::Vector3d e, ed, w, tau;
+      sample(i, t, e, ed, w, tau);
+      d.add(t, e, ed, w, tau);
+    }
+  }
+  RunTrace whole(std::size_t n) const {
+    TraceDecimator d(n);
+    feed(d, n);
+    return d.trace("whole");
+  }
+};
+
+TEST(Trace, DecimatorKeepsARunThatFitsWhole) {
+  std::vector<engine::ControlSample> s(1000);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    s[i].t_s = 1e-3 * i;
+    s[i].euler_rad = Eigen::Vector3d(std::sin(0.01 * i), i, -1.0 * i);
+    s[i].euler_d_rad = Eigen::Vector3d(0, 0.5 * i, 0);
+    s[i].x.w_B_radps = Eigen::Vector3d(0, 0, std::cos(0.02 * i));
+    s[i].tau_B_Nm = Eigen::Vector3d(i % 7, i % 3, -(i % 5));
+  }
+  TraceDecimator d(1000, 8);
+  for (const auto& x : s) d.add(x);
+  EXPECT_FALSE(d.decimated());
+  EXPECT_EQ(d.points(), 1000u);
+  const RunTrace a = d.trace("PID", 42.0), b = trace_from_samples("PID", s, 42.0);
+  EXPECT_EQ(a.label, b.label);
+  EXPECT_EQ(a.torque_limit_Nm, 42.0);
+  EXPECT_EQ(a.t_s, b.t_s);
+  EXPECT_EQ(a.euler_rad, b.euler_rad);
+  EXPECT_EQ(a.euler_d_rad, b.euler_d_rad);
+  EXPECT_EQ(a.w_B_radps, b.w_B_radps);
+  EXPECT_EQ(a.tau_B_Nm, b.tau_B_Nm);
+  // One more sample and it keeps buckets instead: 1001 samples in at most 8 of them.
+  d.add(s.back());
+  EXPECT_TRUE(d.decimated());
+  EXPECT_LE(d.points(), 4u * 8u);
+  EXPECT_EQ(d.bucket_samples(), 128u);
+}
+
+// The stored points stay under max_points() from 65,536 samples to 4 million (66 min at 1 kHz;
+// 1e5 s would be 1e8), and the one-sample spikes come through at their height and time.
+TEST(Trace, DecimatorIsBoundedWhateverTheLengthAndKeepsSpikes) {
+  Synthetic syn;
+  syn.spike_y = 2345678;
+  syn.spike_z = 3141592;
+  syn.spike = 40.0;  // past every other value of either channel
+  TraceDecimator d;
+  const std::size_t bound = d.max_points();
+  EXPECT_EQ(bound, TraceDecimator::kWholeSamples);
+  double hi_y = -INFINITY, lo_z = INFINITY, lo_p = INFINITY, hi_p = -INFINITY;
+  for (std::size_t n : {std::size_t{65536}, std::size_t{65537}, std::size_t{300000},
+                        std::size_t{1000000}, std::size_t{4000000}}) {
+    for (std::size_t i = d.samples(); i < n; ++i) {
+      double t;
+      Eigen::Vector3d e, ed, w, tau;
+      syn.sample(i, t, e, ed, w, tau);
+      d.add(t, e, ed, w, tau);
+      hi_y = std::max(hi_y, tau.y());
+      lo_z = std::min(lo_z, tau.z());
+      lo_p = std::min(lo_p, e.y());
+      hi_p = std::max(hi_p, e.y());
+    }
+    ASSERT_EQ(d.samples(), n);
+    EXPECT_LE(d.points(), bound) << n;
+    EXPECT_EQ(d.decimated(), n > TraceDecimator::kWholeSamples) << n;
+    if (d.decimated()) {
+      EXPECT_LE(d.points(), 4 * TraceDecimator::kMaxBuckets) << n;
+      EXPECT_GE(d.points(), 2 * TraceDecimator::kMaxBuckets) << "thousands of points per curve";
+    }
+  }
+  const RunTrace tr = d.trace("long");
+  EXPECT_NO_THROW(validate_trace(tr));
+  ASSERT_EQ(tr.t_s.size(), d.points());
+  EXPECT_EQ(tr.t_s.front(), 0.0);
+  EXPECT_DOUBLE_EQ(tr.t_s.back(), 3999.999);
+  // Every extreme of the run is in the trace, at its value, within a bucket of its time.
+  const double bucket_s = d.bucket_samples() * 1e-3;
+  std::size_t at_y = 0, at_z = 0;
+  double got_hi_y = -INFINITY, got_lo_z = INFINITY, got_lo_p = INFINITY, got_hi_p = -INFINITY;
+  for (std::size_t i = 0; i < tr.t_s.size(); ++i) {
+    if (tr.tau_B_Nm[i].y() > got_hi_y) got_hi_y = tr.tau_B_Nm[i].y(), at_y = i;
+    if (tr.tau_B_Nm[i].z() < got_lo_z) got_lo_z = tr.tau_B_Nm[i].z(), at_z = i;
+    got_lo_p = std::min(got_lo_p, tr.euler_rad[i].y());
+    got_hi_p = std::max(got_hi_p, tr.euler_rad[i].y());
+  }
+  EXPECT_EQ(got_hi_y, hi_y);
+  EXPECT_EQ(got_lo_z, lo_z);
+  EXPECT_EQ(hi_y, 40.0) << "the spike is the maximum";
+  EXPECT_EQ(lo_z, -40.0);
+  EXPECT_EQ(got_lo_p, lo_p);
+  EXPECT_EQ(got_hi_p, hi_p);
+  EXPECT_LE(std::abs(tr.t_s[at_y] - syn.spike_y * 1e-3), bucket_s);
+  EXPECT_LE(std::abs(tr.t_s[at_z] - syn.spike_z * 1e-3), bucket_s);
+}
+
+// The points' times come from the sample times alone, so two controllers flying one schedule
+// share t_s and the setpoint series, and Fig. 5 draws "desired" once, as for short runs.
+TEST(Trace, DecimatedRunsOfOneScheduleShareTimesAndSetpoint) {
+  Synthetic a, b;
+  b.wobble = -0.7;
+  b.spike_y = 123456;
+  b.spike = 30.0;
+  TraceDecimator da, db;
+  a.feed(da, 250000);
+  b.feed(db, 250000);
+  const RunTrace ta = da.trace("PID"), tb = db.trace("adaptive");
+  ASSERT_TRUE(da.decimated());
+  EXPECT_EQ(ta.t_s, tb.t_s);
+  EXPECT_EQ(ta.euler_d_rad, tb.euler_d_rad);
+  EXPECT_NE(ta.euler_rad, tb.euler_rad);
+  PlotStyle st;
+  st.width_px = 600;
+  st.height_px = 450;
+  const Figure f = plot_attitude({ta, tb}, st);
+  ASSERT_EQ(f.legend.size(), 3u);
+  EXPECT_EQ(f.legend[2].label, "desired");
+}
+
+// A non-finite value leaves a gap in its bucket (both extremes NaN), as a non-finite sample
+// does in the figure; the bucket's first and last samples and the other channels are kept.
+TEST(Trace, DecimatorLeavesAGapForANonFiniteValue) {
+  TraceDecimator d(0, 4);
+  for (int i = 0; i < 64; ++i) {
+    const double roll = i == 20 ? NAN : 0.01 * i;
+    d.add(i * 1e-3, Eigen::Vector3d(roll, 0, 0), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
+          Eigen::Vector3d(i, 0, 0));
+  }
+  ASSERT_EQ(d.bucket_samples(), 16u);  // 4 buckets of 16
+  const RunTrace tr = d.trace("x");
+  ASSERT_EQ(tr.t_s.size(), 16u);
+  EXPECT_EQ(tr.euler_rad[4].x(), 0.01 * 16);  // bucket 1: first
+  EXPECT_TRUE(std::isnan(tr.euler_rad[5].x()));
+  EXPECT_TRUE(std::isnan(tr.euler_rad[6].x()));
+  EXPECT_EQ(tr.euler_rad[7].x(), 0.01 * 31);  // last
+  EXPECT_EQ(tr.tau_B_Nm[5].x(), 16.0);   // the other channel: its extremes, in order
+  EXPECT_EQ(tr.tau_B_Nm[6].x(), 31.0);
+  EXPECT_NO_THROW(validate_trace(tr));
+  EXPECT_NO_THROW(plot_attitude({tr}));
+}
+
+// Fig. 7 of a 300,000-sample run drawn from every sample and from the decimated trace: the same
+// picture but for anti-aliasing, and the spike at its height.
+TEST(Trace, DecimatedTraceDrawsLikeEverySample) {
+  Synthetic syn;
+  syn.spike_y = 187654;
+  syn.spike = 35.0;
+  const std::size_t n = 300000;
+  TraceDecimator d;
+  syn.feed(d, n);
+  ASSERT_TRUE(d.decimated());
+  const Figure full = plot_moments({syn.whole(n)});
+  const Figure reduced = plot_moments({d.trace("whole")});
+  const ImageDiff diff = compare_images(full.image, reduced.image, 64);
+  EXPECT_LT(diff.mean_abs, 0.5);
+  EXPECT_LT(diff.share_over_tolerance, 0.005);
+  const PanelGeometry& g = reduced.panels[1];  // tau_y
+  const int x = static_cast<int>(std::floor(g.x_of(syn.spike_y * 1e-3)));
+  const int y = static_cast<int>(std::floor(g.y_of(35.0)));
+  EXPECT_TRUE(colour_near(full.image, x, y, kRun0, 2));
+  EXPECT_TRUE(colour_near(reduced.image, x, y, kRun0, 2)) << "the spike is drawn";
+}
+
 TEST(Axis, TicksStepOneTwoFive) {
   struct Case {
     double lo, hi;
