@@ -121,8 +121,7 @@ Report build_report(const std::vector<CapturedRun>& runs, const ReportOptions& o
 
   // Figures 5, 6, 7.
   std::vector<RunTrace> traces;
-  for (const auto& r : runs)
-    traces.push_back(trace_from_samples(r.label, r.samples, r.cfg.controllers.torque_limit_Nm));
+  for (const auto& r : runs) traces.push_back(r.trace);
   PlotStyle style;
   style.width_px = o.figure_width_px;
   style.height_px = o.figure_height_px;
@@ -174,9 +173,9 @@ Report build_report(const std::vector<CapturedRun>& runs, const ReportOptions& o
   }
   for (const auto& r : runs) {
     if (r.fault) rep.notes.push_back(r.label + ": the run stopped early: " + *r.fault);
-    if (!r.contacts_N_m.empty())
+    if (r.contact_samples > 0)
       rep.notes.push_back(r.label + ": contact with the tank in " +
-                          std::to_string(r.contacts_N_m.size()) + " control samples");
+                          std::to_string(r.contact_samples) + " control samples");
   }
   engine::io::Json cfg = engine::io::to_json(runs.front().cfg);
   cfg.erase("controller");  // the report covers the controllers listed, not the file's default

@@ -21,8 +21,9 @@ struct ReportOptions {
   int snapshot_height_px = 360;
   CameraPreset camera = CameraPreset::kIso;
   // Snapshots are taken this long after each setpoint change: the vehicle on its way, the ghost
-  // at the new target.
-  double snapshot_delay_s = 0.5;
+  // at the new target. The runs must have been captured at those times (capture_run does, for
+  // the default; for another delay pass report_frame_times(cfg, delay) as its frame_times_s).
+  double snapshot_delay_s = kSnapshotDelay_s;
   std::filesystem::path mesh_path = default_mesh_path();
   // Reports can afford 4x multisampling (about twice the render time of a frame, measured):
   // smoother vehicle edges in print. Live snapshots keep it off for speed.
@@ -50,7 +51,8 @@ struct Report {
 };
 
 // Runs must share the scenario (the schedule the snapshots follow). Throws std::invalid_argument
-// for an empty list, RenderError or FontError if a picture cannot be made.
+// for an empty list, RenderError or FontError if a picture cannot be made, std::logic_error if a
+// run lacks the frame of a snapshot time (captured for another snapshot_delay_s).
 Report build_report(const std::vector<CapturedRun>& runs, const ReportOptions& options = {});
 
 std::string report_markdown(const Report& r);

@@ -158,7 +158,10 @@ int snapshot_command(const std::vector<std::string>& args) {
     setup.tank = cfg.tank;
     setup.vehicle = cfg.vehicle;
     SceneRenderer renderer(setup, o.width_px, o.height_px);  // before the run: fails fast
-    const CapturedRun run = capture_run(cfg);
+    // The scene is kept at the times asked for only: a run of any length fits in memory.
+    CaptureOptions co;
+    co.frame_times_s = times;
+    const CapturedRun run = capture_run(cfg, co);
     for (double t : times) {
       if (run.fault && t > run_end_s(run)) {
         std::fprintf(stderr, "t = %g s: the run stopped at %g s (%s); no snapshot\n", t,

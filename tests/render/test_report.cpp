@@ -15,6 +15,7 @@
 #include "io/metrics_tables.hpp"
 #include "report.hpp"
 #include "report_command.hpp"
+#include "runner.hpp"
 
 namespace {
 
@@ -29,11 +30,31 @@ Config Paper(ControllerKind k) {
   return cfg;
 }
 
+// The frames the tests below look at, besides the report's.
+r::CaptureOptions PaperFrames(const Config& cfg) {
+  r::CaptureOptions o;
+  o.frame_times_s = r::report_frame_times(cfg);
+  o.frame_times_s->insert(o.frame_times_s->end(), {12.3456, 50.0});
+  return o;
+}
+
 // The two paper runs, made once for the whole file (each is 50,000 samples).
 const std::vector<r::CapturedRun>& PaperRuns() {
-  static const std::vector<r::CapturedRun> runs = {r::capture_run(Paper(ControllerKind::kPid)),
-                                                   r::capture_run(Paper(ControllerKind::kAdaptive))};
+  static const std::vector<r::CapturedRun> runs = {
+      r::capture_run(Paper(ControllerKind::kPid), PaperFrames(Paper(ControllerKind::kPid))),
+      r::capture_run(Paper(ControllerKind::kAdaptive), PaperFrames(Paper(ControllerKind::kAdaptive)))};
   return runs;
+}
+
+// Every control sample of the PID paper run, as the engine gives them.
+const std::vector<auvtune::engine::ControlSample>& PaperPidSamples() {
+  static const std::vector<auvtune::engine::ControlSample> samples = [] {
+    std::vector<auvtune::engine::ControlSample> v;
+    auvtune::engine::run_config(Paper(ControllerKind::kPid),
+                                [&](const auvtune::engine::ControlSample& s) { v.push_back(s); });
+    return v;
+  }();
+  return samples;
 }
 
 std::string ReadFile(const fs::path& p) {
@@ -76,9 +97,11 @@ Outcome RunCli(const TempDir& tmp, const std::string& args) {
 
 TEST(CapturedRun, FrameAtTakesTheFirstSampleAtOrAfterTAndTheTrailUpToIt) {
   const r::CapturedRun& run = PaperRuns().front();
-  ASSERT_EQ(run.samples.size(), 50000u);  // one before each control step of 50 s at 1 kHz
+  const auto& samples = PaperPidSamples();
+  ASSERT_EQ(run.samples, 50000);  // one before each control step of 50 s at 1 kHz
+  ASSERT_EQ(samples.size(), 50000u);
   const r::SceneFrame f = r::frame_at(run, 12.3456, 100);
-  const auto& s = run.samples[12346];  // t = 12.346 s, the first at or after 12.3456
+  const auto& s = samples[12346];  // t = 12.346 s, the first at or after 12.3456
   EXPECT_DOUBLE_EQ(f.t_s, s.t_s);
   EXPECT_TRUE(f.p_N_m.isApprox(s.x.p_N_m));
   EXPECT_TRUE(f.q_NB.coeffs().isApprox(s.x.q_NB.coeffs()));
@@ -86,7 +109,7 @@ TEST(CapturedRun, FrameAtTakesTheFirstSampleAtOrAfterTAndTheTrailUpToIt) {
   EXPECT_TRUE(f.q_NB_desired->coeffs().isApprox(s.setpoint.attitude.q_ND.coeffs()));
   EXPECT_LE(f.trail_N_m.size(), 101u);
   EXPECT_GE(f.trail_N_m.size(), 90u);
-  EXPECT_TRUE(f.trail_N_m.front().isApprox(run.samples.front().x.p_N_m));
+  EXPECT_TRUE(f.trail_N_m.front().isApprox(samples.front().x.p_N_m));
   EXPECT_TRUE(f.trail_N_m.back().isApprox(s.x.p_N_m)) << "the trail ends at the vehicle";
   EXPECT_TRUE(f.contacts_N_m.empty()) << "the paper run never touches a wall";
 }
@@ -106,15 +129,100 @@ TEST(CapturedRun, FrameOutsideTheRunIsRefusedNamingTheSpan) {
 
 TEST(CapturedRun, ContactsOfATankBumpAreKeptWithTheirPoints) {
   Config cfg = auvtune::engine::io::load_config({AUVTUNE_SOURCE_DIR "/config", "tank-bump", {}});
-  const r::CapturedRun run = r::capture_run(cfg);
-  ASSERT_FALSE(run.contacts_N_m.empty()) << "tank-bump should hit the wall";
-  const auto& [k, pts] = *run.contacts_N_m.begin();
+  // The engine's own samples say where the first contact is, its points, and how many there are.
+  std::optional<auvtune::engine::ControlSample> first;
+  std::vector<Eigen::Vector3d> first_pts;
+  long contacts = 0;
+  auvtune::engine::Simulation sim(cfg);
+  while (!sim.done()) {
+    const auvtune::engine::ControlSample* s = sim.step();
+    if (!s || !s->contact) continue;
+    ++contacts;
+    if (first) continue;
+    first = *s;
+    const auto& cs = sim.contact_set();
+    for (int i = 0; i < cs.count; ++i)
+      if (cs.points[i].depth0_m > 0.0) first_pts.push_back(cs.points[i].p0_N_m);
+  }
+  ASSERT_TRUE(first) << "tank-bump should hit the wall";
+  r::CaptureOptions o;
+  o.frame_times_s = {first->t_s, 0.0};
+  const r::CapturedRun run = r::capture_run(cfg, o);
+  EXPECT_EQ(run.contact_samples, contacts);
+  const r::SceneFrame f = r::frame_at(run, first->t_s);
+  const auto& pts = f.contacts_N_m;
   ASSERT_FALSE(pts.empty());
+  EXPECT_DOUBLE_EQ(f.t_s, first->t_s);
   // Contact points lie on the vehicle's box: within its half-diagonal of the centre.
   const double half_diag = 0.5 * cfg.vehicle.size_m.norm();
-  for (const auto& p : pts) EXPECT_LE((p - run.samples[k].x.p_N_m).norm(), half_diag + 0.02);
-  const r::SceneFrame f = r::frame_at(run, run.samples[k].t_s);
-  EXPECT_EQ(f.contacts_N_m.size(), pts.size());
+  for (const auto& p : pts) EXPECT_LE((p - first->x.p_N_m).norm(), half_diag + 0.02);
+  ASSERT_EQ(pts.size(), std::max<size_t>(1, first_pts.size())) << "that sample's points";
+  for (size_t i = 0; i < first_pts.size(); ++i) EXPECT_TRUE(pts[i].isApprox(first_pts[i]));
+  EXPECT_TRUE(r::frame_at(run, 0.0).contacts_N_m.empty()) << "no contact at the start";
+}
+
+// A run that fits (the paper's 50,000 samples) gives the figures every sample, as before the
+// capture decimated anything: the same pictures.
+TEST(CapturedRun, ARunThatFitsKeepsEverySampleForTheFigures) {
+  const r::CapturedRun& run = PaperRuns().front();
+  const r::RunTrace all =
+      r::trace_from_samples("PID", PaperPidSamples(), run.cfg.controllers.torque_limit_Nm);
+  EXPECT_EQ(run.trace.label, "PID");
+  EXPECT_EQ(run.trace.torque_limit_Nm, all.torque_limit_Nm);
+  EXPECT_EQ(run.trace.t_s, all.t_s);
+  EXPECT_EQ(run.trace.euler_rad, all.euler_rad);
+  EXPECT_EQ(run.trace.euler_d_rad, all.euler_d_rad);
+  EXPECT_EQ(run.trace.w_B_radps, all.w_B_radps);
+  EXPECT_EQ(run.trace.tau_B_Nm, all.tau_B_Nm);
+  EXPECT_EQ(run.frames.size(), r::report_frame_times(run.cfg).size() + 2);
+}
+
+// scenario.duration goes to 1e5 s: whatever the length, the capture holds a bounded number of
+// points. 2,000 s at 100 Hz (physics.dt 0.01 s, so it runs in a second or two) is 200,000
+// samples, three times what is kept whole.
+TEST(CapturedRun, ALongRunIsKeptInBoundedMemory) {
+  const Config cfg = auvtune::engine::io::load_config(
+      {AUVTUNE_SOURCE_DIR "/config", "paper-table4",
+       {"scenario.duration=2000", "physics.dt=0.01", "controllers.rate_hz=100", "controller=\"pid\""}});
+  const r::CapturedRun run = r::capture_run(cfg);
+  ASSERT_FALSE(run.fault) << *run.fault;
+  ASSERT_EQ(run.samples, 200000);
+  const r::TraceDecimator bound;
+  EXPECT_GT(static_cast<size_t>(run.samples), bound.max_points());
+  EXPECT_LE(run.trace.t_s.size(), 4 * r::TraceDecimator::kMaxBuckets);
+  EXPECT_GT(run.trace.t_s.size(), r::TraceDecimator::kMaxBuckets) << "still thousands of points";
+  EXPECT_NO_THROW(r::validate_trace(run.trace));
+  EXPECT_EQ(run.trace.t_s.front(), run_start_s(run));
+  EXPECT_EQ(run.trace.t_s.back(), run_end_s(run));
+  ASSERT_EQ(run.frames.size(), cfg.scenario.schedule.size() - 1) << "the report's snapshot times";
+  size_t trail = 0;
+  for (const auto& f : run.frames) {
+    EXPECT_LE(f.frame.trail_N_m.size(), 2001u);
+    trail += f.frame.trail_N_m.size();
+  }
+  EXPECT_LE(trail, r::CaptureOptions::kTrailBudget);
+  // The report pictures it as it does a short run.
+  const r::Report rep = r::build_report({run}, [] {
+    r::ReportOptions o;
+    o.snapshot_width_px = 64;
+    o.snapshot_height_px = 48;
+    o.figure_width_px = 400;
+    o.figure_height_px = 300;
+    o.msaa_samples = 0;
+    return o;
+  }());
+  EXPECT_EQ(rep.figures.size(), 3u);
+  EXPECT_EQ(rep.snapshots.size(), cfg.scenario.schedule.size() - 1);
+  // A time that was not captured is refused, not made up.
+  try {
+    r::frame_at(run, 1234.5);
+    ADD_FAILURE() << "t = 1234.5 s was not captured";
+  } catch (const std::out_of_range& e) {
+    ADD_FAILURE() << "1234.5 s is inside the run: " << e.what();
+  } catch (const std::logic_error& e) {
+    EXPECT_NE(std::string(e.what()).find("not captured"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(r::frame_at(run, 2000.5), std::out_of_range);
 }
 
 // ---------------------------------------------------------------------------------------------
