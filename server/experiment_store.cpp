@@ -41,6 +41,7 @@ constexpr const char* kConfigFile = "config.json";
 constexpr const char* kResultFile = "result.json";
 constexpr const char* kCsvFile = "timeseries.csv";
 constexpr const char* kCsvPartFile = "timeseries.csv.part";
+constexpr const char* kReportFile = "report.html";
 constexpr const char* kTrashPrefix = ".trash-";
 constexpr double kDefaultTimeseriesHz = 100.0;
 
@@ -375,12 +376,13 @@ void ExperimentStore::load_existing() {
       const auto mtime = fs::last_write_time(e.dir, e2);
       e.created = e2 ? rfc3339({}) : rfc3339(std::chrono::file_clock::to_sys(mtime));
     }
+    // A finished folder can hold one too: a report page being cached when the server died.
+    sweep_temporaries(e.dir);
     if (status && is_final(*status)) {
       e.status = *status;
     } else {
       e.status = ExperimentStatus::kInterrupted;
       e.finished = nullptr;
-      sweep_temporaries(e.dir);
       try {
         write_file_atomic(e.dir / kStatusFile,
                           status_json(e.id, e.status, e.scenario, e.controller, e.created,
@@ -648,6 +650,44 @@ std::optional<fs::path> ExperimentStore::timeseries_path(const std::string& id) 
   std::error_code ec;
   if (!fs::is_regular_file(p, ec)) return std::nullopt;
   return p;
+}
+
+std::optional<fs::path> ExperimentStore::report_path(const std::string& id) const {
+  std::lock_guard lk(mu_);
+  const auto it = entries_.find(id);
+  if (it == entries_.end() || !is_final(it->second.status)) return std::nullopt;
+  fs::path p = it->second.dir / kReportFile;
+  std::error_code ec;
+  if (!fs::is_regular_file(p, ec)) return std::nullopt;
+  return p;
+}
+
+fs::path ExperimentStore::store_report(const std::string& id, const std::string& html) {
+  fs::path dir;
+  {
+    std::lock_guard lk(mu_);
+    const auto it = entries_.find(id);
+    if (it == entries_.end()) throw std::out_of_range("no experiment " + id);
+    if (!is_final(it->second.status))
+      throw std::invalid_argument("experiment " + id + " is " + to_string(it->second.status) +
+                                  "; a report needs a run that has ended");
+    dir = it->second.dir;
+  }
+  // Written without the lock (a page is megabytes). A remove() meanwhile renames the folder away,
+  // so the write fails or lands in the trash; either way the caller hears that it is gone.
+  const auto removed = [&] {
+    std::lock_guard lk(mu_);
+    return entries_.count(id) == 0;
+  };
+  const fs::path path = dir / kReportFile;
+  try {
+    write_file_atomic(path, html);
+  } catch (const std::exception&) {
+    if (removed()) throw std::out_of_range("experiment " + id + " was removed");
+    throw;
+  }
+  if (removed()) throw std::out_of_range("experiment " + id + " was removed");
+  return path;
 }
 
 ExperimentStore::RemoveResult ExperimentStore::remove(const std::string& id) {

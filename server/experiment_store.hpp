@@ -12,6 +12,8 @@
 //                     "finished", "error"}: written at submit (queued), when a worker takes the
 //                    run (running), and LAST when it ends; done/diverged/failed there mean every
 //                    other file is complete.
+//   report.html      the report page of the finished run, once the server has rendered it
+//                    (store_report); absent until then.
 // At start-up every folder whose status.json says queued or running, or has none, is marked
 // interrupted. Removal renames the folder to .trash-* first, so a crash mid-delete leaves the
 // experiment either whole or gone (the trash is swept at the next start-up).
@@ -84,6 +86,18 @@ class ExperimentStore {
   // The CSV, once the run has ended and the file exists. The file can vanish if the experiment
   // is removed concurrently; callers must treat a failed open as not found.
   std::optional<std::filesystem::path> timeseries_path(const std::string& id) const;
+
+  // The report page cached for a run that has ended (report.html in its folder, written by
+  // store_report), if there is one. As with timeseries_path, the file can vanish if the
+  // experiment is removed concurrently: callers must treat a failed open as not found.
+  std::optional<std::filesystem::path> report_path(const std::string& id) const;
+  // Caches `html` as the run's report.html, atomically (write_file_atomic: a reader sees the old
+  // page or the whole new one, never a torn one), and returns its path. The folder's removal
+  // deletes it with the rest. Throws std::out_of_range if the id is not in the index, or the
+  // experiment was removed while the page was written; std::invalid_argument if the run has not
+  // ended (queued or running: there is no result to picture); std::runtime_error if the file
+  // cannot be written.
+  std::filesystem::path store_report(const std::string& id, const std::string& html);
 
   enum class RemoveResult { kRemoved, kNotFound, kRunning };
   // Queued: dequeued and removed. Running: refused (kRunning, HTTP 409). Otherwise the folder is

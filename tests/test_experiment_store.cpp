@@ -479,6 +479,87 @@ TEST(ExperimentStoreRemove, RemovesFinishedAndQueuedRefusesRunning) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// The cached report page
+
+TEST(ExperimentStoreReport, CachesThePageBesideTheRunUntilItIsRemoved) {
+  TempDir tmp;
+  std::optional<ExperimentStore> store;
+  store.emplace(tmp.path(), kConfigDir, 1);
+  const std::string id = store->submit(PaperPid(60));
+  ASSERT_TRUE(store->wait_idle(10s));
+  const fs::path dir = tmp.experiments() / id;
+  EXPECT_FALSE(store->report_path(id).has_value()) << "nothing cached yet";
+
+  const fs::path p = store->store_report(id, "<html>first</html>\n");
+  EXPECT_EQ(p, dir / "report.html");
+  EXPECT_EQ(ReadFile(p), "<html>first</html>\n");
+  EXPECT_EQ(store->report_path(id), p);
+  // Replaced whole, no temporaries left; the run's own files as they were.
+  EXPECT_EQ(store->store_report(id, "<html>second</html>\n"), p);
+  EXPECT_EQ(ReadFile(p), "<html>second</html>\n");
+  std::vector<std::string> files = kFiles;
+  files.push_back("report.html");
+  std::sort(files.begin(), files.end());
+  EXPECT_EQ(FolderNames(dir), files);
+  EXPECT_EQ(StatusOnDisk(dir), "done");
+
+  // It outlives a restart; a temporary left by a crash mid-write is swept then.
+  std::ofstream(dir / ".report.html.tmp-AbCdEf") << "<html>tor";
+  store.emplace(tmp.path(), kConfigDir, 1);
+  EXPECT_EQ(store->report_path(id), p);
+  EXPECT_EQ(ReadFile(p), "<html>second</html>\n");
+  EXPECT_EQ(FolderNames(dir), files) << "the temporary is swept";
+  EXPECT_EQ((*store->get(id))["status"], "done");
+
+  // Unknown ids are looked up, never turned into paths.
+  for (const char* bad : {"e000000000000", "..", ".", "", "../experiments", "/"}) {
+    EXPECT_THROW(store->store_report(bad, "x"), std::out_of_range) << bad;
+    EXPECT_FALSE(store->report_path(bad).has_value()) << bad;
+  }
+  EXPECT_EQ(FolderNames(tmp.experiments()), std::vector<std::string>{id}) << "nothing created";
+
+  // Removal takes the page with the folder; the id is gone for both calls then.
+  EXPECT_EQ(store->remove(id), ExperimentStore::RemoveResult::kRemoved);
+  EXPECT_FALSE(fs::exists(dir));
+  EXPECT_FALSE(store->report_path(id).has_value());
+  EXPECT_THROW(store->store_report(id, "x"), std::out_of_range);
+  EXPECT_FALSE(fs::exists(dir)) << "not recreated";
+}
+
+TEST(ExperimentStoreReport, RunsThatHaveNotEndedOrCannotBeWrittenAreRefused) {
+  TempDir tmp;
+  ExperimentStore store(tmp.path(), kConfigDir, 1);
+  // 5000 s of simulated time keeps the single worker busy; the second waits in the queue.
+  Json long_run = PaperPid(60);
+  long_run["overrides"]["scenario.duration"] = 5000;
+  const std::string running = store.submit(long_run);
+  const std::string queued = store.submit(PaperPid(61));
+  ASSERT_TRUE(Eventually([&] { return (*store.get(running))["status"] == "running"; }, 5s));
+  for (const std::string& id : {running, queued}) {
+    EXPECT_THROW(store.store_report(id, "x"), std::invalid_argument) << id;
+    EXPECT_FALSE(store.report_path(id).has_value()) << id;
+    EXPECT_FALSE(fs::exists(tmp.experiments() / id / "report.html")) << id;
+  }
+  EXPECT_EQ(store.remove(queued), ExperimentStore::RemoveResult::kRemoved);
+
+  // A folder deleted behind the store's back: the id is known, the write fails.
+  TempDir tmp2;
+  ExperimentStore other(tmp2.path(), kConfigDir, 1);
+  const std::string id = other.submit(PaperPid(60));
+  ASSERT_TRUE(other.wait_idle(10s));
+  fs::remove_all(tmp2.experiments() / id);
+  try {
+    other.store_report(id, "x");
+    ADD_FAILURE() << "wrote into a folder that is gone";
+  } catch (const std::out_of_range& e) {
+    ADD_FAILURE() << "the experiment is still listed: " << e.what();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("report.html"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(other.report_path(id).has_value());
+}
+
+// ---------------------------------------------------------------------------------------------
 // Recovery
 
 TEST(ExperimentStoreRecovery, MarksUnfinishedInterruptedAndKeepsFinished) {
