@@ -48,6 +48,8 @@ constexpr size_t kMaxQueuedControl = 1024;      // acks and events a client may 
 constexpr size_t kHeaderLimit = 16 << 10;       // 16 KiB
 constexpr auto kWriteTimeout = std::chrono::seconds(30);
 constexpr const char* kTokenCookie = "auvtune_token";
+// A report is a standalone page: inline styles and data: images, no scripts.
+constexpr const char* kReportCsp = "default-src 'none'; img-src data:; style-src 'unsafe-inline'";
 constexpr const char* kCsp =
     "default-src 'self'; connect-src 'self'; img-src 'self' data:; style-src 'self'; "
     "script-src 'self'; object-src 'none'; base-uri 'none'; frame-ancestors 'none'";
@@ -329,6 +331,9 @@ struct Server::Impl {
   Json hello(const std::string& session) const;
   void snapshot_when_ready(std::shared_ptr<HttpSessionBase> s, const Request& req,
                            render::CameraPreset camera, int w, int h, double trail_s, int tries_left);
+  // The experiment's cached report page, streamed from disk, if there is one.
+  std::optional<http::response<http::file_body>> cached_report(const std::string& id, unsigned version,
+                                                               bool keep_alive) const;
   // Runs `work` on the render thread and sends its response from the session's executor.
   void render_then_send(std::shared_ptr<HttpSessionBase> s, unsigned version, bool keep,
                         std::function<http::message_generator(RenderService::Context&, unsigned, bool)> work);
@@ -860,11 +865,19 @@ class HttpSession : public HttpSessionBase {
   bool reserved_only_;
 };
 
-// Parses a JSON body (empty means null); answers 400 itself and returns nullopt on failure.
+// Parses a JSON body (empty means null: no body); answers 400 itself and returns nullopt on
+// failure. A literal `null` is not "no body": every body this server reads is an object.
 std::optional<Json> body_of(const std::shared_ptr<HttpSessionBase>& s, const Request& req) {
   if (req.body().empty()) return Json(nullptr);
   try {
-    return engine::io::parse_json(req.body());
+    Json j = engine::io::parse_json(req.body());
+    if (j.is_null()) {
+      s->send(json_response(http::status::bad_request,
+                            error_json("malformed", "the body is null; valid: a JSON object, or no body where none is needed", ""),
+                            req.version(), req.keep_alive()));
+      return std::nullopt;
+    }
+    return j;
   } catch (const engine::io::JsonTextError& e) {
     // A numeral beyond double's range is valid JSON text with a non-finite value: 422, as for
     // any value out of range. Anything else is not a body this server reads: 400.
@@ -1136,12 +1149,24 @@ void Server::Impl::register_routes() {
     if (!b->is_object())
       return err(s, req, http::status::bad_request, "malformed", "the body must be an object {\"gains\": {...}}");
     Json body = *b;
-    // Accept the gains object itself as well as {"gains": {...}}.
+    // Accept the gains object itself as well as {"gains": {...}}; the controller is the path's.
     if (!body.contains("gains")) body = Json{{"gains", body}};
+    for (const auto& [key, value] : body.items())
+      if (key != "gains")
+        return err(s, req, http::status::unprocessable_entity, "invalid",
+                   "unknown key " + key + "; valid keys: gains (the controller is in the path)", key);
     body["controller"] = c;
     command(s, req, "set_gains", body);
   });
-  add(http::verb::put, "/api/setpoint", with_body("set_setpoint"));
+  add(http::verb::put, "/api/setpoint", [command, err](S s, const Request& req, P&) {
+    auto b = body_of(s, req);
+    if (!b) return;
+    // An empty body would replace the schedule with a hold of the current row: say so instead.
+    if (b->is_null())
+      return err(s, req, http::status::bad_request, "malformed",
+                 "the body is empty; valid: an object {\"phi_deg\", \"theta_deg\", \"psi_deg\", \"u\"} (each optional)");
+    command(s, req, "set_setpoint", *b);
+  });
   add(http::verb::put, "/api/schedule", with_body("set_schedule"));
   add(http::verb::post, "/api/sim/pause", with_body("pause"));
   add(http::verb::post, "/api/sim/resume", with_body("resume"));
@@ -1327,8 +1352,15 @@ void Server::Impl::register_routes() {
     }
     snapshot_when_ready(s, req, camera, w, h, trail_s, 10);
   });
+  // A report is rendered once, on the render thread, and cached beside the experiment
+  // (report.html); later requests stream that file. The render thread is serial, so a second
+  // request that queued behind the first finds the page the first one stored.
   add(http::verb::get, "/api/experiments/{id}/report", [this](S s, const Request& req, P& p) {
-    render_then_send(s, req.version(), req.keep_alive(), [this, id = p["id"]](RenderService::Context&, unsigned v, bool k) {
+    const std::string id = p["id"];
+    if (auto cached = cached_report(id, req.version(), req.keep_alive())) return s->send(std::move(*cached));
+    render_then_send(s, req.version(), req.keep_alive(),
+                     [this, id](RenderService::Context&, unsigned v, bool k) -> http::message_generator {
+      if (auto cached = cached_report(id, v, k)) return std::move(*cached);
       const auto j = experiments->get(id);
       if (!j)
         return json_response(http::status::not_found, error_json("not_found", "no experiment " + id, "id"), v, k);
@@ -1337,17 +1369,37 @@ void Server::Impl::register_routes() {
                              error_json("conflict", "experiment " + id + " is " + (*j)["status"].get<std::string>() +
                                                         "; a report needs a finished run", "id"),
                              v, k);
+      engine::Config cfg;
+      try {
+        cfg = engine::io::config_from_json((*j)["config"]);
+      } catch (const engine::ConfigError& e) {
+        // Stored by an older engine whose config this one no longer reads.
+        return json_response(http::status::conflict,
+                             error_json("conflict",
+                                        "experiment " + id + "'s stored config no longer reads in this engine: " +
+                                            e.what(),
+                                        "config." + e.field()),
+                             v, k);
+      }
       // The stored config run again: the engine is deterministic, so this is the stored run at
       // the full control rate; a difference from the stored metrics is reported, not hidden.
-      render::CapturedRun run = render::capture_run(engine::io::config_from_json((*j)["config"]));
+      // capture_run keeps bounded memory whatever the duration (figures decimated min/max).
+      render::CapturedRun run = render::capture_run(cfg);
       render::Report rep = render::build_report({run});
       rep.title += " (experiment " + id + ")";
       if (engine::io::to_json(run.metrics) != (*j)["metrics"])
         rep.notes.push_back("this engine's rerun gives metrics that differ from the stored ones "
                             "(the engine changed since the experiment ran); the report shows the rerun");
-      Response res = text_response(http::status::ok, render::report_html(rep, true), "text/html; charset=utf-8", v, k);
-      // A standalone page: inline styles and data: images, no scripts.
-      res.set("Content-Security-Policy", "default-src 'none'; img-src data:; style-src 'unsafe-inline'");
+      std::string html = render::report_html(rep, true);
+      try {
+        experiments->store_report(id, html);
+      } catch (const std::out_of_range&) {
+        return json_response(http::status::not_found, error_json("not_found", "no experiment " + id, "id"), v, k);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "report of %s not cached: %s\n", id.c_str(), e.what());  // still answered
+      }
+      Response res = text_response(http::status::ok, std::move(html), "text/html; charset=utf-8", v, k);
+      res.set("Content-Security-Policy", kReportCsp);
       return res;
     });
   });
@@ -1397,6 +1449,16 @@ void Server::Impl::snapshot_when_ready(std::shared_ptr<HttpSessionBase> s, const
     res.set("X-Auvtune-Sim-Time", t);
     return res;
   });
+}
+
+std::optional<http::response<http::file_body>> Server::Impl::cached_report(const std::string& id,
+                                                                           unsigned version,
+                                                                           bool keep_alive) const {
+  const auto path = experiments->report_path(id);
+  if (!path) return std::nullopt;
+  auto res = file_response(*path, "text/html; charset=utf-8", version, keep_alive);
+  if (res) res->set("Content-Security-Policy", kReportCsp);
+  return res;
 }
 
 void Server::Impl::render_then_send(std::shared_ptr<HttpSessionBase> s, unsigned version, bool keep,

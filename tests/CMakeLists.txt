@@ -29,6 +29,10 @@ add_test(NAME server_e2e
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_server.py $<TARGET_FILE:auvtune>)
 # Serial: its real-time figures should not share the two cores with other tests.
 set_tests_properties(server_e2e PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+# A seeded, bounded fuzz of every route in the server's OpenAPI document, and of /ws.
+add_test(NAME server_fuzz
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_fuzz.py $<TARGET_FILE:auvtune>)
+set_tests_properties(server_fuzz PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
 # Hostile and careless input (issue 10): deep JSON, limits, budgets, cookie, full disk.
 add_test(NAME server_e2e_hardening
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_hardening.py $<TARGET_FILE:auvtune>)
@@ -36,7 +40,7 @@ set_tests_properties(server_e2e_hardening PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
 add_dependencies(test_cli auvtune)
 
 # Server layer: in-process tests of the live simulation and the route table.
-foreach(name IN ITEMS test_live_sim test_server_routes)
+foreach(name IN ITEMS test_live_sim test_server_routes test_render_service)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE auvtune_server GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE AUVTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -528,12 +528,15 @@ TEST(ExperimentStoreCancel, RunningQueuedAndEnded) {
   EXPECT_EQ(store->cancel(running), ExperimentStore::CancelResult::kFinal);
   EXPECT_EQ(store->cancel(queued), ExperimentStore::CancelResult::kFinal);
   EXPECT_EQ(store->cancel("e000000000000"), ExperimentStore::CancelResult::kNotFound);
-  {
-    std::lock_guard lk(mu);
-    int cancelled = 0;
-    for (const auto& e : events) cancelled += e["status"] == "cancelled";
-    EXPECT_EQ(cancelled, 2);
-  }
+  // The worker's event follows its in-memory status (wait_idle's note): wait for it.
+  EXPECT_TRUE(Eventually(
+      [&] {
+        std::lock_guard lk(mu);
+        int cancelled = 0;
+        for (const auto& e : events) cancelled += e["status"] == "cancelled";
+        return cancelled == 2;
+      },
+      5s));
   // A cancel is final across a restart.
   store.emplace(tmp.path(), kConfigDir, 1);
   EXPECT_EQ((*store->get(running))["status"], "cancelled");

@@ -37,6 +37,12 @@ Json parse_json(std::string_view text, int max_depth) {
     }
     return true;
   };
+  // nlohmann's lexer takes a NUL byte for the end of the input and would ignore what follows;
+  // a NUL is never JSON (not even inside a string, where control characters must be escaped).
+  if (const auto nul = text.find('\0'); nul != std::string_view::npos) {
+    throw JsonTextError(JsonTextError::Kind::kSyntax,
+                        "a NUL byte at offset " + std::to_string(nul) + "; valid: JSON text, which has none");
+  }
   try {
     return Json::parse(text.begin(), text.end(), check);
   } catch (const Json::out_of_range&) {

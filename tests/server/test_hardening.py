@@ -200,6 +200,33 @@ class LimitAndCancelTests(ServerTestCase):
         self.assertEqual(r.body.count(b"\n"), 5001)
 
 
+class ReportMemoryTests(ServerTestCase):
+    def test_long_run_report_has_bounded_memory_and_is_cached(self):
+        # 2,000 s at a 10 ms step: 200,000 samples, which cost about 360 MB (1.8 KB a sample)
+        # when the report kept every one.
+        body = {"scenario": "paper-table4", "timeseries_rate_hz": 10,
+                "overrides": {"scenario.duration": 2000, "physics.dt": 0.01, "controllers.rate_hz": 100}}
+        eid = self.s.post("/api/experiments", body).json["id"]
+        wait_for(lambda: self.s.get("/api/experiments/" + eid).json["status"] == "done", 60, 0.1, "the run")
+        rss0 = rss_kb(self.s.proc.pid)
+        r = self.s.get("/api/experiments/%s/report" % eid, timeout=120)
+        self.assertEqual(r.status, 200, r.describe())
+        grown_mb = (rss_kb(self.s.proc.pid) - rss0) / 1024.0
+        figure("report of a 200,000-sample run: RSS growth", "%.0f MB" % grown_mb)
+        self.assertLess(grown_mb, 150, "the report kept too much of the run")
+        self.assertIn(b"<img", r.body)
+        # Rendered once and cached beside the experiment; the second answer is that file.
+        path = os.path.join(self.s.data_dir, "experiments", eid, "report.html")
+        with open(path, "rb") as f:
+            self.assertEqual(f.read(), r.body)
+        r2 = self.s.get("/api/experiments/%s/report" % eid)
+        self.assertEqual((r2.status, r2.body), (200, r.body))
+        self.assertEqual(r2.header("Content-Security-Policy"), r.header("Content-Security-Policy"))
+        # Deleting the experiment deletes its report.
+        self.assertEqual(self.s.delete("/api/experiments/" + eid).status, 200)
+        self.assertErrorShape(self.s.get("/api/experiments/%s/report" % eid), 404, "not_found")
+
+
 class ScheduleCapTests(ServerTestCase):
     def setUp(self):
         self.s = self.start_server(args=["--max-schedule-rows", "1000"])
