@@ -8,6 +8,7 @@ set(AUVTUNE_TESTS
   test_reference_figures
   test_tank
   test_config
+  test_json_text
   test_cli)
 
 foreach(name IN LISTS AUVTUNE_TESTS)

@@ -481,6 +481,17 @@ TEST_F(ConfigFileErrors, NotValidJson) {
   ExpectConfigError([&] { io::load_config(Request(empty)); }, empty, {"is not valid JSON"});
 }
 
+// Issue 10: every JSON the project reads goes through one depth-limited parser.
+TEST_F(ConfigFileErrors, DeepNestingAndDuplicateKeysInAFile) {
+  const std::string deep = Write("deep.json", std::string(100000, '[') + std::string(100000, ']'));
+  ExpectConfigError([&] { io::load_config(Request(deep)); }, deep,
+                    {deep, "is not valid JSON", "deeper than 64 levels"});
+  const std::string dup = Write("dup.json", R"({"physics": {"dt": 0.001, "dt": 0.002}})");
+  ExpectConfigError([&] { io::load_config(Request(dup)); }, dup, {"the key \"dt\" appears twice"});
+  ExpectConfigError([&] { io::load_config(Request(Write("ok.json", "{}"), {"physics.dt=" + std::string(70, '[') + std::string(70, ']')})); },
+                    "physics.dt", {"--set physics.dt=...", "deeper than 64 levels"});
+}
+
 TEST_F(ConfigFileErrors, TopLevelNotAnObject) {
   const std::string file = Write("array.json", "[1, 2, 3]");
   ExpectConfigError([&] { io::load_config(Request(file)); }, file, {"[1,2,3]", "not an object"});
