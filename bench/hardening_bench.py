@@ -47,7 +47,7 @@ def live_window(srv, seconds):
 
 
 def main():
-    binary = sys.argv[1] if len(sys.argv) > 1 else os.environ.get("AUVTUNE_BIN", "build/auvtune")
+    binary = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else os.environ.get("AUVTUNE_BIN", "build/auvtune"))
     rows = []
     srv = ServerProc(binary, args=["--workers", "1"])
     srv.start()
