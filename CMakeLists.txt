@@ -20,8 +20,11 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(Boost 1.81 REQUIRED CONFIG)
 
 add_subdirectory(engine)
+add_subdirectory(io)
+add_subdirectory(studies)
 add_subdirectory(render)
 add_subdirectory(server)
+add_subdirectory(app)
 
 include(CTest)
 if(BUILD_TESTING)

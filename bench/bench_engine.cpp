@@ -9,6 +9,7 @@
 
 namespace {
 using namespace auvtune::engine;
+namespace io = auvtune::io;
 
 Config scenario(const char* name, ControllerKind kind, bool contacts) {
   io::LoadRequest req{std::string(AUVTUNE_SOURCE_DIR) + "/config", name, {}};

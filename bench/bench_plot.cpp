@@ -13,7 +13,7 @@ using namespace auvtune;
 
 render::RunTrace paper_trace(engine::ControllerKind kind, const char* label) {
   engine::Config cfg =
-      engine::io::load_config({std::string(AUVTUNE_SOURCE_DIR) + "/config", "paper-table4", {}});
+      io::load_config({std::string(AUVTUNE_SOURCE_DIR) + "/config", "paper-table4", {}});
   cfg.controller = kind;
   std::vector<engine::ControlSample> samples;
   engine::run_config(cfg, [&](const engine::ControlSample& s) { samples.push_back(s); });

@@ -1,5 +1,6 @@
-# engine/: model, dynamics, controllers, contacts, metrics (namespace auvtune::engine). Nothing
-# here knows about sockets or threads; io/ reads and writes files at the boundary.
+# engine/: the simulation core (namespace auvtune::engine): model and config structs, dynamics,
+# controllers, schedule, contacts, metrics, the step. No files, no JSON, no threads, no clock:
+# io/ reads and writes at the boundary, studies/ runs it many times, server/ paces it.
 add_library(auvtune_engine STATIC
   so3.cpp
   config.cpp
@@ -14,33 +15,6 @@ add_library(auvtune_engine STATIC
   runner.cpp)
 target_include_directories(auvtune_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(auvtune_engine PUBLIC Eigen3::Eigen PRIVATE PkgConfig::BULLET)
-
-add_library(auvtune_io STATIC
-  io/config_json.cpp
-  io/json_text.cpp
-  io/results_json.cpp
-  io/csv_writer.cpp
-  io/metrics_tables.cpp
-  io/atomic_file.cpp)
-target_link_libraries(auvtune_io PUBLIC auvtune_engine nlohmann_json::nlohmann_json)
-target_compile_definitions(auvtune_io PRIVATE AUVTUNE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
-
-# `auvtune run`, `compare` and `sweep`; the executable itself is built in server/, which adds
-# `auvtune serve` on top.
-# Sweeps and Monte-Carlo studies (issue 6): spec, expansion, runs on a thread pool, results files,
-# shards. The one part of engine/ with threads; results are written with io/atomic_file.
-find_package(Threads REQUIRED)
-add_library(auvtune_sweep STATIC
-  sweep/spec.cpp
-  sweep/record.cpp
-  sweep/results.cpp
-  sweep/executor.cpp
-  sweep/sweep_dir.cpp)
-target_link_libraries(auvtune_sweep PUBLIC auvtune_io Threads::Threads)
-
-add_library(auvtune_cli STATIC cli/commands.cpp cli/sweep_command.cpp)
-target_include_directories(auvtune_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli)
-target_link_libraries(auvtune_cli PUBLIC auvtune_io auvtune_sweep)
 
 # The version string of reports and /api/health: the project version and the commit the build
 # was configured from (re-run cmake to refresh it after a commit).

@@ -94,7 +94,7 @@ std::vector<std::uint8_t> encode_png(const Image& img, int compression_level) {
 
 void write_png(const std::filesystem::path& path, const Image& img, int compression_level) {
   const auto bytes = encode_png(img, compression_level);
-  engine::io::write_file_atomic(
+  io::write_file_atomic(
       path, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
 }
 

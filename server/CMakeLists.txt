@@ -8,7 +8,7 @@ add_library(auvtune_experiments STATIC
   experiment_store.cpp
   sweep_store.cpp)
 target_include_directories(auvtune_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(auvtune_experiments PUBLIC auvtune_io auvtune_sweep Threads::Threads)
+target_link_libraries(auvtune_experiments PUBLIC auvtune_io auvtune_studies Threads::Threads)
 
 # The live server: simulation thread, HTTP/WebSocket front (Boost.Beast, header-only).
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/openapi.json AUVTUNE_OPENAPI_JSON)
@@ -20,15 +20,9 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_S
 add_library(auvtune_server STATIC
   live_sim.cpp
   http_server.cpp
-  serve_command.cpp
   render_service.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi.cpp)
 target_include_directories(auvtune_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(auvtune_server PUBLIC auvtune_experiments auvtune_report Boost::headers Threads::Threads)
-target_compile_definitions(auvtune_server PRIVATE
-  AUVTUNE_WEB_DIR="${PROJECT_SOURCE_DIR}/web"
-  BOOST_BEAST_USE_STD_STRING_VIEW)
+target_compile_definitions(auvtune_server PRIVATE BOOST_BEAST_USE_STD_STRING_VIEW)
 
-add_executable(auvtune main.cpp)
-target_link_libraries(auvtune PRIVATE auvtune_cli auvtune_server)
-set_target_properties(auvtune PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -18,13 +18,13 @@
 #include "store_ids.hpp"
 
 namespace auvtune::server {
-using engine::io::fsync_directory;
-using engine::io::rename_atomic;
-using engine::io::write_file_atomic;
+using io::fsync_directory;
+using io::rename_atomic;
+using io::write_file_atomic;
 
 namespace fs = std::filesystem;
 using engine::ConfigError;
-using Json = engine::io::Json;
+using Json = io::Json;
 
 // What a worker needs to run one experiment; built at submit, so a run never fails validation.
 struct ExperimentStore::Job {
@@ -143,7 +143,7 @@ void check_limits(Prepared& p, const ExperimentLimits& lim, const std::vector<st
   auto field = [&](std::initializer_list<const char*> paths) {
     for (const char* f : paths)
       for (const auto& o : override_paths)
-        if (engine::io::config_paths_overlap(f, o)) return "overrides." + std::string(f);
+        if (io::config_paths_overlap(f, o)) return "overrides." + std::string(f);
     return std::string(*paths.begin());
   };
   const double duration_s = p.cfg.scenario.duration_s;
@@ -203,8 +203,8 @@ Prepared prepare(const Json& body, const std::string& config_dir, const Experime
   }
 
   // A path to a file (it holds '/'), so load_config_json takes it as it is.
-  engine::io::LoadRequest req{config_dir, scenario_file->string(), {}};
-  Json doc = engine::io::load_config_json(req);
+  io::LoadRequest req{config_dir, scenario_file->string(), {}};
+  Json doc = io::load_config_json(req);
 
   std::vector<std::string> override_paths;
   if (body.contains("overrides")) {
@@ -219,24 +219,24 @@ Prepared prepare(const Json& body, const std::string& config_dir, const Experime
         fail(field, "is not a config path; valid: e.g. controllers.pid.kp");
       check_finite(it.value(), path);
       try {
-        engine::io::apply_set(doc, path + "=" + it.value().dump());
+        io::apply_set(doc, path + "=" + it.value().dump());
       } catch (const ConfigError& e) {
         throw ConfigError("overrides." + e.field(), as_override_message(e.what()));
       }
-      override_paths.push_back(engine::io::normalize_config_path(path));
+      override_paths.push_back(io::normalize_config_path(path));
     }
   }
   // Last, as `auvtune run --controller` does: the most specific thing the client said.
   if (controller) doc["controller"] = *controller;
 
   try {
-    p.cfg = engine::io::config_from_json(doc);
+    p.cfg = io::config_from_json(doc);
   } catch (const ConfigError& e) {
     // A value an override put there is the client's field; anything else (a cross-field check
     // such as the control rate against physics.dt) keeps the engine's name.
-    const std::string f = engine::io::normalize_config_path(e.field());
+    const std::string f = io::normalize_config_path(e.field());
     for (const auto& o : override_paths) {
-      if (engine::io::config_paths_overlap(f, o)) throw ConfigError("overrides." + e.field(), e.what());
+      if (io::config_paths_overlap(f, o)) throw ConfigError("overrides." + e.field(), e.what());
     }
     throw;
   }
@@ -401,7 +401,7 @@ void ExperimentStore::load_existing() {
     Entry e;
     e.id = name;  // from our own listing, and shaped like an id
     e.dir = experiments_dir_ / name;
-    const std::optional<Json> st = engine::io::read_json_file(e.dir / kStatusFile);
+    const std::optional<Json> st = io::read_json_file(e.dir / kStatusFile);
     std::optional<ExperimentStatus> status;
     if (st && st->is_object()) {
       const Json s = string_or_null(*st, "status");
@@ -415,9 +415,9 @@ void ExperimentStore::load_existing() {
       e.error = string_or_null(*st, "error");
     } else {
       // Killed inside submit, before the first status.json: recover what the other files say.
-      if (const auto req = engine::io::read_json_file(e.dir / kRequestFile))
+      if (const auto req = io::read_json_file(e.dir / kRequestFile))
         e.scenario = string_or_null(*req, "scenario");
-      if (const auto cfg = engine::io::read_json_file(e.dir / kConfigFile))
+      if (const auto cfg = io::read_json_file(e.dir / kConfigFile))
         e.controller = string_or_null(*cfg, "controller");
     }
     if (e.created.empty()) {
@@ -508,7 +508,7 @@ std::string ExperimentStore::submit(const Json& body) {
   try {
     fsync_directory(experiments_dir_);  // the new folder's own entry
     write_file_atomic(e.dir / kRequestFile, p.request_text);
-    write_file_atomic(e.dir / kConfigFile, engine::io::to_json(p.cfg).dump(2) + "\n");
+    write_file_atomic(e.dir / kConfigFile, io::to_json(p.cfg).dump(2) + "\n");
     write_file_atomic(e.dir / kStatusFile, status_text(e));
   } catch (const std::exception&) {
     std::error_code ec;
@@ -576,7 +576,7 @@ void ExperimentStore::run_one(Entry e, const Job& job) {
     // says next.
     emit(e.id, ExperimentStatus::kRunning);
     write_status();  // running
-    engine::io::CsvWriter csv(part.string());
+    io::CsvWriter csv(part.string());
     long n = 0, rows = 0;
     engine::Simulation sim(job.cfg);
     const auto t0 = std::chrono::steady_clock::now();
@@ -594,8 +594,8 @@ void ExperimentStore::run_one(Entry e, const Job& job) {
     rename_atomic(part, e.dir / kCsvFile);
 
     Json result;
-    result["metrics"] = engine::io::to_json(r.metrics);
-    result["engine"] = engine::io::engine_report(r, wall_s, job.cfg);
+    result["metrics"] = io::to_json(r.metrics);
+    result["engine"] = io::engine_report(r, wall_s, job.cfg);
     result["timeseries"] = {{"rate_hz", job.rate_hz}, {"every", job.every}, {"rows", rows}};
     write_file_atomic(e.dir / kResultFile, result.dump(2) + "\n");
 
@@ -706,9 +706,9 @@ std::optional<Json> ExperimentStore::get(const std::string& id) const {
   }
   // Files are read without the lock: the documents of a finished run never change, and those of
   // a queued or running one are complete before it was listed (request, config).
-  j["request"] = engine::io::read_json_file(dir / kRequestFile).value_or(nullptr);
-  j["config"] = engine::io::read_json_file(dir / kConfigFile).value_or(nullptr);
-  const std::optional<Json> result = ended ? engine::io::read_json_file(dir / kResultFile) : std::nullopt;
+  j["request"] = io::read_json_file(dir / kRequestFile).value_or(nullptr);
+  j["config"] = io::read_json_file(dir / kConfigFile).value_or(nullptr);
+  const std::optional<Json> result = ended ? io::read_json_file(dir / kResultFile) : std::nullopt;
   for (const char* key : {"metrics", "engine", "timeseries"}) {
     j[key] =
         result && result->is_object() && result->contains(key) ? (*result)[key] : Json(nullptr);

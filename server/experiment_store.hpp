@@ -57,7 +57,7 @@ struct ExperimentLimits {
 
 class ExperimentStore {
  public:
-  using Json = engine::io::Json;
+  using Json = io::Json;
   using Listener = std::function<void(const Json& event)>;
 
   // data_dir: results go under data_dir/experiments/<id>/ (created if missing). config_dir: the

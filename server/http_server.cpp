@@ -19,17 +19,15 @@
 #include "sweep_store.hpp"
 #include "render_service.hpp"
 #include "report.hpp"
-#include "report_command.hpp"
-#include "cli_errors.hpp"
 #include "io/json_text.hpp"
 #include "io/results_json.hpp"
 #include "live_sim.hpp"
 #include "openapi.hpp"
 
 namespace auvtune::server {
-using engine::io::fsync_directory;
-using engine::io::rename_atomic;
-using engine::io::write_file_atomic;
+using io::fsync_directory;
+using io::rename_atomic;
+using io::write_file_atomic;
 namespace {
 
 namespace asio = boost::asio;
@@ -510,8 +508,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   void handle(const std::string& text) {
     Json m;
     try {
-      m = engine::io::parse_json(text);
-    } catch (const engine::io::JsonTextError& e) {
+      m = io::parse_json(text);
+    } catch (const io::JsonTextError& e) {
       return reply_error(nullptr, 400, "malformed", std::string("the message is not JSON this server reads: ") + e.what(), "");
     }
     if (!m.is_object() || !m.contains("type") || !m["type"].is_string())
@@ -870,7 +868,7 @@ class HttpSession : public HttpSessionBase {
 std::optional<Json> body_of(const std::shared_ptr<HttpSessionBase>& s, const Request& req) {
   if (req.body().empty()) return Json(nullptr);
   try {
-    Json j = engine::io::parse_json(req.body());
+    Json j = io::parse_json(req.body());
     if (j.is_null()) {
       s->send(json_response(http::status::bad_request,
                             error_json("malformed", "the body is null; valid: a JSON object, or no body where none is needed", ""),
@@ -878,10 +876,10 @@ std::optional<Json> body_of(const std::shared_ptr<HttpSessionBase>& s, const Req
       return std::nullopt;
     }
     return j;
-  } catch (const engine::io::JsonTextError& e) {
+  } catch (const io::JsonTextError& e) {
     // A numeral beyond double's range is valid JSON text with a non-finite value: 422, as for
     // any value out of range. Anything else is not a body this server reads: 400.
-    const bool not_finite = e.kind() == engine::io::JsonTextError::Kind::kNotFinite;
+    const bool not_finite = e.kind() == io::JsonTextError::Kind::kNotFinite;
     s->send(json_response(not_finite ? http::status::unprocessable_entity : http::status::bad_request,
                           error_json(not_finite ? "invalid" : "malformed",
                                      std::string(not_finite ? "" : "the body is not JSON this server reads: ") +
@@ -936,7 +934,7 @@ Server::Impl::Impl(ServerOptions o) : opt(std::move(o)) {
   sweeps = std::make_unique<SweepStore>(opt.data_dir, opt.config_dir, opt.workers);
   sweeps->set_listener(to_clients);
   render = std::make_unique<RenderService>();
-  engine::Config cfg = engine::io::load_config({opt.config_dir, opt.scenario, {}});
+  engine::Config cfg = io::load_config({opt.config_dir, opt.scenario, {}});
   live = std::make_unique<LiveSim>(
       cfg, opt.config_dir, opt.stream_rate_hz,
       LiveSim::Hooks{[this](std::shared_ptr<const StateBatch> b) {
@@ -1332,9 +1330,9 @@ void Server::Impl::register_routes() {
         camera = *c;
       } else if (k == "size") {
         try {
-          if (!v.is_string()) throw cli::UsageError("size = " + v.dump() + " is not a string \"WxH\"");
+          if (!v.is_string()) throw std::invalid_argument("size = " + v.dump() + " is not a string \"WxH\"");
           std::tie(w, h) = render::parse_size("size", v.get<std::string>());
-        } catch (const cli::UsageError& e) {
+        } catch (const std::invalid_argument& e) {
           return err(s, req, http::status::unprocessable_entity, "invalid",
                      std::string(e.what()) + " (each side 1 to " + std::to_string(render::kMaxImageSidePx) + ")",
                      "size");
@@ -1371,7 +1369,7 @@ void Server::Impl::register_routes() {
                              v, k);
       engine::Config cfg;
       try {
-        cfg = engine::io::config_from_json((*j)["config"]);
+        cfg = io::config_from_json((*j)["config"]);
       } catch (const engine::ConfigError& e) {
         // Stored by an older engine whose config this one no longer reads.
         return json_response(http::status::conflict,
@@ -1387,7 +1385,7 @@ void Server::Impl::register_routes() {
       render::CapturedRun run = render::capture_run(cfg);
       render::Report rep = render::build_report({run});
       rep.title += " (experiment " + id + ")";
-      if (engine::io::to_json(run.metrics) != (*j)["metrics"])
+      if (io::to_json(run.metrics) != (*j)["metrics"])
         rep.notes.push_back("this engine's rerun gives metrics that differ from the stored ones "
                             "(the engine changed since the experiment ran); the report shows the rerun");
       std::string html = render::report_html(rep, true);
@@ -1438,7 +1436,7 @@ void Server::Impl::snapshot_when_ready(std::shared_ptr<HttpSessionBase> s, const
   cfg_doc.erase("live");  // the running schedule, not part of a Config
   render_then_send(s, req.version(), req.keep_alive(),
                    [frame, camera, w, h, cfg_doc](RenderService::Context& ctx, unsigned v, bool k) {
-    const engine::Config cfg = engine::io::config_from_json(cfg_doc);
+    const engine::Config cfg = io::config_from_json(cfg_doc);
     render::SceneSetup setup;
     setup.tank = cfg.tank;
     setup.vehicle = cfg.vehicle;

@@ -104,7 +104,7 @@ void LiveSim::post(Command c) {
 }
 
 std::vector<std::string> LiveSim::scenario_names() const {
-  return engine::io::scenario_names(config_dir_);
+  return io::scenario_names(config_dir_);
 }
 
 void LiveSim::rebuild(engine::Config cfg) {
@@ -149,10 +149,10 @@ LiveStatus LiveSim::status() const {
 void LiveSim::update_snapshots_locked(bool config_changed) {
   if (config_changed) {
     const engine::Config& cfg = sim_->config();
-    Json c = engine::io::to_json(cfg);
+    Json c = io::to_json(cfg);
     c["live"] = {{"schedule_start_s", schedule_start_s_},
-                 {"schedule", engine::io::to_json(schedule_rows_)},
-                 {"smoothing", engine::io::to_json(cfg.scenario.smoothing)}};
+                 {"schedule", io::to_json(schedule_rows_)},
+                 {"smoothing", io::to_json(cfg.scenario.smoothing)}};
     config_snapshot_ = std::move(c);
   }
   status_snapshot_.t_s = sim_->time_s();
@@ -187,7 +187,7 @@ void LiveSim::publish(bool force) {
   last_publish_ = now;
   pending_->adaptive = sim_->config().controller == engine::ControllerKind::kAdaptive;
   pending_->segment = sim_->schedule().segment_at(sim_->time_s());
-  pending_->metrics = engine::io::to_json(metrics_->current());
+  pending_->metrics = io::to_json(metrics_->current());
   {
     std::lock_guard lock(mutex_);
     if (!pending_->samples.empty()) {
@@ -345,16 +345,16 @@ CommandResult LiveSim::apply_checked(Command& c) {
         fail(422, "invalid", "gains is missing; valid: an object of this controller's gains", "gains");
       Json gains;
       if (kind == engine::ControllerKind::kPid) {
-        const auto g = engine::io::pid_gains_from_json(b["gains"], sim_->config().controllers.pid, "gains");
+        const auto g = io::pid_gains_from_json(b["gains"], sim_->config().controllers.pid, "gains");
         sim_->set_pid_gains(g);
         base_cfg_.controllers.pid = g;
-        gains = engine::io::to_json(g);
+        gains = io::to_json(g);
       } else {
-        const auto g = engine::io::adaptive_gains_from_json(b["gains"], sim_->config().controllers.adaptive,
+        const auto g = io::adaptive_gains_from_json(b["gains"], sim_->config().controllers.adaptive,
                                                             "gains");
         sim_->set_adaptive_gains(g);
         base_cfg_.controllers.adaptive = g;
-        gains = engine::io::to_json(g);
+        gains = io::to_json(g);
       }
       r.body["gains"] = gains;
       event("gains", {{"controller", engine::to_string(kind)}, {"gains", gains}});
@@ -363,14 +363,14 @@ CommandResult LiveSim::apply_checked(Command& c) {
       const int k = sim_->schedule().segment_at(sim_->time_s());
       engine::ScheduleRow base = sim_->schedule().rows()[k];
       base.t_s = 0.0;
-      const engine::ScheduleRow row = engine::io::schedule_row_from_json(b.is_null() ? Json::object() : b, base, "");
+      const engine::ScheduleRow row = io::schedule_row_from_json(b.is_null() ? Json::object() : b, base, "");
       sim_->replace_schedule({row}, sim_->config().scenario.smoothing);
       schedule_start_s_ = sim_->time_s();
       schedule_rows_ = {row};
       metrics_ = std::make_unique<engine::MetricsRecorder>(
           sim_->schedule(), 1e9, sim_->config().control_period_s());
       last_segment_ = -1;
-      const Json row_json = engine::io::to_json(std::vector<engine::ScheduleRow>{row})[0];
+      const Json row_json = io::to_json(std::vector<engine::ScheduleRow>{row})[0];
       r.body["setpoint"] = row_json;
       event("setpoint", {{"setpoint", row_json}});
     } else if (c.type == "set_schedule") {
@@ -384,20 +384,20 @@ CommandResult LiveSim::apply_checked(Command& c) {
              "schedule has " + std::to_string(b["schedule"].size()) + " rows; valid: 1 to " +
                  std::to_string(max_schedule_rows_) + " rows (this server's --max-schedule-rows)",
              "schedule");
-      auto rows = engine::io::schedule_from_json(b["schedule"], "schedule");
+      auto rows = io::schedule_from_json(b["schedule"], "schedule");
       const auto smoothing = b.contains("smoothing")
-                                 ? engine::io::smoothing_from_json(b["smoothing"], sim_->config().scenario.smoothing,
+                                 ? io::smoothing_from_json(b["smoothing"], sim_->config().scenario.smoothing,
                                                                    "smoothing")
                                  : sim_->config().scenario.smoothing;
-      engine::io::validate_schedule(rows, smoothing, std::numeric_limits<double>::infinity(), "schedule");
+      io::validate_schedule(rows, smoothing, std::numeric_limits<double>::infinity(), "schedule");
       sim_->replace_schedule(rows, smoothing);
       schedule_start_s_ = sim_->time_s();
       schedule_rows_ = rows;
       metrics_ = std::make_unique<engine::MetricsRecorder>(
           sim_->schedule(), schedule_start_s_ + rows.back().t_s + 1e9, sim_->config().control_period_s());
       last_segment_ = -1;
-      event("schedule", {{"schedule", engine::io::to_json(rows)},
-                         {"smoothing", engine::io::to_json(smoothing)},
+      event("schedule", {{"schedule", io::to_json(rows)},
+                         {"smoothing", io::to_json(smoothing)},
                          {"start_s", schedule_start_s_}});
     } else if (c.type == "pause") {
       check_keys(b, {});
@@ -441,10 +441,10 @@ CommandResult LiveSim::apply_checked(Command& c) {
         }
         name = v.get<std::string>();
         // Only names found in config/scenarios reach the loader: no path comes from a client.
-        cfg = engine::io::load_config({config_dir_, name, {}});
+        cfg = io::load_config({config_dir_, name, {}});
         cfg.controller = base_cfg_.controller;
         cfg.controllers = base_cfg_.controllers;  // live gains survive a reset
-        engine::io::validate(cfg);
+        io::validate(cfg);
         base_cfg_ = cfg;
       }
       rebuild(cfg);

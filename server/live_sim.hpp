@@ -23,7 +23,7 @@ namespace auvtune::server { using Clock = std::chrono::steady_clock; }
 
 namespace auvtune::server {
 
-using engine::io::Json;
+using io::Json;
 
 // Every sample since the previous batch, at the stream rate.
 struct StateBatch {

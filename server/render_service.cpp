@@ -52,7 +52,7 @@ render::SceneRenderer& RenderService::Context::renderer(const render::SceneSetup
   engine::Config keyed;
   keyed.tank = setup.tank;
   keyed.vehicle = setup.vehicle;
-  const engine::io::Json j = engine::io::to_json(keyed);
+  const io::Json j = io::to_json(keyed);
   const std::string key = std::to_string(width_px) + "x" + std::to_string(height_px) + " " +
                           j["tank"].dump() + j["vehicle"].dump() + setup.mesh_path.string();
   for (auto it = cache_.begin(); it != cache_.end(); ++it) {

@@ -43,7 +43,7 @@ bool looks_like_id(const std::string& s, char prefix) {
                      [](char c) { return (c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'); });
 }
 
-engine::io::Json string_or_null(const engine::io::Json& obj, const char* key) {
+io::Json string_or_null(const io::Json& obj, const char* key) {
   if (obj.is_object() && obj.contains(key) && obj[key].is_string()) return obj[key];
   return nullptr;
 }

@@ -23,7 +23,7 @@ bool looks_like_id(const std::string& s, char prefix);
 
 // obj[key] if obj is an object holding a string there, else null: fields of a status file that
 // may be missing or damaged after a crash.
-engine::io::Json string_or_null(const engine::io::Json& obj, const char* key);
+io::Json string_or_null(const io::Json& obj, const char* key);
 
 // Lowers the calling thread's priority by `delta` nice levels (threads it creates inherit it):
 // batch work must not steal CPU from the live simulation's real-time deadline.

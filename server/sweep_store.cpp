@@ -6,15 +6,15 @@
 
 #include "io/atomic_file.hpp"
 #include "store_ids.hpp"
-#include "sweep/results.hpp"
-#include "sweep/sweep_dir.hpp"
+#include "studies/sweep/results.hpp"
+#include "studies/sweep/sweep_dir.hpp"
 
 namespace auvtune::server {
 namespace fs = std::filesystem;
-namespace sw = engine::sweep;
+namespace sw = studies::sweep;
 using engine::ConfigError;
-using engine::io::write_file_atomic;
-using Json = engine::io::Json;
+using io::write_file_atomic;
+using Json = io::Json;
 
 namespace {
 
@@ -119,7 +119,7 @@ void SweepStore::load_existing() {
     Entry e;
     e.id = name;
     e.dir = it->path();
-    const auto st = engine::io::read_json_file(e.dir / kStatusFile);
+    const auto st = io::read_json_file(e.dir / kStatusFile);
     const Json created = st ? string_or_null(*st, "created") : Json();
     e.created = created.is_string() ? created.get<std::string>() : rfc3339({});
     e.started = st ? string_or_null(*st, "started") : Json();

@@ -26,7 +26,7 @@
 #include <string>
 #include <thread>
 
-#include "sweep/spec.hpp"
+#include "studies/sweep/spec.hpp"
 
 namespace auvtune::server {
 
@@ -35,7 +35,7 @@ const char* to_string(SweepStatus s);
 
 class SweepStore {
  public:
-  using Json = engine::io::Json;
+  using Json = io::Json;
   using Listener = std::function<void(const Json& event)>;
 
   // Throws std::runtime_error if data_dir/sweeps cannot be made, std::invalid_argument for
@@ -57,7 +57,7 @@ class SweepStore {
   Json list() const;
   // {"id", "status", "name", "runs", "created", "started", "finished", "error", "progress":
   // {"done", "total", "elapsed_s", "runs_per_s", "eta_s"}, "spec", "summary"}: summary is
-  // engine::sweep::summary_json over the runs finished so far (null before the first), and its
+  // studies::sweep::summary_json over the runs finished so far (null before the first), and its
   // "table" the markdown `sweep run` prints. Empty if the id is unknown.
   std::optional<Json> get(const std::string& id) const;
   enum class CancelResult { kCancelled, kCancelling, kNotFound, kFinal };
@@ -85,7 +85,7 @@ class SweepStore {
   struct Entry {
     std::string id;
     std::filesystem::path dir;
-    std::shared_ptr<const engine::sweep::SweepSpec> spec;
+    std::shared_ptr<const studies::sweep::SweepSpec> spec;
     SweepStatus status = SweepStatus::kQueued;
     std::string created;
     Json started, finished, error;

@@ -50,7 +50,7 @@ endforeach()
 
 # Sweeps: spec validation, determinism across shards and a kill, merge equality.
 add_executable(test_sweep test_sweep.cpp)
-target_link_libraries(test_sweep PRIVATE auvtune_sweep GTest::gtest_main)
+target_link_libraries(test_sweep PRIVATE auvtune_studies GTest::gtest_main)
 target_compile_definitions(test_sweep PRIVATE AUVTUNE_BINARY="$<TARGET_FILE:auvtune>"
                            AUVTUNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_sweep auvtune)

@@ -29,7 +29,7 @@ namespace fs = std::filesystem;
 using auvtune::engine::ConfigError;
 using auvtune::server::ExperimentLimits;
 using auvtune::server::ExperimentStore;
-using Json = auvtune::engine::io::Json;
+using Json = auvtune::io::Json;
 using namespace std::chrono_literals;
 
 const std::string kConfigDir = std::string(AUVTUNE_SOURCE_DIR) + "/config";
@@ -114,7 +114,7 @@ void ExpectComplete(const fs::path& dir, const std::string& status, size_t csv_l
   EXPECT_TRUE((*result)["engine"].is_object());
   const std::string csv = ReadFile(dir / "timeseries.csv");
   EXPECT_EQ(CountLines(csv), csv_lines);
-  EXPECT_EQ(csv.rfind(auvtune::engine::io::kCsvHeader, 0), 0u);
+  EXPECT_EQ(csv.rfind(auvtune::io::kCsvHeader, 0), 0u);
   EXPECT_EQ(csv.back(), '\n') << "the last row is whole";
   EXPECT_EQ((*result)["timeseries"]["rows"].get<size_t>() + 1, CountLines(csv));
   // status.json, the completion record, is the newest file of the folder.
@@ -137,7 +137,7 @@ bool Eventually(F pred, std::chrono::milliseconds timeout) {
 // Atomic files
 
 TEST(AtomicFile, ReplacesWholeWithTheModeAskedAndLeavesNoTemporaries) {
-  using auvtune::engine::io::write_file_atomic;
+  using auvtune::io::write_file_atomic;
   using fs::perms;
   TempDir tmp;
   const fs::path f = tmp.path() / "a.json";
@@ -167,11 +167,11 @@ TEST(AtomicFile, ReplacesWholeWithTheModeAskedAndLeavesNoTemporaries) {
   }
   EXPECT_EQ(FolderNames(tmp.path()), (std::vector<std::string>{"a.json", "d", "token"}));
 
-  auvtune::engine::io::rename_atomic(f, tmp.path() / "b.json");
+  auvtune::io::rename_atomic(f, tmp.path() / "b.json");
   EXPECT_FALSE(fs::exists(f));
   EXPECT_EQ(ReadFile(tmp.path() / "b.json"), std::string(100000, 'x'));
-  EXPECT_THROW(auvtune::engine::io::rename_atomic(f, tmp.path() / "c"), std::runtime_error);
-  EXPECT_THROW(auvtune::engine::io::fsync_directory(tmp.path() / "none"), std::runtime_error);
+  EXPECT_THROW(auvtune::io::rename_atomic(f, tmp.path() / "c"), std::runtime_error);
+  EXPECT_THROW(auvtune::io::fsync_directory(tmp.path() / "none"), std::runtime_error);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -327,10 +327,10 @@ TEST(ExperimentStoreRun, SweepOf20CompletesAndPersists) {
   // The stored CSV is exactly `auvtune run --every 10` of the stored config: the decimation
   // matches, config.json is the config that ran, and concurrent runs do not disturb each other.
   const fs::path dir = tmp.experiments() / ids[7];
-  const auto cfg = auvtune::engine::io::config_from_json(*ReadJson(dir / "config.json"));
+  const auto cfg = auvtune::io::config_from_json(*ReadJson(dir / "config.json"));
   const fs::path serial = tmp.path() / "serial.csv";
   {
-    auvtune::engine::io::CsvWriter w(serial.string());
+    auvtune::io::CsvWriter w(serial.string());
     long n = 0;
     auvtune::engine::run_config(cfg, [&](const auvtune::engine::ControlSample& s) {
       if (n++ % 10 == 0) w.write(s);
@@ -707,7 +707,7 @@ TEST(ExperimentStoreRecovery, MarksUnfinishedInterruptedAndKeepsFinished) {
       {"finished", nullptr},
       {"error", nullptr}}.dump();
   std::ofstream(ex / running / "timeseries.csv.part")
-      << auvtune::engine::io::kCsvHeader << "\n0.0,";
+      << auvtune::io::kCsvHeader << "\n0.0,";
   fs::create_directories(ex / no_status);
   std::ofstream(ex / no_status / "request.json") << R"({"scenario": "tank-bump"})";
   std::ofstream(ex / no_status / ".config.json.tmp-AbCdEf") << "{\"contr";

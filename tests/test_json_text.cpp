@@ -7,9 +7,9 @@
 
 namespace {
 
-using auvtune::engine::io::JsonTextError;
-using auvtune::engine::io::kMaxJsonDepth;
-using auvtune::engine::io::parse_json;
+using auvtune::io::JsonTextError;
+using auvtune::io::kMaxJsonDepth;
+using auvtune::io::parse_json;
 using Kind = JsonTextError::Kind;
 
 std::string Nested(int levels, char open, char close) {

@@ -21,7 +21,7 @@ struct Harness {
   std::unique_ptr<LiveSim> sim;
 
   explicit Harness(const char* scenario = "paper-table4", const std::string& config_dir = kConfigDir) {
-    auto cfg = engine::io::load_config({config_dir, scenario, {}});
+    auto cfg = io::load_config({config_dir, scenario, {}});
     sim = std::make_unique<LiveSim>(
         cfg, config_dir, 1000.0,
         LiveSim::Hooks{[this](std::shared_ptr<const StateBatch> b) {

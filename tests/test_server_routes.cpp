@@ -27,7 +27,7 @@ TEST(OpenApi, DocumentsExactlyTheRegisteredRoutes) {
   o.workers = 1;
   Server server(o);
 
-  const auto doc = engine::io::Json::parse(openapi_document());
+  const auto doc = io::Json::parse(openapi_document());
   ASSERT_EQ(doc["openapi"].get<std::string>().substr(0, 2), "3.");
   std::set<std::pair<std::string, std::string>> documented, registered;
   for (auto p = doc["paths"].begin(); p != doc["paths"].end(); ++p)

@@ -20,15 +20,15 @@
 #include <thread>
 #include <vector>
 
-#include "sweep/random.hpp"
-#include "sweep/results.hpp"
-#include "sweep/spec.hpp"
-#include "sweep/sweep_dir.hpp"
+#include "studies/sweep/random.hpp"
+#include "studies/sweep/results.hpp"
+#include "studies/sweep/spec.hpp"
+#include "studies/sweep/sweep_dir.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
-namespace sw = auvtune::engine::sweep;
+namespace sw = auvtune::studies::sweep;
 using auvtune::engine::ConfigError;
 using Json = sw::Json;
 

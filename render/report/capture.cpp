@@ -136,7 +136,7 @@ CapturedRun capture_run(const engine::Config& cfg, const CaptureOptions& o) {
       out.frames.push_back({wanted[out.frames.size()], frame_of(latest, trail, trail_points)});
   out.trace = decimator.trace(out.label, cfg.controllers.torque_limit_Nm);
   out.metrics = r.metrics;
-  out.engine_report = engine::io::engine_report(r, wall_s, cfg);
+  out.engine_report = io::engine_report(r, wall_s, cfg);
   out.fault = r.fault;
   return out;
 }

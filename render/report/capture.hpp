@@ -52,7 +52,7 @@ struct CapturedRun {
   std::vector<CapturedFrame> frames;  // the frames asked for, by wanted time
   long contact_samples = 0;           // samples with some point in a wall
   engine::RunMetrics metrics;
-  engine::io::Json engine_report;  // io::engine_report of the run
+  io::Json engine_report;  // io::engine_report of the run
   std::optional<std::string> fault;
 };
 

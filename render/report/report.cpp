@@ -166,10 +166,10 @@ Report build_report(const std::vector<CapturedRun>& runs, const ReportOptions& o
   for (const auto& r : runs)
     (r.cfg.controller == engine::ControllerKind::kPid ? pid : ad) = &r;
   if (runs.size() == 2 && pid && ad) {
-    const auto c = engine::io::compare_tables(pid->metrics, ad->metrics);
+    const auto c = io::compare_tables(pid->metrics, ad->metrics);
     rep.metrics_md = c.table_md + "\nVerdict: " + c.verdict + ".\n";
   } else {
-    for (const auto& r : runs) rep.metrics_md += "**" + r.label + "**\n\n" + engine::io::run_table_md(r.metrics) + "\n";
+    for (const auto& r : runs) rep.metrics_md += "**" + r.label + "**\n\n" + io::run_table_md(r.metrics) + "\n";
   }
   for (const auto& r : runs) {
     if (r.fault) rep.notes.push_back(r.label + ": the run stopped early: " + *r.fault);
@@ -177,7 +177,7 @@ Report build_report(const std::vector<CapturedRun>& runs, const ReportOptions& o
       rep.notes.push_back(r.label + ": contact with the tank in " +
                           std::to_string(r.contact_samples) + " control samples");
   }
-  engine::io::Json cfg = engine::io::to_json(runs.front().cfg);
+  io::Json cfg = io::to_json(runs.front().cfg);
   cfg.erase("controller");  // the report covers the controllers listed, not the file's default
   rep.config_json = cfg.dump(2) + "\n";
   return rep;
@@ -241,11 +241,11 @@ void write_report_dir(const Report& r, const fs::path& dir) {
     return std::string_view(reinterpret_cast<const char*>(v.data()), v.size());
   };
   for (const auto* list : {&r.figures, &r.snapshots})
-    for (const auto& img : *list) engine::io::write_file_atomic(dir / img.file, bytes(img.png));
-  engine::io::write_file_atomic(dir / "config.json", r.config_json);
-  engine::io::write_file_atomic(dir / "report.md", report_markdown(r));
+    for (const auto& img : *list) io::write_file_atomic(dir / img.file, bytes(img.png));
+  io::write_file_atomic(dir / "config.json", r.config_json);
+  io::write_file_atomic(dir / "report.md", report_markdown(r));
   // Last: a folder with index.html is a whole report.
-  engine::io::write_file_atomic(dir / "index.html", report_html(r, false));
+  io::write_file_atomic(dir / "index.html", report_html(r, false));
 }
 
 }  // namespace auvtune::render

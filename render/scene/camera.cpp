@@ -1,6 +1,9 @@
 #include "camera.hpp"
 
+#include <cctype>
 #include <cmath>
+#include <cstdlib>
+#include <stdexcept>
 #include <numbers>
 
 #include "so3.hpp"
@@ -107,6 +110,23 @@ std::optional<Eigen::Vector2d> project_to_pixels(const Eigen::Matrix4d& clip_fro
   const double x_ndc = c.x() / c.w(), y_ndc = c.y() / c.w();
   // GL's viewport transform, then y flipped: GL rows go bottom-up, Image rows top-down.
   return Eigen::Vector2d((x_ndc + 1.0) * 0.5 * width_px, (1.0 - y_ndc) * 0.5 * height_px);
+}
+
+std::pair<int, int> parse_size(const std::string& flag, const std::string& text) {
+  const std::string range = "; valid: WxH with each side a whole number in [1, " +
+                            std::to_string(kMaxImageSidePx) + "]";
+  const size_t x = text.find('x');
+  auto side = [&](const std::string& s) {
+    char* end = nullptr;
+    const long v = std::strtol(s.c_str(), &end, 10);
+    // strtol alone would take a sign or leading white space ("12x 12").
+    if (s.empty() || *end != '\0' || !std::isdigit(static_cast<unsigned char>(s[0])))
+      throw std::invalid_argument(flag + " " + text + " is not WxH" + range);
+    if (v < 1 || v > kMaxImageSidePx) throw std::invalid_argument(flag + " " + text + " is out of range" + range);
+    return static_cast<int>(v);
+  };
+  if (x == std::string::npos) throw std::invalid_argument(flag + " " + text + " is not WxH" + range);
+  return {side(text.substr(0, x)), side(text.substr(x + 1))};
 }
 
 }  // namespace auvtune::render

@@ -6,9 +6,13 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <optional>
+#include <string>
 #include <string_view>
+#include <utility>
 
 namespace auvtune::render {
+
+constexpr int kMaxImageSidePx = 4096;  // width and height must each be in 1..kMaxImageSidePx
 
 enum class CameraPreset {
   kIso,    // above, in front and to starboard of the vehicle, fixed in N (does not turn with it)
@@ -19,6 +23,10 @@ enum class CameraPreset {
 
 // "iso", "side", "top", "chase"; nullopt for anything else.
 std::optional<CameraPreset> parse_camera(std::string_view name);
+
+// "WxH" with each side a whole number in 1..kMaxImageSidePx; throws std::invalid_argument whose
+// message starts with `flag` and names the range ("--size 12x 12 is not WxH; valid: ...").
+std::pair<int, int> parse_size(const std::string& flag, const std::string& text);
 const char* to_string(CameraPreset preset);
 
 struct Camera {

@@ -24,7 +24,6 @@
 
 namespace auvtune::render {
 
-constexpr int kMaxImageSidePx = 4096;  // width and height must each be in 1..kMaxImageSidePx
 
 // What changes from one picture to the next.
 struct SceneFrame {

@@ -40,7 +40,7 @@ RunTrace sine_trace(std::string label, int n = 2000, double duration_s = 20.0,
 
 engine::Config paper(engine::ControllerKind kind) {
   engine::Config c =
-      engine::io::load_config({std::string(AUVTUNE_SOURCE_DIR) + "/config", "paper-table4", {}});
+      io::load_config({std::string(AUVTUNE_SOURCE_DIR) + "/config", "paper-table4", {}});
   c.controller = kind;
   return c;
 }

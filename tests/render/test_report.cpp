@@ -14,7 +14,7 @@
 #include "io/config_json.hpp"
 #include "io/metrics_tables.hpp"
 #include "report.hpp"
-#include "report_command.hpp"
+#include "camera.hpp"
 #include "runner.hpp"
 
 namespace {
@@ -25,7 +25,7 @@ using auvtune::engine::Config;
 using auvtune::engine::ControllerKind;
 
 Config Paper(ControllerKind k) {
-  Config cfg = auvtune::engine::io::load_config({AUVTUNE_SOURCE_DIR "/config", "paper-table4", {}});
+  Config cfg = auvtune::io::load_config({AUVTUNE_SOURCE_DIR "/config", "paper-table4", {}});
   cfg.controller = k;
   return cfg;
 }
@@ -128,7 +128,7 @@ TEST(CapturedRun, FrameOutsideTheRunIsRefusedNamingTheSpan) {
 }
 
 TEST(CapturedRun, ContactsOfATankBumpAreKeptWithTheirPoints) {
-  Config cfg = auvtune::engine::io::load_config({AUVTUNE_SOURCE_DIR "/config", "tank-bump", {}});
+  Config cfg = auvtune::io::load_config({AUVTUNE_SOURCE_DIR "/config", "tank-bump", {}});
   // The engine's own samples say where the first contact is, its points, and how many there are.
   std::optional<auvtune::engine::ControlSample> first;
   std::vector<Eigen::Vector3d> first_pts;
@@ -181,7 +181,7 @@ TEST(CapturedRun, ARunThatFitsKeepsEverySampleForTheFigures) {
 // points. 2,000 s at 100 Hz (physics.dt 0.01 s, so it runs in a second or two) is 200,000
 // samples, three times what is kept whole.
 TEST(CapturedRun, ALongRunIsKeptInBoundedMemory) {
-  const Config cfg = auvtune::engine::io::load_config(
+  const Config cfg = auvtune::io::load_config(
       {AUVTUNE_SOURCE_DIR "/config", "paper-table4",
        {"scenario.duration=2000", "physics.dt=0.01", "controllers.rate_hz=100", "controller=\"pid\""}});
   const r::CapturedRun run = r::capture_run(cfg);
@@ -258,11 +258,11 @@ TEST(Report, PaperReportHasTheFiguresASnapshotPerStepAndCompareTable) {
     names.insert(s.file);
   }
   EXPECT_EQ(names.size(), rep.snapshots.size()) << "file names collide";
-  const auto c = auvtune::engine::io::compare_tables(PaperRuns()[0].metrics, PaperRuns()[1].metrics);
+  const auto c = auvtune::io::compare_tables(PaperRuns()[0].metrics, PaperRuns()[1].metrics);
   EXPECT_NE(rep.metrics_md.find(c.table_md), std::string::npos) << "not compare's table";
   EXPECT_NE(rep.metrics_md.find(c.verdict), std::string::npos);
   EXPECT_NE(rep.engine_version.find("0.1.0"), std::string::npos) << rep.engine_version;
-  EXPECT_EQ(auvtune::engine::io::Json::parse(rep.config_json)["scenario"]["name"], "paper-table4");
+  EXPECT_EQ(auvtune::io::Json::parse(rep.config_json)["scenario"]["name"], "paper-table4");
 
   // The folder: every image the page and the markdown name exists, and nothing is missing.
   TempDir tmp;
@@ -293,7 +293,7 @@ TEST(Report, PaperReportHasTheFiguresASnapshotPerStepAndCompareTable) {
 TEST(Report, OneControllerGetsTheRunTable) {
   const r::ReportOptions o = Sizes(64, 48, 400, 300);
   const r::Report rep = r::build_report({PaperRuns()[1]}, o);
-  EXPECT_NE(rep.metrics_md.find(auvtune::engine::io::run_table_md(PaperRuns()[1].metrics)),
+  EXPECT_NE(rep.metrics_md.find(auvtune::io::run_table_md(PaperRuns()[1].metrics)),
             std::string::npos);
   EXPECT_EQ(rep.controllers, std::vector<std::string>{"adaptive"});
   EXPECT_THROW(r::build_report({}, o), std::invalid_argument);

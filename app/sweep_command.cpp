@@ -1,0 +1,334 @@
+#include "sweep_command.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <stdexcept>
+
+#include "io/atomic_file.hpp"
+#include "cli_errors.hpp"
+#include "commands.hpp"
+#include "io/config_json.hpp"
+#include "studies/sweep/sweep_dir.hpp"
+
+namespace auvtune::cli {
+namespace {
+
+namespace fs = std::filesystem;
+namespace sw = studies::sweep;
+using engine::ConfigError;
+
+// Flags of one subcommand: those in `valued` take a value, those in `switches` none; the one
+// other word is the operand (SPEC or DIR).
+struct Args {
+  std::vector<std::string> positional;
+  std::map<std::string, std::string> values;
+  std::map<std::string, bool> switches;
+  bool has(const std::string& k) const { return values.count(k) || switches.count(k); }
+  std::optional<std::string> get(const std::string& k) const {
+    auto it = values.find(k);
+    return it == values.end() ? std::nullopt : std::optional<std::string>(it->second);
+  }
+};
+
+Args parse_args(const std::vector<std::string>& args, size_t first,
+                std::initializer_list<const char*> valued,
+                std::initializer_list<const char*> switches, const char* operand) {
+  Args out;
+  for (size_t i = first; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (std::find(valued.begin(), valued.end(), a) != valued.end()) {
+      if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
+      out.values[a] = args[++i];
+    } else if (std::find(switches.begin(), switches.end(), a) != switches.end()) {
+      out.switches[a] = true;
+    } else if (a.size() > 1 && a[0] == '-') {
+      throw UsageError("unknown option '" + a + "'");
+    } else {
+      out.positional.push_back(a);
+    }
+  }
+  if (out.positional.size() != 1)
+    throw UsageError("sweep " + args[0] + " takes one " + operand + ", got " +
+                     std::to_string(out.positional.size()) + " words that are not options");
+  return out;
+}
+
+// A whole number in [lo, hi] from a flag or variable; `valid` replaces the default range text.
+uint64_t parse_count(const std::string& flag, const std::string& v, uint64_t lo, uint64_t hi,
+                     std::string valid = "") {
+  if (valid.empty())
+    valid = "; valid: a whole number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+  if (!v.empty() && v[0] == '-')
+    throw ConfigError(flag, "usage error: " + flag + " " + v + " is negative" + valid);
+  char* end = nullptr;
+  errno = 0;
+  const unsigned long long n = std::strtoull(v.c_str(), &end, 10);
+  if (v.empty() || *end != '\0' || errno == ERANGE)
+    throw ConfigError(flag, "usage error: " + flag + " " + v + " is not a whole number" + valid);
+  if (n < lo || n > hi)
+    throw ConfigError(flag, "usage error: " + flag + " " + v + " is out of range" + valid);
+  return n;
+}
+
+std::string duration_text(double s) {
+  char buf[32];
+  if (s < 60)
+    std::snprintf(buf, sizeof buf, "%.0fs", s);
+  else if (s < 3600)
+    std::snprintf(buf, sizeof buf, "%dm%02ds", static_cast<int>(s) / 60, static_cast<int>(s) % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%dh%02dm", static_cast<int>(s) / 3600,
+                  static_cast<int>(s) / 60 % 60);
+  return buf;
+}
+
+sw::ExecuteOptions execute_options(const Args& a, uint64_t already_done, uint64_t total) {
+  sw::ExecuteOptions o;
+  if (auto j = a.get("--jobs")) o.jobs = static_cast<int>(parse_count("--jobs", *j, 1, 4096));
+  if (::isatty(STDOUT_FILENO)) {
+    o.on_progress = [already_done, total](const sw::Progress& p) {
+      const double rate = p.elapsed_s > 0 ? p.done / p.elapsed_s : 0.0;
+      const double eta = rate > 0 ? (p.total - p.done) / rate : 0.0;
+      std::printf("\r%llu/%llu runs  %.1f runs/s  ETA %s   ",
+                  static_cast<unsigned long long>(already_done + p.done),
+                  static_cast<unsigned long long>(total), rate,
+                  rate > 0 ? duration_text(eta).c_str() : "-");
+      if (p.done == p.total) std::printf("\n");
+      std::fflush(stdout);
+    };
+  }
+  return o;
+}
+
+struct LoadedSpec {
+  sw::SweepSpec spec;
+  bool force = false;
+};
+
+LoadedSpec load_spec(const Args& a) {
+  const std::string& path = a.positional.at(0);
+  sw::SpecContext ctx;
+  ctx.config_dir = a.get("--config-dir").value_or(io::default_config_dir());
+  ctx.spec_dir = fs::path(path).parent_path().empty() ? "." : fs::path(path).parent_path().string();
+  ctx.force = a.has("--force");
+  return {sw::parse_spec(sw::read_spec_file(path), ctx), ctx.force};
+}
+
+
+// The end of a run or run-shard: what was done, and exit 1 if some runs failed.
+int report_run(const sw::RunReport& r, const std::string& what) {
+  if (r.dropped > 0)
+    std::fprintf(
+        stderr,
+        "note: %zu unfinished or unreadable result lines were dropped and their runs redone\n",
+        r.dropped);
+  std::printf(
+      "%s: %llu runs, %llu already done, %llu run now in %.2f s (%.1f runs/s)\n", what.c_str(),
+      static_cast<unsigned long long>(r.in_scope), static_cast<unsigned long long>(r.already_done),
+      static_cast<unsigned long long>(r.ran), r.wall_s, r.wall_s > 0 ? r.ran / r.wall_s : 0.0);
+  if (r.failed > 0) {
+    std::fprintf(stderr,
+                 "error: %zu runs failed and are not finished (first: %s); rerun the same command "
+                 "to retry them\n",
+                 r.failed, r.first_error.c_str());
+    return kExitFailure;
+  }
+  return kExitOk;
+}
+
+int sweep_run(const std::vector<std::string>& args) {
+  const Args a = parse_args(args, 1, {"--out", "--jobs", "--config-dir"}, {"--force"}, "SPEC");
+  if (!a.get("--out")) throw UsageError("sweep run needs --out DIR");
+  const fs::path dir = *a.get("--out");
+  const LoadedSpec ls = load_spec(a);
+  const sw::SweepSpec& spec = ls.spec;
+  sw::prepare_dir(dir, sw::make_plan(spec, 0, ls.force));
+  const sw::ReadBack before = sw::read_results(dir / sw::kResultsFile, spec);
+  const sw::RunReport r =
+      sw::run_into(spec, dir / sw::kResultsFile, sw::all_indices(spec.runs), dir / sw::kTimeseriesDir,
+                   execute_options(a, before.records.size(), spec.runs));
+  const int rc = report_run(r, "sweep " + spec.name);
+  if (rc != kExitOk) return rc;
+  io::write_file_atomic(dir / sw::kSummaryFile, sw::summary_csv(spec, r.records));
+  std::printf("results: %s, %s\n\n%s", (dir / sw::kResultsFile).c_str(),
+              (dir / sw::kSummaryFile).c_str(), sw::summary_table(spec, r.records).c_str());
+  return kExitOk;
+}
+
+uint64_t read_shard_count(const Args& a, const sw::SweepSpec& spec) {
+  if (!a.get("--shards")) throw UsageError("needs --shards N");
+  return parse_count("--shards", *a.get("--shards"), 1,
+                     std::max<uint64_t>(1, std::min<uint64_t>(spec.runs, 1000000)));
+}
+
+void print_plan(const fs::path& dir, const sw::SweepSpec& spec, uint64_t shards) {
+  const uint64_t small = spec.runs / shards, big = small + (spec.runs % shards ? 1 : 0);
+  std::printf("planned sweep %s: %llu runs in %llu shards of %llu%s runs, in %s\n",
+              spec.name.c_str(), static_cast<unsigned long long>(spec.runs),
+              static_cast<unsigned long long>(shards), static_cast<unsigned long long>(small),
+              big != small ? (" or " + std::to_string(big)).c_str() : "", dir.c_str());
+}
+
+int sweep_plan(const std::vector<std::string>& args) {
+  const Args a = parse_args(args, 1, {"--out", "--shards", "--config-dir"}, {"--force"}, "SPEC");
+  if (!a.get("--out")) throw UsageError("sweep plan needs --out DIR");
+  const fs::path dir = *a.get("--out");
+  const LoadedSpec ls = load_spec(a);
+  const uint64_t shards = read_shard_count(a, ls.spec);
+  sw::prepare_dir(dir, sw::make_plan(ls.spec, shards, ls.force));
+  fs::create_directories(dir / sw::kShardsDir);
+  print_plan(dir, ls.spec, shards);
+  std::printf(
+      "run each shard K in 0..%llu (any machine sharing the folder, any order):\n"
+      "  auvtune sweep run-shard %s --shard K\nthen: auvtune sweep merge %s\n",
+      static_cast<unsigned long long>(shards - 1), dir.c_str(), dir.c_str());
+  return kExitOk;
+}
+
+sw::LoadedPlan load_sharded_plan(const fs::path& dir) {
+  sw::LoadedPlan p = sw::load_plan(dir);
+  if (p.shards == 0)
+    throw ConfigError("DIR", "usage error: " + dir.string() +
+                                 " holds a local `sweep run`, not a sharded plan; valid: a folder "
+                                 "from `sweep plan` or `sweep slurm`");
+  return p;
+}
+
+int sweep_run_shard(const std::vector<std::string>& args) {
+  const Args a = parse_args(args, 1, {"--shard", "--jobs"}, {}, "DIR");
+  const fs::path dir = a.positional[0];
+  const sw::LoadedPlan plan = load_sharded_plan(dir);
+  std::string flag = "--shard", text;
+  if (auto s = a.get("--shard")) {
+    text = *s;
+  } else if (const char* env = std::getenv("SLURM_ARRAY_TASK_ID")) {
+    flag = "SLURM_ARRAY_TASK_ID", text = env;
+  } else {
+    throw UsageError(
+        "sweep run-shard needs --shard K (or SLURM_ARRAY_TASK_ID, as in a Slurm array task)");
+  }
+  const std::string valid = "; valid: 0 to " + std::to_string(plan.shards - 1) + " (" +
+                            dir.string() + " has " + std::to_string(plan.shards) + " shards)";
+  const uint64_t shard = parse_count(flag, text, 0, plan.shards - 1, valid);
+  const fs::path file = sw::shard_results_path(dir, shard);
+  fs::create_directories(file.parent_path());
+  const std::vector<uint64_t> indices = sw::shard_indices(plan.spec.runs, plan.shards, shard);
+  const sw::ReadBack before = sw::read_results(file, plan.spec);
+  const sw::RunReport r = sw::run_into(plan.spec, file, indices, dir / sw::kTimeseriesDir,
+                                       execute_options(a, before.records.size(), indices.size()));
+  return report_run(r, "shard " + std::to_string(shard) + " of " + std::to_string(plan.shards));
+}
+
+int sweep_merge(const std::vector<std::string>& args) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Args a = parse_args(args, 1, {}, {}, "DIR");
+  const fs::path dir = a.positional[0];
+  const sw::LoadedPlan plan = load_sharded_plan(dir);
+  // Timing: how long the merge itself took (each run keeps its own in its line).
+  const sw::MergeReport m = sw::merge_shards(
+      dir, plan, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  if (!m.complete) {
+    std::string lacking;
+    uint64_t total = 0;
+    for (const auto& [k, n] : m.missing) {
+      if (lacking.size() < 200)
+        lacking +=
+            (lacking.empty() ? "" : ", ") + std::to_string(k) + " (" + std::to_string(n) + ")";
+      total += n;
+    }
+    std::fprintf(stderr,
+                 "error: %s is incomplete: %llu of %llu runs missing, in shards %s; run `auvtune "
+                 "sweep run-shard %s "
+                 "--shard K` for them (or resubmit the Slurm array), then merge again\n",
+                 dir.c_str(), static_cast<unsigned long long>(total),
+                 static_cast<unsigned long long>(plan.spec.runs), lacking.c_str(), dir.c_str());
+    return kExitFailure;
+  }
+  std::printf("merged %llu runs from %llu shards: %s, %s\n\n%s",
+              static_cast<unsigned long long>(m.records.size()),
+              static_cast<unsigned long long>(plan.shards), (dir / sw::kResultsFile).c_str(),
+              (dir / sw::kSummaryFile).c_str(), sw::summary_table(plan.spec, m.records).c_str());
+  return kExitOk;
+}
+
+int sweep_slurm(const std::vector<std::string>& args) {
+  const Args a = parse_args(
+      args, 1, {"--out", "--shards", "--partition", "--time", "--cpus-per-task", "--config-dir"},
+      {"--force"}, "SPEC");
+  if (!a.get("--out")) throw UsageError("sweep slurm needs --out DIR");
+  const fs::path dir = fs::absolute(*a.get("--out")).lexically_normal();
+  const LoadedSpec ls = load_spec(a);
+  const uint64_t shards = read_shard_count(a, ls.spec);
+  sw::SlurmOptions o;
+  o.partition = a.get("--partition");
+  o.time = a.get("--time");
+  if (auto c = a.get("--cpus-per-task"))
+    o.cpus_per_task = static_cast<int>(parse_count("--cpus-per-task", *c, 1, 1024));
+  std::error_code ec;
+  o.binary = fs::read_symlink("/proc/self/exe", ec);
+  if (ec)
+    throw std::runtime_error("cannot find the auvtune binary (/proc/self/exe): " + ec.message());
+  sw::check_slurm_options(dir, o);
+  sw::prepare_dir(dir, sw::make_plan(ls.spec, shards, ls.force));
+  fs::create_directories(dir / sw::kShardsDir);
+  fs::create_directories(dir / sw::kLogsDir);  // sbatch does not create the folder of --output
+  const fs::path script = dir / sw::kSlurmScript;
+  io::write_file_atomic(script, sw::slurm_script(dir, ls.spec, shards, o),
+                            fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
+                                fs::perms::others_read | fs::perms::others_exec);
+  print_plan(dir, ls.spec, shards);
+  std::printf(
+      "wrote %s (an array of %llu tasks, %d CPU each). The folder and %s must be on a file system "
+      "the\n"
+      "compute nodes share. Submit, and merge when the array has finished:\n"
+      "  sbatch %s\n  %s sweep merge %s\n"
+      "or in one go, the merge as a job that waits for the array:\n"
+      "  jid=$(sbatch --parsable %s) && sbatch --dependency=afterok:$jid --wrap '%s sweep merge "
+      "%s'\n",
+      script.c_str(), static_cast<unsigned long long>(shards), o.cpus_per_task, o.binary.c_str(),
+      script.c_str(), o.binary.c_str(), dir.c_str(), script.c_str(), o.binary.c_str(), dir.c_str());
+  if (shards > 1000)
+    std::printf("note: Slurm's default MaxArraySize is 1001 (indices 0 to 1000)\n");
+  return kExitOk;
+}
+
+}  // namespace
+
+void print_sweep_usage() {
+  std::fputs(
+      "  auvtune sweep run SPEC --out DIR [--jobs N] [--force] [--config-dir DIR]\n"
+      "  auvtune sweep plan SPEC --shards N --out DIR [--force] [--config-dir DIR]\n"
+      "  auvtune sweep run-shard DIR [--shard K] [--jobs N]   (K from SLURM_ARRAY_TASK_ID if "
+      "absent)\n"
+      "  auvtune sweep merge DIR\n"
+      "  auvtune sweep slurm SPEC --shards N --out DIR [--partition P] [--time T] [--cpus-per-task "
+      "C]\n"
+      "                      [--force] [--config-dir DIR]\n",
+      stderr);
+}
+
+int sweep_command(const std::vector<std::string>& args) {
+  const std::string sub = args.empty() ? "" : args[0];
+  return exit_code_of("error", [&] {
+    if (sub == "run") return sweep_run(args);
+    if (sub == "plan") return sweep_plan(args);
+    if (sub == "run-shard") return sweep_run_shard(args);
+    if (sub == "merge") return sweep_merge(args);
+    if (sub == "slurm") return sweep_slurm(args);
+    throw UsageError(sub.empty()
+                         ? "sweep needs a subcommand; valid: run, plan, run-shard, merge, slurm"
+                         : "unknown sweep subcommand '" + sub +
+                               "'; valid: run, plan, run-shard, merge, slurm");
+  });
+}
+
+}  // namespace auvtune::cli

@@ -1,0 +1,696 @@
+#include "config_json.hpp"
+#include "json_text.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <set>
+#include <sstream>
+
+namespace auvtune::io {
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Ranges and messages
+
+struct Range {
+  double lo, hi;
+  bool lo_open, hi_open;
+  bool contains(double x) const {
+    return (lo_open ? x > lo : x >= lo) && (hi_open ? x < hi : x <= hi);
+  }
+};
+constexpr Range closed(double lo, double hi) { return {lo, hi, false, false}; }
+constexpr Range above(double lo, double hi) { return {lo, hi, true, false}; }  // (lo, hi]
+
+std::string fmt_num(double x) {
+  std::ostringstream s;
+  s.precision(12);
+  s << x;
+  return s.str();
+}
+
+std::string describe(const Range& r, const std::string& unit) {
+  std::string s = (r.lo_open ? "(" : "[") + fmt_num(r.lo) + ", " + fmt_num(r.hi) +
+                  (r.hi_open ? ")" : "]");
+  if (!unit.empty()) s += " " + unit;
+  return s;
+}
+
+std::string show(const Json& v) {
+  std::string s = v.dump();
+  if (s.size() > 60) s = s.substr(0, 57) + "...";
+  return s;
+}
+
+[[noreturn]] void fail(const std::string& field, const std::string& what) {
+  throw ConfigError(field, "config error: " + field + " " + what);
+}
+
+std::string join(const std::string& path, const std::string& key) {
+  return path.empty() ? key : path + "." + key;
+}
+
+size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<size_t> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t diag = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] != b[j - 1] ? 1u : 0u)});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+[[noreturn]] void fail_unknown_key(const std::string& path, const std::string& key,
+                                   const std::vector<std::string>& known,
+                                   const std::string& origin) {
+  std::string best;
+  size_t best_d = std::numeric_limits<size_t>::max();
+  for (const auto& k : known) {
+    const size_t d = edit_distance(key, k);
+    if (d < best_d) best_d = d, best = k;
+  }
+  std::string msg = "config error: unknown key " + join(path, key);
+  if (!origin.empty()) msg += " in " + origin;
+  if (!best.empty() && best_d <= std::max<size_t>(2, key.size() / 3)) {
+    msg += " (did you mean " + join(path, best) + "?)";
+  } else if (!known.empty()) {
+    msg += "; valid keys:";
+    for (const auto& k : known) msg += " " + k;
+  }
+  throw ConfigError(join(path, key), msg);
+}
+
+// A string that spells a non-finite number ("nan", "-inf", "Infinity"): JSON cannot carry
+// those, so --set and hand-written files that try get a message about finiteness, not type.
+bool spells_non_finite(const std::string& s) {
+  // A numeral beyond double's range ("1e400") is infinite too.
+  char* end = nullptr;
+  const double x = std::strtod(s.c_str(), &end);
+  if (!s.empty() && end == s.c_str() + s.size() && !std::isfinite(x)) return true;
+  std::string t;
+  for (char c : s) t += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (!t.empty() && (t[0] == '+' || t[0] == '-')) t = t.substr(1);
+  return t == "nan" || t == "inf" || t == "infinity";
+}
+
+double read_number(const Json& v, const std::string& field, const Range& r,
+                   const std::string& unit) {
+  const std::string valid = "; valid: " + describe(r, unit);
+  if (v.is_string() && spells_non_finite(v.get<std::string>())) {
+    fail(field, "= " + v.get<std::string>() + " is not a finite number" + valid);
+  }
+  if (!v.is_number()) fail(field, "= " + show(v) + " is not a number" + valid);
+  const double x = v.get<double>();
+  if (!std::isfinite(x)) fail(field, "= " + show(v) + " is not a finite number" + valid);
+  if (!r.contains(x)) fail(field, "= " + fmt_num(x) + " is out of range" + valid);
+  return x;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Schema visitors
+
+template <class E>
+using Options = std::initializer_list<std::pair<const char*, E>>;
+
+class Writer {
+ public:
+  explicit Writer(Json& out) : out_(out) { out_ = Json::object(); }
+  void num(const char* key, double& x, Range, const char*) { out_[key] = x; }
+  template <int N>
+  void vec(const char* key, Eigen::Matrix<double, N, 1>& x, Range, const char*) {
+    Json a = Json::array();
+    for (int i = 0; i < N; ++i) a.push_back(x[i]);
+    out_[key] = a;
+  }
+  void flag(const char* key, bool& b) { out_[key] = b; }
+  void text(const char* key, std::string& s) { out_[key] = s; }
+  template <class E>
+  void choice(const char* key, E& e, Options<E> opts) {
+    for (const auto& [name, value] : opts)
+      if (value == e) out_[key] = name;
+  }
+  template <class T>
+  void object(const char* key, T& sub);
+  void rows(const char* key, std::vector<ScheduleRow>& rows);
+
+ private:
+  Json& out_;
+};
+
+class Reader {
+ public:
+  Reader(const Json& in, std::string path) : in_(in), path_(std::move(path)) {
+    if (!in_.is_object()) {
+      fail(path_.empty() ? "(root)" : path_, "= " + show(in_) + " is not an object");
+    }
+  }
+  void num(const char* key, double& x, Range r, const char* unit) {
+    if (const Json* v = take(key)) x = read_number(*v, join(path_, key), r, unit);
+  }
+  template <int N>
+  void vec(const char* key, Eigen::Matrix<double, N, 1>& x, Range r, const char* unit) {
+    const Json* v = take(key);
+    if (!v) return;
+    const std::string field = join(path_, key);
+    if (!v->is_array() || v->size() != N) {
+      fail(field, "= " + show(*v) + " is not an array of " + std::to_string(N) +
+                      " numbers; valid: each in " + describe(r, unit));
+    }
+    Eigen::Matrix<double, N, 1> out;
+    for (int i = 0; i < N; ++i)
+      out[i] = read_number((*v)[i], field + "[" + std::to_string(i) + "]", r, unit);
+    x = out;
+  }
+  void flag(const char* key, bool& b) {
+    const Json* v = take(key);
+    if (!v) return;
+    if (!v->is_boolean()) fail(join(path_, key), "= " + show(*v) + " is not a boolean; valid: true, false");
+    b = v->get<bool>();
+  }
+  void text(const char* key, std::string& s) {
+    const Json* v = take(key);
+    if (!v) return;
+    if (!v->is_string() || v->get<std::string>().empty() || v->get<std::string>().size() > 200)
+      fail(join(path_, key), "= " + show(*v) + " is not a string; valid: 1 to 200 characters");
+    s = v->get<std::string>();
+  }
+  template <class E>
+  void choice(const char* key, E& e, Options<E> opts) {
+    const Json* v = take(key);
+    if (!v) return;
+    std::string valid;
+    for (const auto& [name, value] : opts) {
+      valid += (valid.empty() ? "" : ", ") + std::string(name);
+      if (v->is_string() && v->get<std::string>() == name) {
+        e = value;
+        return;
+      }
+    }
+    fail(join(path_, key), "= " + show(*v) + " is not one of the choices; valid: " + valid);
+  }
+  template <class T>
+  void object(const char* key, T& sub);
+  void rows(const char* key, std::vector<ScheduleRow>& rows);
+
+  // Rejects every key the schema did not visit, suggesting the nearest valid one.
+  void finish(const std::string& origin = "") const {
+    for (auto it = in_.begin(); it != in_.end(); ++it) {
+      if (std::find(known_.begin(), known_.end(), it.key()) == known_.end())
+        fail_unknown_key(path_, it.key(), known_, origin);
+    }
+  }
+
+ private:
+  const Json* take(const char* key) {
+    known_.push_back(key);
+    auto it = in_.find(key);
+    return it == in_.end() ? nullptr : &*it;
+  }
+  const Json& in_;
+  std::string path_;
+  std::vector<std::string> known_;
+};
+
+template <class V>
+void visit(V& v, VehicleConfig& c) {
+  v.num("mass", c.mass_kg, above(0, 1e4), "kg");
+  v.vec("size", c.size_m, above(0, 100), "m");
+  v.vec("inertia", c.inertia_kgm2, above(0, 1e4), "kg m^2");
+  v.vec("damping_quadratic", c.damping_quadratic_Nms2, closed(0, 1e4), "N m s^2");
+  v.vec("damping_linear", c.damping_linear_Nms, closed(0, 1e4), "N m s");
+  v.vec("drag_linear", c.drag_linear_Nspm, closed(0, 1e6), "N s/m");
+  v.vec("drag_quadratic", c.drag_quadratic_Ns2pm2, closed(0, 1e6), "N s^2/m^2");
+  v.num("surge_gain", c.surge_gain_Nspm, closed(0, 1e6), "N s/m");
+}
+
+template <class V>
+void visit(V& v, PidGains& g) {
+  v.vec("kp", g.kp, closed(0, 1e5), "1/s^2");
+  v.vec("kd", g.kd, closed(0, 1e5), "1/s");
+  v.vec("ki", g.ki, closed(0, 1e5), "1/s^3");
+  v.choice("error_frame", g.error_frame,
+           Options<ErrorFrame>{{"body", ErrorFrame::kBody}, {"ned", ErrorFrame::kNed}});
+  v.vec("inertia_estimate", g.inertia_estimate_kgm2, above(0, 1e4), "kg m^2");
+}
+
+template <class V>
+void visit(V& v, AdaptiveGains& g) {
+  v.vec("kd", g.kd, closed(0, 1e5), "N m s");
+  v.vec("lambda", g.lambda, closed(0, 1e4), "1/s");
+  v.vec("gamma", g.gamma, closed(0, 1e6), "");
+  v.vec("theta0", g.theta0, closed(0, 1e4), "(kg m^2, N m s^2)");
+  v.vec("theta_max", g.theta_max, above(0, 1e4), "(kg m^2, N m s^2)");
+  v.choice("regressor", g.regressor,
+           Options<Regressor>{{"reference", Regressor::kReference},
+                              {"desired", Regressor::kDesired}});
+}
+
+template <class V>
+void visit(V& v, ControllersConfig& c) {
+  v.num("rate_hz", c.rate_hz, closed(1, 1e5), "Hz");
+  v.num("torque_limit", c.torque_limit_Nm, above(0, 1e4), "N m");
+  v.object("pid", c.pid);
+  v.object("adaptive", c.adaptive);
+}
+
+template <class V>
+void visit(V& v, ContactConfig& c) {
+  v.num("stiffness", c.stiffness_Npm, above(0, 1e9), "N/m");
+  v.num("damping", c.damping_Nspm, closed(0, 1e7), "N s/m");
+  v.num("friction", c.friction, closed(0, 10), "");
+  v.num("friction_speed", c.friction_speed_mps, above(0, 10), "m/s");
+  v.num("margin", c.margin_m, closed(0, 1), "m");
+}
+
+template <class V>
+void visit(V& v, TankConfig& c) {
+  v.vec("size", c.size_m, above(0, 1e5), "m");
+  v.vec("center", c.center_m, closed(-1e5, 1e5), "m");
+  v.num("wall_thickness", c.wall_thickness_m, above(0, 1e3), "m");
+  v.object("contact", c.contact);
+}
+
+template <class V>
+void visit(V& v, PhysicsConfig& c) {
+  v.num("dt", c.dt_s, closed(1e-6, 0.01), "s");
+  v.flag("contacts", c.contacts);
+  v.num("max_rate", c.max_rate_radps, above(0, 1e6), "rad/s");
+  v.num("max_speed", c.max_speed_mps, above(0, 1e6), "m/s");
+}
+
+template <class V>
+void visit(V& v, InitialState& c) {
+  v.vec("position", c.position_m, closed(-1e5, 1e5), "m");
+  v.vec("euler_deg", c.euler_deg, closed(-180, 180), "deg");
+  v.vec("velocity", c.velocity_mps, closed(-100, 100), "m/s");
+  v.vec("rates", c.rates_radps, closed(-100, 100), "rad/s");
+}
+
+template <class V>
+void visit(V& v, ScheduleRow& r) {
+  v.num("t", r.t_s, closed(0, 1e6), "s");
+  v.num("u", r.u_mps, closed(-10, 10), "m/s");
+  v.num("phi_deg", r.phi_deg, closed(-180, 180), "deg");
+  v.num("theta_deg", r.theta_deg, closed(-90, 90), "deg");
+  v.num("psi_deg", r.psi_deg, closed(-180, 180), "deg");
+}
+
+template <class V>
+void visit(V& v, SmoothingConfig& c) {
+  v.flag("enabled", c.enabled);
+  v.num("duration", c.duration_s, above(0, 1e3), "s");
+}
+
+template <class V>
+void visit(V& v, ScenarioConfig& c) {
+  v.text("name", c.name);
+  v.num("duration", c.duration_s, above(0, 1e5), "s");
+  v.object("initial", c.initial);
+  v.rows("schedule", c.schedule);
+  v.object("smoothing", c.smoothing);
+}
+
+template <class V>
+void visit(V& v, Config& c) {
+  v.choice("controller", c.controller,
+           Options<ControllerKind>{{"pid", ControllerKind::kPid},
+                                   {"adaptive", ControllerKind::kAdaptive}});
+  v.object("vehicle", c.vehicle);
+  v.object("controllers", c.controllers);
+  v.object("tank", c.tank);
+  v.object("physics", c.physics);
+  v.object("scenario", c.scenario);
+}
+
+template <class T>
+void Writer::object(const char* key, T& sub) {
+  Writer w(out_[key]);
+  visit(w, sub);
+}
+
+void Writer::rows(const char* key, std::vector<ScheduleRow>& rows) {
+  Json a = Json::array();
+  for (auto& r : rows) {
+    Json row;
+    Writer w(row);
+    visit(w, r);
+    a.push_back(row);
+  }
+  out_[key] = a;
+}
+
+template <class T>
+void Reader::object(const char* key, T& sub) {
+  const Json* v = take(key);
+  if (!v) return;
+  Reader r(*v, join(path_, key));
+  visit(r, sub);
+  r.finish();
+}
+
+void Reader::rows(const char* key, std::vector<ScheduleRow>& rows) {
+  const Json* v = take(key);
+  if (!v) return;
+  const std::string field = join(path_, key);
+  if (!v->is_array() || v->empty() || v->size() > 100000) {
+    fail(field, "= " + show(*v) +
+                    " is not a list of rows; valid: 1 to 100000 objects {t, u, phi_deg, "
+                    "theta_deg, psi_deg}");
+  }
+  std::vector<ScheduleRow> out(v->size());
+  for (size_t i = 0; i < v->size(); ++i) {
+    Reader r((*v)[i], field + "[" + std::to_string(i) + "]");
+    visit(r, out[i]);
+    r.finish();
+  }
+  rows = std::move(out);
+}
+
+template <class T>
+Json write(T& value) {
+  Json j;
+  Writer w(j);
+  visit(w, value);
+  return j;
+}
+
+template <class T>
+T read(const Json& j, T value, const std::string& path) {
+  Reader r(j, path);
+  visit(r, value);
+  r.finish();
+  return value;
+}
+
+Json parse_file(const std::filesystem::path& file) {
+  if (!std::filesystem::is_regular_file(file))
+    throw ConfigError(file.string(), "config error: " + file.string() + " is not a file");
+  try {
+    if (auto j = parse_json_file(file)) return *j;
+  } catch (const JsonTextError& e) {  // not JSON, too deep, a duplicate key, number overflow
+    throw ConfigError(file.string(), "config error: " + file.string() + " is not valid JSON: " +
+                                         e.what());
+  }
+  throw ConfigError(file.string(), "config error: cannot read " + file.string());
+}
+
+}  // namespace
+
+// -----------------------------------------------------------------------------------------------
+
+Json to_json(const Config& c) {
+  Config copy = c;
+  return write(copy);
+}
+Json to_json(const PidGains& g) {
+  PidGains copy = g;
+  return write(copy);
+}
+Json to_json(const AdaptiveGains& g) {
+  AdaptiveGains copy = g;
+  return write(copy);
+}
+
+PidGains pid_gains_from_json(const Json& j, const PidGains& base, const std::string& path) {
+  return read(j, base, path);
+}
+AdaptiveGains adaptive_gains_from_json(const Json& j, const AdaptiveGains& base,
+                                       const std::string& path) {
+  AdaptiveGains g = read(j, base, path);
+  for (int i = 0; i < 6; ++i) {
+    if (g.theta0[i] > g.theta_max[i]) {
+      fail(path + ".theta0[" + std::to_string(i) + "]",
+           "= " + fmt_num(g.theta0[i]) + " is above theta_max; valid: [0, " +
+               fmt_num(g.theta_max[i]) + "]");
+    }
+  }
+  return g;
+}
+
+std::vector<ScheduleRow> schedule_from_json(const Json& j, const std::string& path) {
+  // The rows visitor expects an object holding the list; wrap it so the path reads naturally.
+  std::vector<ScheduleRow> rows;
+  const auto dot = path.rfind('.');
+  const std::string parent = dot == std::string::npos ? "" : path.substr(0, dot);
+  const std::string key = dot == std::string::npos ? path : path.substr(dot + 1);
+  Json holder = Json::object();
+  holder[key] = j;
+  Reader r(holder, parent);
+  r.rows(key.c_str(), rows);
+  return rows;
+}
+
+SmoothingConfig smoothing_from_json(const Json& j, const SmoothingConfig& base,
+                                    const std::string& path) {
+  return read(j, base, path);
+}
+
+ScheduleRow schedule_row_from_json(const Json& j, const ScheduleRow& base, const std::string& path) {
+  return read(j, base, path);
+}
+
+Json to_json(const std::vector<ScheduleRow>& rows) {
+  std::vector<ScheduleRow> copy = rows;
+  Json holder;
+  Writer w(holder);
+  w.rows("rows", copy);
+  return holder["rows"];
+}
+
+Json to_json(const SmoothingConfig& s) {
+  SmoothingConfig copy = s;
+  return write(copy);
+}
+
+Config config_from_json(const Json& j) {
+  Config c = read(j, Config{}, "");
+  validate(c);
+  return c;
+}
+
+void validate_schedule(const std::vector<ScheduleRow>& rows, const SmoothingConfig& smoothing,
+                       double end_s, const std::string& path) {
+  const std::string p = path.empty() ? "schedule" : path;
+  if (rows.front().t_s != 0.0) {
+    fail(p + "[0].t", "= " + fmt_num(rows.front().t_s) +
+                          " must be 0; valid: the first row starts at 0 s");
+  }
+  for (size_t i = 1; i < rows.size(); ++i) {
+    if (!(rows[i].t_s > rows[i - 1].t_s)) {
+      fail(p + "[" + std::to_string(i) + "].t",
+           "= " + fmt_num(rows[i].t_s) + " is not after the previous row (" +
+               fmt_num(rows[i - 1].t_s) + " s); valid: strictly increasing start times");
+    }
+  }
+  if (!smoothing.enabled) return;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const double end = i + 1 < rows.size() ? rows[i + 1].t_s : end_s;
+    if (smoothing.duration_s > end - rows[i].t_s + 1e-9) {
+      const std::string sp = path.empty() ? "smoothing" : path.substr(0, path.rfind('.') + 1) + "smoothing";
+      fail(sp + ".duration", "= " + fmt_num(smoothing.duration_s) + " is longer than segment " +
+                                 std::to_string(i) + "; valid: (0, " +
+                                 fmt_num(end - rows[i].t_s) + "] s");
+    }
+  }
+}
+
+void validate(const Config& c) {
+  const auto& s = c.scenario;
+  validate_schedule(s.schedule, s.smoothing, s.duration_s, "scenario.schedule");
+  if (!(s.schedule.back().t_s < s.duration_s)) {
+    fail("scenario.duration", "= " + fmt_num(s.duration_s) +
+                                  " ends before the last schedule row; valid: > " +
+                                  fmt_num(s.schedule.back().t_s) + " s");
+  }
+  if (std::abs(s.initial.euler_deg[1]) > 90.0) {
+    fail("scenario.initial.euler_deg[1]", "= " + fmt_num(s.initial.euler_deg[1]) +
+                                              " is out of range; valid: [-90, 90] deg");
+  }
+  const double steps = s.duration_s / c.physics.dt_s;
+  if (steps > 1e9) {
+    fail("scenario.duration", "= " + fmt_num(s.duration_s) + " s at physics.dt = " +
+                                  fmt_num(c.physics.dt_s) + " s is " + fmt_num(steps) +
+                                  " steps; valid: at most 1e9 steps (duration <= " +
+                                  fmt_num(1e9 * c.physics.dt_s) + " s)");
+  }
+  const double period = 1.0 / c.controllers.rate_hz;
+  const double ratio = period / c.physics.dt_s;
+  if (ratio < 1.0 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-6) {
+    fail("controllers.rate_hz",
+         "= " + fmt_num(c.controllers.rate_hz) + " gives a control period of " +
+             fmt_num(period) + " s, not a whole multiple of physics.dt = " +
+             fmt_num(c.physics.dt_s) + " s; valid: 1/(n dt) Hz for whole n >= 1, at most " +
+             fmt_num(1.0 / c.physics.dt_s) + " Hz");
+  }
+  for (int i = 0; i < 6; ++i) {
+    if (c.controllers.adaptive.theta0[i] > c.controllers.adaptive.theta_max[i]) {
+      fail("controllers.adaptive.theta0[" + std::to_string(i) + "]",
+           "= " + fmt_num(c.controllers.adaptive.theta0[i]) + " is above theta_max; valid: [0, " +
+               fmt_num(c.controllers.adaptive.theta_max[i]) + "]");
+    }
+  }
+  // The vehicle must start inside the tank: its rotated box (bounding AABB) within the walls.
+  const Mat3 R = rot_from_euler_zyx(s.initial.euler_deg[0] * M_PI / 180.0,
+                                    s.initial.euler_deg[1] * M_PI / 180.0,
+                                    s.initial.euler_deg[2] * M_PI / 180.0);
+  const Vec3 half_box = R.cwiseAbs() * (0.5 * c.vehicle.size_m);
+  const Vec3 offset = (s.initial.position_m - c.tank.center_m).cwiseAbs() + half_box;
+  for (int i = 0; i < 3; ++i) {
+    if (offset[i] > 0.5 * c.tank.size_m[i]) {
+      fail("scenario.initial.position[" + std::to_string(i) + "]",
+           "= " + fmt_num(s.initial.position_m[i]) + " puts the vehicle outside the tank; valid: [" +
+               fmt_num(c.tank.center_m[i] - 0.5 * c.tank.size_m[i] + half_box[i]) + ", " +
+               fmt_num(c.tank.center_m[i] + 0.5 * c.tank.size_m[i] - half_box[i]) + "] m");
+    }
+  }
+}
+
+void merge_checked(Json& base, const Json& patch, const std::string& origin,
+                   const std::string& path) {
+  if (!patch.is_object()) {
+    fail(path.empty() ? origin : path, "= " + show(patch) + " is not an object (in " + origin + ")");
+  }
+  for (auto it = patch.begin(); it != patch.end(); ++it) {
+    auto target = base.find(it.key());
+    if (target == base.end()) {
+      std::vector<std::string> known;
+      for (auto k = base.begin(); k != base.end(); ++k) known.push_back(k.key());
+      fail_unknown_key(path, it.key(), known, origin);
+    }
+    if (target->is_object() && it.value().is_object()) {
+      merge_checked(*target, it.value(), origin, join(path, it.key()));
+    } else {
+      *target = it.value();  // type and range are checked by the reader afterwards
+    }
+  }
+}
+
+std::string normalize_config_path(const std::string& path) {
+  std::string out;
+  for (char c : path) {
+    if (c == '[') out += '.';
+    else if (c != ']') out += c;
+  }
+  return out;
+}
+
+bool config_paths_overlap(const std::string& a, const std::string& b) {
+  const std::string& shorter = a.size() <= b.size() ? a : b;
+  const std::string& longer = a.size() <= b.size() ? b : a;
+  return longer.compare(0, shorter.size(), shorter) == 0 &&
+         (longer.size() == shorter.size() || longer[shorter.size()] == '.');
+}
+
+std::optional<Json> read_json_file(const std::filesystem::path& path) {
+  try {
+    return parse_json_file(path);
+  } catch (const JsonTextError&) {
+    return std::nullopt;
+  }
+}
+
+void apply_set(Json& doc, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw ConfigError("--set", "config error: --set " + assignment +
+                                   " is not PATH=VALUE; valid: e.g. --set physics.dt=0.0005");
+  }
+  // Error messages name rows as schedule[2]; accept that spelling as well as schedule.2.
+  const std::string path = normalize_config_path(assignment.substr(0, eq));
+  const std::string text = assignment.substr(eq + 1);
+  Json* node = &doc;
+  std::string walked;
+  std::stringstream parts(path);
+  for (std::string key; std::getline(parts, key, '.');) {
+    if (node->is_array()) {
+      const bool digits = !key.empty() && key.size() <= 9 &&
+                          std::all_of(key.begin(), key.end(), ::isdigit);
+      const size_t index = digits ? std::stoul(key) : node->size();
+      if (index >= node->size()) {
+        fail(walked + "[" + key + "]",
+             node->empty() ? "does not exist; " + walked + " is an empty list"
+                           : "is not an index of " + walked + "; valid: 0 to " +
+                                 std::to_string(node->size() - 1));
+      }
+      node = &(*node)[index];
+      walked += "[" + key + "]";
+      continue;
+    } else if (node->is_object() && node->contains(key)) {
+      node = &(*node)[key];
+    } else if (!node->is_object()) {
+      fail(join(walked, key), "does not exist: " + walked + " = " + show(*node) +
+                                  " is a value, not an object");
+    } else {
+      std::vector<std::string> known;
+      for (auto k = node->begin(); k != node->end(); ++k) known.push_back(k.key());
+      fail_unknown_key(walked, key, known, "--set");
+    }
+    walked = join(walked, key);
+  }
+  Json value;
+  try {
+    value = parse_json(text);
+  } catch (const JsonTextError& e) {
+    if (e.kind() == JsonTextError::Kind::kTooDeep || e.kind() == JsonTextError::Kind::kDuplicateKey)
+      throw ConfigError(path, "config error: --set " + path + "=...: " + e.what());
+    // A bare word (--set controllers.pid.error_frame=ned), or a numeral out of double's range,
+    // which the reader then reports as not finite, with the field's valid range.
+    value = text;
+  }
+  *node = value;
+}
+
+Json load_config_json(const LoadRequest& req) {
+  namespace fs = std::filesystem;
+  const fs::path dir(req.config_dir);
+  if (!fs::is_directory(dir)) {
+    throw ConfigError("--config-dir", "config error: config directory " + req.config_dir +
+                                          " does not exist");
+  }
+  Json doc = to_json(Config{});
+  for (const char* section : {"vehicle", "controllers", "tank", "physics"}) {
+    const fs::path file = dir / (std::string(section) + ".json");
+    if (fs::exists(file)) merge_checked(doc[section], parse_file(file), file.string(), section);
+  }
+  fs::path scenario_file(req.scenario);
+  const bool is_path = req.scenario.find('/') != std::string::npos ||
+                       scenario_file.extension() == ".json";
+  if (!is_path) scenario_file = dir / "scenarios" / (req.scenario + ".json");
+  if ((is_path && req.names_only) || !fs::exists(scenario_file)) {
+    std::string available;
+    for (const auto& n : scenario_names(req.config_dir)) available += (available.empty() ? "" : ", ") + n;
+    throw ConfigError("--scenario", "config error: --scenario " + req.scenario +
+                                        (is_path ? " is a path" : " not found") + "; valid: " +
+                                        (req.names_only ? "" : "a file, or ") + "one of: " + available);
+  }
+  Json scenario = parse_file(scenario_file);
+  merge_checked(doc, scenario, scenario_file.string());
+  if (!(scenario.contains("scenario") && scenario["scenario"].contains("name")))
+    doc["scenario"]["name"] = scenario_file.stem().string();
+  for (const auto& s : req.sets) apply_set(doc, s);
+  return doc;
+}
+
+std::vector<std::string> scenario_names(const std::string& config_dir) {
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(config_dir) / "scenarios", ec))
+    if (e.path().extension() == ".json") names.push_back(e.path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+Config load_config(const LoadRequest& req) { return config_from_json(load_config_json(req)); }
+
+std::string default_config_dir() { return AUVTUNE_CONFIG_DIR; }
+
+}  // namespace auvtune::io

@@ -1,0 +1,81 @@
+// The one place where configuration is read from JSON and validated (STYLE.md 5 and 8): a
+// schema visitor gives every field its key, unit and valid range, and both the writer (the
+// resolved config) and the reader (with unknown-key, type, finiteness and range checks) walk it.
+#pragma once
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "config.hpp"
+
+#include "io/engine_types.hpp"
+
+namespace auvtune::io {
+
+using Json = nlohmann::ordered_json;
+
+Json to_json(const Config& c);
+// Throws ConfigError naming the first bad field.
+Config config_from_json(const Json& j);
+// Reads one controller's gain object ("pid" or "adaptive" shape) on top of `base`, all or nothing.
+PidGains pid_gains_from_json(const Json& j, const PidGains& base, const std::string& path);
+AdaptiveGains adaptive_gains_from_json(const Json& j, const AdaptiveGains& base,
+                                       const std::string& path);
+Json to_json(const PidGains& g);
+Json to_json(const AdaptiveGains& g);
+
+// A schedule (list of rows) and its smoothing, read with the same schema and checks as the
+// scenario's (`path` prefixes the field names in errors).
+std::vector<ScheduleRow> schedule_from_json(const Json& j, const std::string& path);
+SmoothingConfig smoothing_from_json(const Json& j, const SmoothingConfig& base,
+                                    const std::string& path);
+// One row on top of `base` (keys left out keep their value).
+ScheduleRow schedule_row_from_json(const Json& j, const ScheduleRow& base, const std::string& path);
+Json to_json(const std::vector<ScheduleRow>& rows);
+Json to_json(const SmoothingConfig& s);
+// Row order: the first row at 0, strictly increasing; smoothing no longer than a segment
+// (the last one ends at end_s).
+void validate_schedule(const std::vector<ScheduleRow>& rows, const SmoothingConfig& smoothing,
+                       double end_s, const std::string& path);
+
+// Cross-field checks that no single field can make (schedule order, rates, start inside tank).
+void validate(const Config& c);
+
+// Deep-merges `patch` into `base`. Every key of the patch must already exist in base (the
+// defaults are the schema); arrays and scalars are replaced. `origin` names the source in errors.
+void merge_checked(Json& base, const Json& patch, const std::string& origin,
+                   const std::string& path = "");
+
+// "a.b[2]" and "a.b.2" name the same field; this gives the dotted spelling.
+std::string normalize_config_path(const std::string& path);
+// True when one (normalised) path is the other or lies under it, on segment boundaries.
+bool config_paths_overlap(const std::string& a, const std::string& b);
+// A JSON file's document, or nothing when it cannot be read or parsed (a torn write).
+std::optional<Json> read_json_file(const std::filesystem::path& path);
+
+// Applies one "a.b.c=VALUE" override. VALUE is JSON; a bare word is taken as a string.
+void apply_set(Json& doc, const std::string& assignment);
+
+struct LoadRequest {
+  std::string config_dir;             // holds vehicle.json, controllers.json, ... scenarios/
+  std::string scenario = "paper-table4";  // a name under scenarios/, or a path to a file
+  std::vector<std::string> sets;      // --set overrides, applied last, in order
+  // Names under scenarios/ only, never a path: for servers, which must not open a file that a
+  // client names.
+  bool names_only = false;
+};
+
+// The stems of config_dir/scenarios/*.json, sorted (empty if there is no such folder).
+std::vector<std::string> scenario_names(const std::string& config_dir);
+
+// Defaults <- config/{vehicle,controllers,tank,physics}.json <- scenario file <- --set.
+Json load_config_json(const LoadRequest& req);
+Config load_config(const LoadRequest& req);
+
+// Compile-time default: the source tree's config/ folder.
+std::string default_config_dir();
+
+}  // namespace auvtune::io

@@ -1,0 +1,19 @@
+// JSON shapes of run results: metrics tables and the engine report.
+#pragma once
+
+#include "metrics.hpp"
+#include "runner.hpp"
+#include "config_json.hpp"
+
+#include "io/engine_types.hpp"
+
+namespace auvtune::io {
+
+Json to_json(const AxisMetrics& m);
+Json to_json(const SegmentMetrics& m);
+Json to_json(const RunMetrics& m);
+// The `engine` report of a run (`auvtune run --json`, experiments): steps, wall time of the
+// simulation loop, divergence, contacts, final Theta-hat.
+Json engine_report(const RunResult& r, double wall_s, const Config& cfg);
+
+}  // namespace auvtune::io
