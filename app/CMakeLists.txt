@@ -1,12 +1,21 @@
 # app/: the `auvtune` executable (namespace auvtune::app): main, one file per command, the usage
 # text and the one mapping of errors to exit codes. Everything below it is a library.
+# CLI11 (Debian's libcli11-dev, header-only): subcommands, --help on each, and a flag that lacks
+# its value, so none of the commands keeps an argument loop of its own.
+find_package(CLI11 2.1 REQUIRED CONFIG)
 add_library(auvtune_app STATIC
-  commands.cpp
+  cli.cpp
+  usage.cpp
+  run_common.cpp
+  run_command.cpp
+  compare_command.cpp
   sweep_command.cpp
+  picture_options.cpp
+  snapshot_command.cpp
   report_command.cpp
   serve_command.cpp)
 target_include_directories(auvtune_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(auvtune_app PUBLIC auvtune_io auvtune_studies auvtune_report auvtune_server)
+target_link_libraries(auvtune_app PUBLIC auvtune_io auvtune_studies auvtune_report auvtune_server CLI11::CLI11)
 target_compile_definitions(auvtune_app PRIVATE AUVTUNE_WEB_DIR="${PROJECT_SOURCE_DIR}/web")
 
 add_executable(auvtune main.cpp)

@@ -1,21 +1,20 @@
-// `auvtune run` and `auvtune compare`. Exit codes: 0 ok, 2 bad input (usage or config),
-// 3 the run diverged (what it had is written), 1 anything else (an I/O failure).
+// The `auvtune` commands, one file each; main() registers them on one CLI11 parser. Exit codes
+// (cli.hpp): 0 ok, 2 bad input (one line naming the field and the valid range), 3 a run
+// diverged (what it had is written), 1 anything else (an I/O failure).
 #pragma once
 
-#include <string>
-#include <vector>
+#include "cli.hpp"
 
-namespace auvtune::cli {
+namespace auvtune::app {
 
-inline constexpr int kExitOk = 0;
-inline constexpr int kExitFailure = 1;
-inline constexpr int kExitBadInput = 2;
-inline constexpr int kExitDiverged = 3;
+Command add_run_command(CLI::App& app);
+Command add_compare_command(CLI::App& app);
+Command add_sweep_command(CLI::App& app);
+Command add_snapshot_command(CLI::App& app);
+Command add_report_command(CLI::App& app);
+Command add_serve_command(CLI::App& app);
 
-int run_command(const std::vector<std::string>& args);
-int compare_command(const std::vector<std::string>& args);
-void print_usage();
+// The overview of every command (`auvtune` alone, `auvtune help`, the foot of `--help`).
+const char* usage_text();
 
-}  // namespace auvtune::cli
-
-#include "sweep_command.hpp"  // `auvtune sweep`, dispatched beside run and compare
+}  // namespace auvtune::app

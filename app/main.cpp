@@ -1,46 +1,58 @@
+// `auvtune`: one CLI11 parser with a subcommand per command (app/*_command.cpp).
 #include <cstdio>
 #include <exception>
 #include <string>
 #include <vector>
 
 #include "commands.hpp"
-#include "report_command.hpp"
-#include "serve_command.hpp"
 
 namespace {
 
-void print_all_usage() {
-  auvtune::cli::print_usage();
-  auvtune::render::print_render_usage();
-  std::fputs("exit codes: 0 ok, 2 bad input, 3 the run diverged (partial results written)\n", stderr);
+using namespace auvtune::app;
+
+// CLI11's own message for a flag without its value ("--scenario: 1 required TEXT missing") in the
+// words of every other usage error.
+std::string parse_error_text(const CLI::ParseError& e) {
+  const std::string what = e.what();
+  if (dynamic_cast<const CLI::ArgumentMismatch*>(&e) && what.find("required") != std::string::npos &&
+      what.find("missing") != std::string::npos)
+    return what.substr(0, what.find(':')) + " needs a value";
+  return what;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  using namespace auvtune::cli;
-  if (argc < 2) {
-    print_all_usage();
+  CLI::App app{"auvtune: simulator and tuning tool for the attitude controllers of a small AUV"};
+  app.require_subcommand(0, 1);
+  app.allow_extras();
+  app.footer(usage_text());
+  const std::vector<Command> commands = {add_run_command(app),      add_compare_command(app),
+                                         add_sweep_command(app),    add_snapshot_command(app),
+                                         add_report_command(app),   add_serve_command(app)};
+  if (argc < 2 || std::string(argv[1]) == "help") {
+    std::fputs(usage_text(), argc < 2 ? stderr : stdout);
+    return argc < 2 ? kExitBadInput : kExitOk;
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);  // the help of the command asked about, on stdout, exit 0
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "usage error: %s (auvtune --help shows the usage)\n", parse_error_text(e).c_str());
     return kExitBadInput;
   }
-  const std::string command = argv[1];
-  const std::vector<std::string> args(argv + 2, argv + argc);
   try {
-    if (command == "run") return run_command(args);
-    if (command == "compare") return compare_command(args);
-    if (command == "serve") return auvtune::server::serve_command(args);
-    if (command == "sweep") return sweep_command(args);
-    if (command == "snapshot") return auvtune::render::snapshot_command(args);
-    if (command == "report") return auvtune::render::report_command(args);
-    if (command == "--help" || command == "-h" || command == "help") {
-      print_all_usage();
-      return kExitOk;
-    }
-    std::fprintf(stderr, "usage error: unknown command '%s'; valid: run, compare, sweep, snapshot, report, serve, help\n",
-                 command.c_str());
-    return kExitBadInput;
+    for (const auto& c : commands)
+      if (c.cli->parsed()) return c.run();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return kExitFailure;
   }
+  const auto extra = app.remaining();
+  std::fprintf(stderr, "usage error: unknown command '%s'; valid: run, compare, sweep, snapshot, report, serve, help\n",
+               extra.empty() ? "" : extra.front().c_str());
+  return kExitBadInput;
 }

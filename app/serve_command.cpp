@@ -1,84 +1,83 @@
-// `auvtune serve`: the live server.
-#include <cmath>
+// `auvtune serve`: the live simulation streamed over WebSocket, steered over REST, with
+// scripted experiments and sweeps beside it (server/PROTOCOL.md).
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <stdexcept>
-#include <string>
-#include <thread>
-#include <vector>
 
+#include "commands.hpp"
 #include "http_server.hpp"
 #include "io/config_json.hpp"
-#include "serve_command.hpp"
 
-namespace auvtune::server {
+namespace auvtune::app {
+namespace {
 
-int serve_command(const std::vector<std::string>& args) {
-  ServerOptions o;
-  o.config_dir = io::default_config_dir();
+server::ServerOptions serve_options(const Flags& f) {
+  server::ServerOptions o;
+  o.config_dir = f.get("--config-dir").value_or(io::default_config_dir());
   // The dashboard's build output once it exists; until then the placeholder page.
   o.web_dir = std::filesystem::is_directory(AUVTUNE_WEB_DIR "/dist") ? AUVTUNE_WEB_DIR "/dist"
                                                                      : AUVTUNE_WEB_DIR "/placeholder";
   if (const char* home = std::getenv("AUVTUNE_DATA")) o.data_dir = home;
-  try {
-    for (size_t i = 0; i < args.size(); ++i) {
-      const std::string& a = args[i];
-      auto value = [&]() -> const std::string& {
-        if (i + 1 >= args.size()) throw std::invalid_argument(a + " needs a value");
-        return args[++i];
-      };
-      auto number = [&](double lo, double hi, bool whole = false) {
-        const std::string v = value();
-        char* end = nullptr;
-        const double x = std::strtod(v.c_str(), &end);
-        char range[96];
-        std::snprintf(range, sizeof range, "%s[%.15g, %.15g]", whole ? "a whole number in " : "", lo, hi);
-        if (v.empty() || *end || !(x >= lo && x <= hi) || (whole && x != std::floor(x)))
-          throw std::invalid_argument(a + " " + v + " is out of range; valid: " + range);
-        return x;
-      };
-      auto integer = [&](double lo, double hi) { return number(lo, hi, true); };
-      if (a == "--host") o.host = value();
-      else if (a == "--port") o.port = static_cast<unsigned short>(integer(0, 65535));
-      else if (a == "--data") o.data_dir = value();
-      else if (a == "--scenario") o.scenario = value();
-      else if (a == "--allow-host") o.allow_hosts.push_back(value());
-      else if (a == "--allow-origin") o.allow_origins.push_back(value());
-      else if (a == "--stream-rate") o.stream_rate_hz = number(1, 100000);
-      else if (a == "--workers") o.workers = static_cast<int>(integer(0, 256));
-      else if (a == "--max-steps") o.experiment_limits.max_steps = integer(1, 1e12);
-      else if (a == "--max-rows") o.experiment_limits.max_rows = integer(1, 1e12);
-      else if (a == "--max-data-bytes") o.experiment_limits.max_data_bytes = integer(1, 1e15);
-      else if (a == "--max-schedule-rows") o.max_schedule_rows = static_cast<size_t>(integer(1, 1e6));
-      else if (a == "--max-connections") o.max_connections = static_cast<size_t>(integer(1, 65536));
-      else if (a == "--request-timeout") o.request_timeout_s = number(0.1, 600);
-      else if (a == "--auth-timeout") o.ws_auth_timeout_s = number(0.1, 600);
-      else if (a == "--max-connections-per-address")
-        o.max_connections_per_address = static_cast<size_t>(integer(1, 65536));
-      else if (a == "--web") o.web_dir = value();
-      else if (a == "--config-dir") o.config_dir = value();
-      else throw std::invalid_argument("unknown option '" + a + "'");
-    }
-  } catch (const std::invalid_argument& e) {
-    std::fprintf(stderr, "usage error: %s (auvtune --help shows the usage)\n", e.what());
-    return 2;
-  }
-  try {
-    Server server(o);
-    std::printf("auvtune: serving http://%s:%u (data in %s)\n",
-                o.host.find(':') != std::string::npos ? ("[" + o.host + "]").c_str() : o.host.c_str(),
-                server.port(), o.data_dir.c_str());
-    std::fflush(stdout);
-    server.run();
-  } catch (const engine::ConfigError& e) {
-    std::fprintf(stderr, "%s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return 1;
-  }
-  return 0;
+  if (auto v = f.get("--host")) o.host = *v;
+  if (auto v = f.get("--port")) o.port = static_cast<unsigned short>(whole_number("--port", *v, 0, 65535));
+  if (auto v = f.get("--data")) o.data_dir = *v;
+  if (auto v = f.get("--scenario")) o.scenario = *v;
+  o.allow_hosts = f.all("--allow-host");
+  o.allow_origins = f.all("--allow-origin");
+  if (auto v = f.get("--stream-rate")) o.stream_rate_hz = number("--stream-rate", *v, 1, 100000);
+  if (auto v = f.get("--workers")) o.workers = static_cast<int>(whole_number("--workers", *v, 0, 256));
+  if (auto v = f.get("--web")) o.web_dir = *v;
+  auto& lim = o.experiment_limits;
+  if (auto v = f.get("--max-steps")) lim.max_steps = static_cast<double>(whole_number("--max-steps", *v, 1, 1000000000000));
+  if (auto v = f.get("--max-rows")) lim.max_rows = static_cast<double>(whole_number("--max-rows", *v, 1, 1000000000000));
+  if (auto v = f.get("--max-data-bytes"))
+    lim.max_data_bytes = static_cast<double>(whole_number("--max-data-bytes", *v, 1, 1000000000000000));
+  if (auto v = f.get("--max-schedule-rows"))
+    o.max_schedule_rows = static_cast<size_t>(whole_number("--max-schedule-rows", *v, 1, 1000000));
+  if (auto v = f.get("--max-connections"))
+    o.max_connections = static_cast<size_t>(whole_number("--max-connections", *v, 1, 65536));
+  if (auto v = f.get("--max-connections-per-address"))
+    o.max_connections_per_address = static_cast<size_t>(whole_number("--max-connections-per-address", *v, 1, 65536));
+  if (auto v = f.get("--request-timeout")) o.request_timeout_s = number("--request-timeout", *v, 0.1, 600);
+  if (auto v = f.get("--auth-timeout")) o.ws_auth_timeout_s = number("--auth-timeout", *v, 0.1, 600);
+  return o;
 }
 
-}  // namespace auvtune::server
+int serve(const Flags& f) {
+  const server::ServerOptions o = serve_options(f);
+  server::Server server(o);  // binds; a bad address or port in use is exit 1
+  std::printf("auvtune: serving http://%s:%u (data in %s)\n",
+              o.host.find(':') != std::string::npos ? ("[" + o.host + "]").c_str() : o.host.c_str(),
+              server.port(), o.data_dir.c_str());
+  std::fflush(stdout);
+  server.run();
+  return kExitOk;
+}
+
+}  // namespace
+
+Command add_serve_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("serve", "The live server: WebSocket stream, REST, dashboard, experiments");
+  auto flags = std::make_shared<FlagSet>(cmd);
+  flags->value("--host", "listen address (default 127.0.0.1; off loopback a token is required)")
+      .value("--port", "TCP port, 0 picks a free one (default 8080)")
+      .value("--data", "the results folder (default ./data or $AUVTUNE_DATA)")
+      .value("--scenario", "the live scenario (default paper-table4)")
+      .list("--allow-host", "another Host name to accept (repeatable)")
+      .list("--allow-origin", "another Origin, exactly scheme://host:port (repeatable)")
+      .value("--stream-rate", "samples streamed per second, 1 to 100000 (default: every control sample)")
+      .value("--workers", "experiment workers, 0 to 256 (default 0: one per core)")
+      .value("--web", "the dashboard's files (default web/dist)")
+      .value("--config-dir", "the config folder")
+      .value("--max-steps", "physics steps an experiment may take (default 2e7)")
+      .value("--max-rows", "CSV rows an experiment may write (default 2e6)")
+      .value("--max-data-bytes", "bytes the data folder may hold (default 20 GiB)")
+      .value("--max-schedule-rows", "rows a live schedule may have (default 1000)")
+      .value("--max-connections", "connections in all (default 256)")
+      .value("--max-connections-per-address", "connections from one address (default 64)")
+      .value("--request-timeout", "seconds a request's header and body may take (default 10)")
+      .value("--auth-timeout", "seconds a WebSocket has to authenticate (default 5)");
+  return {cmd, [flags] { return exit_code_of("error", [&] { return serve(flags->collect()); }); }};
+}
+
+}  // namespace auvtune::app

@@ -1,5 +1,6 @@
-#include "sweep_command.hpp"
-
+// `auvtune sweep run|plan|run-shard|merge|slurm` (issue 6). Exit codes as for `auvtune run`: 0 ok
+// (diverged or invalid runs are results, counted in the summary), 2 bad input with one line
+// naming the field, 1 an I/O failure, failed runs, or a merge that lacks runs.
 #include <unistd.h>
 
 #include <algorithm>
@@ -13,53 +14,24 @@
 #include <optional>
 #include <stdexcept>
 
-#include "io/atomic_file.hpp"
-#include "cli_errors.hpp"
 #include "commands.hpp"
+#include "io/atomic_file.hpp"
 #include "io/config_json.hpp"
 #include "studies/sweep/sweep_dir.hpp"
 
-namespace auvtune::cli {
+namespace auvtune::app {
 namespace {
 
 namespace fs = std::filesystem;
 namespace sw = studies::sweep;
 using engine::ConfigError;
 
-// Flags of one subcommand: those in `valued` take a value, those in `switches` none; the one
-// other word is the operand (SPEC or DIR).
-struct Args {
-  std::vector<std::string> positional;
-  std::map<std::string, std::string> values;
-  std::map<std::string, bool> switches;
-  bool has(const std::string& k) const { return values.count(k) || switches.count(k); }
-  std::optional<std::string> get(const std::string& k) const {
-    auto it = values.find(k);
-    return it == values.end() ? std::nullopt : std::optional<std::string>(it->second);
-  }
-};
-
-Args parse_args(const std::vector<std::string>& args, size_t first,
-                std::initializer_list<const char*> valued,
-                std::initializer_list<const char*> switches, const char* operand) {
-  Args out;
-  for (size_t i = first; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (std::find(valued.begin(), valued.end(), a) != valued.end()) {
-      if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
-      out.values[a] = args[++i];
-    } else if (std::find(switches.begin(), switches.end(), a) != switches.end()) {
-      out.switches[a] = true;
-    } else if (a.size() > 1 && a[0] == '-') {
-      throw UsageError("unknown option '" + a + "'");
-    } else {
-      out.positional.push_back(a);
-    }
-  }
-  if (out.positional.size() != 1)
-    throw UsageError("sweep " + args[0] + " takes one " + operand + ", got " +
-                     std::to_string(out.positional.size()) + " words that are not options");
-  return out;
+// The one operand of a sweep subcommand (SPEC or DIR).
+const std::string& operand_of(const Flags& a, const std::string& sub, const char* name) {
+  if (a.operands.size() != 1)
+    throw UsageError("sweep " + sub + " takes one " + name + ", got " + std::to_string(a.operands.size()) +
+                     " words that are not options");
+  return a.operands[0];
 }
 
 // A whole number in [lo, hi] from a flag or variable; `valid` replaces the default range text.
@@ -91,7 +63,7 @@ std::string duration_text(double s) {
   return buf;
 }
 
-sw::ExecuteOptions execute_options(const Args& a, uint64_t already_done, uint64_t total) {
+sw::ExecuteOptions execute_options(const Flags& a, uint64_t already_done, uint64_t total) {
   sw::ExecuteOptions o;
   if (auto j = a.get("--jobs")) o.jobs = static_cast<int>(parse_count("--jobs", *j, 1, 4096));
   if (::isatty(STDOUT_FILENO)) {
@@ -114,8 +86,8 @@ struct LoadedSpec {
   bool force = false;
 };
 
-LoadedSpec load_spec(const Args& a) {
-  const std::string& path = a.positional.at(0);
+LoadedSpec load_spec(const Flags& a) {
+  const std::string& path = a.operands.at(0);
   sw::SpecContext ctx;
   ctx.config_dir = a.get("--config-dir").value_or(io::default_config_dir());
   ctx.spec_dir = fs::path(path).parent_path().empty() ? "." : fs::path(path).parent_path().string();
@@ -145,8 +117,8 @@ int report_run(const sw::RunReport& r, const std::string& what) {
   return kExitOk;
 }
 
-int sweep_run(const std::vector<std::string>& args) {
-  const Args a = parse_args(args, 1, {"--out", "--jobs", "--config-dir"}, {"--force"}, "SPEC");
+int sweep_run(const Flags& a) {
+  operand_of(a, "run", "SPEC");
   if (!a.get("--out")) throw UsageError("sweep run needs --out DIR");
   const fs::path dir = *a.get("--out");
   const LoadedSpec ls = load_spec(a);
@@ -164,7 +136,7 @@ int sweep_run(const std::vector<std::string>& args) {
   return kExitOk;
 }
 
-uint64_t read_shard_count(const Args& a, const sw::SweepSpec& spec) {
+uint64_t read_shard_count(const Flags& a, const sw::SweepSpec& spec) {
   if (!a.get("--shards")) throw UsageError("needs --shards N");
   return parse_count("--shards", *a.get("--shards"), 1,
                      std::max<uint64_t>(1, std::min<uint64_t>(spec.runs, 1000000)));
@@ -178,8 +150,8 @@ void print_plan(const fs::path& dir, const sw::SweepSpec& spec, uint64_t shards)
               big != small ? (" or " + std::to_string(big)).c_str() : "", dir.c_str());
 }
 
-int sweep_plan(const std::vector<std::string>& args) {
-  const Args a = parse_args(args, 1, {"--out", "--shards", "--config-dir"}, {"--force"}, "SPEC");
+int sweep_plan(const Flags& a) {
+  operand_of(a, "plan", "SPEC");
   if (!a.get("--out")) throw UsageError("sweep plan needs --out DIR");
   const fs::path dir = *a.get("--out");
   const LoadedSpec ls = load_spec(a);
@@ -203,9 +175,8 @@ sw::LoadedPlan load_sharded_plan(const fs::path& dir) {
   return p;
 }
 
-int sweep_run_shard(const std::vector<std::string>& args) {
-  const Args a = parse_args(args, 1, {"--shard", "--jobs"}, {}, "DIR");
-  const fs::path dir = a.positional[0];
+int sweep_run_shard(const Flags& a) {
+  const fs::path dir = operand_of(a, "run-shard", "DIR");
   const sw::LoadedPlan plan = load_sharded_plan(dir);
   std::string flag = "--shard", text;
   if (auto s = a.get("--shard")) {
@@ -228,10 +199,9 @@ int sweep_run_shard(const std::vector<std::string>& args) {
   return report_run(r, "shard " + std::to_string(shard) + " of " + std::to_string(plan.shards));
 }
 
-int sweep_merge(const std::vector<std::string>& args) {
+int sweep_merge(const Flags& a) {
   const auto t0 = std::chrono::steady_clock::now();
-  const Args a = parse_args(args, 1, {}, {}, "DIR");
-  const fs::path dir = a.positional[0];
+  const fs::path dir = operand_of(a, "merge", "DIR");
   const sw::LoadedPlan plan = load_sharded_plan(dir);
   // Timing: how long the merge itself took (each run keeps its own in its line).
   const sw::MergeReport m = sw::merge_shards(
@@ -260,10 +230,8 @@ int sweep_merge(const std::vector<std::string>& args) {
   return kExitOk;
 }
 
-int sweep_slurm(const std::vector<std::string>& args) {
-  const Args a = parse_args(
-      args, 1, {"--out", "--shards", "--partition", "--time", "--cpus-per-task", "--config-dir"},
-      {"--force"}, "SPEC");
+int sweep_slurm(const Flags& a) {
+  operand_of(a, "slurm", "SPEC");
   if (!a.get("--out")) throw UsageError("sweep slurm needs --out DIR");
   const fs::path dir = fs::absolute(*a.get("--out")).lexically_normal();
   const LoadedSpec ls = load_spec(a);
@@ -303,32 +271,46 @@ int sweep_slurm(const std::vector<std::string>& args) {
 
 }  // namespace
 
-void print_sweep_usage() {
-  std::fputs(
-      "  auvtune sweep run SPEC --out DIR [--jobs N] [--force] [--config-dir DIR]\n"
-      "  auvtune sweep plan SPEC --shards N --out DIR [--force] [--config-dir DIR]\n"
-      "  auvtune sweep run-shard DIR [--shard K] [--jobs N]   (K from SLURM_ARRAY_TASK_ID if "
-      "absent)\n"
-      "  auvtune sweep merge DIR\n"
-      "  auvtune sweep slurm SPEC --shards N --out DIR [--partition P] [--time T] [--cpus-per-task "
-      "C]\n"
-      "                      [--force] [--config-dir DIR]\n",
-      stderr);
+Command add_sweep_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("sweep", "Sweeps and Monte-Carlo studies: run, plan, run-shard, merge, slurm");
+  cmd->require_subcommand(0, 1);
+  cmd->allow_extras();
+  struct Sub {
+    std::shared_ptr<FlagSet> flags;
+    int (*run)(const Flags&);
+  };
+  auto subs = std::make_shared<std::vector<Sub>>();
+  auto add = [&](const char* name, const char* help, int (*fn)(const Flags&)) -> FlagSet& {
+    subs->push_back({std::make_shared<FlagSet>(cmd->add_subcommand(name, help)), fn});
+    return *subs->back().flags;
+  };
+  add("run", "Run every run of SPEC into --out DIR (resumes a folder left unfinished)", sweep_run)
+      .operand("SPEC", "the sweep spec (config/sweeps/README.md)")
+      .value("--out", "the sweep folder").value("--jobs", "parallel runs (default: one per core)")
+      .toggle("--force", "allow a sweep of over 100,000 runs").value("--config-dir", "the config folder");
+  add("plan", "Split SPEC into --shards N for a cluster", sweep_plan)
+      .operand("SPEC", "the sweep spec").value("--shards", "how many shards").value("--out", "the sweep folder")
+      .toggle("--force", "allow a sweep of over 100,000 runs").value("--config-dir", "the config folder");
+  add("run-shard", "Run one shard of a planned sweep (K from SLURM_ARRAY_TASK_ID if --shard is absent)",
+      sweep_run_shard)
+      .operand("DIR", "the planned sweep folder").value("--shard", "the shard K").value("--jobs", "parallel runs");
+  add("merge", "Merge a sharded sweep's results and write its summary", sweep_merge)
+      .operand("DIR", "the planned sweep folder");
+  add("slurm", "Plan SPEC and write the sbatch script of its job array", sweep_slurm)
+      .operand("SPEC", "the sweep spec").value("--shards", "how many shards").value("--out", "the sweep folder")
+      .value("--partition", "Slurm partition").value("--time", "Slurm time limit (e.g. 01:00:00)")
+      .value("--cpus-per-task", "CPUs per shard").toggle("--force", "allow a sweep of over 100,000 runs")
+      .value("--config-dir", "the config folder");
+  return {cmd, [cmd, subs] {
+            return exit_code_of("error", [&] {
+              for (const auto& s : *subs)
+                if (s.flags->command()->parsed()) return s.run(s.flags->collect());
+              const auto extra = cmd->remaining();
+              throw UsageError(extra.empty() ? "sweep needs a subcommand; valid: run, plan, run-shard, merge, slurm"
+                                             : "unknown sweep subcommand '" + extra.front() +
+                                                   "'; valid: run, plan, run-shard, merge, slurm");
+            });
+          }};
 }
 
-int sweep_command(const std::vector<std::string>& args) {
-  const std::string sub = args.empty() ? "" : args[0];
-  return exit_code_of("error", [&] {
-    if (sub == "run") return sweep_run(args);
-    if (sub == "plan") return sweep_plan(args);
-    if (sub == "run-shard") return sweep_run_shard(args);
-    if (sub == "merge") return sweep_merge(args);
-    if (sub == "slurm") return sweep_slurm(args);
-    throw UsageError(sub.empty()
-                         ? "sweep needs a subcommand; valid: run, plan, run-shard, merge, slurm"
-                         : "unknown sweep subcommand '" + sub +
-                               "'; valid: run, plan, run-shard, merge, slurm");
-  });
-}
-
-}  // namespace auvtune::cli
+}  // namespace auvtune::app
