@@ -457,4 +457,53 @@ TEST_F(CliTest, UnwritableJsonIsBadInputBeforeTheRun) {
   EXPECT_TRUE(o.out.empty());
 }
 
+// Issue 11: a refused run leaves no empty --json file behind (it was created before the run).
+TEST_F(CliTest, RefusedRunCreatesNoJsonFile) {
+  const Outcome o = Run({"run", "--set", "physics.dt=1e-300", "--json", Path("refused.json")});
+  EXPECT_EQ(o.status, 2) << o.err;
+  EXPECT_FALSE(fs::exists(Path("refused.json")));
+  const Outcome bad = Run({"run", "--controller", "lqr", "--json", Path("refused2.json")});
+  EXPECT_EQ(bad.status, 2) << bad.err;
+  EXPECT_FALSE(fs::exists(Path("refused2.json")));
+  // The case that did leave one: the config loads, then the CSV cannot be opened.
+  const Outcome csv = Run({"run", "--json", Path("refused3.json"), "--csv", "/nonexistent-auvtune-dir/x.csv"});
+  EXPECT_EQ(csv.status, 2) << csv.err;
+  EXPECT_FALSE(fs::exists(Path("refused3.json")));
+}
+
+// One parser for every command: --help on each (stdout, exit 0), and whole numbers refused
+// when they are not whole.
+TEST_F(CliTest, HelpForEveryCommand) {
+  for (const std::vector<std::string>& cmd :
+       std::vector<std::vector<std::string>>{{"run"}, {"compare"}, {"snapshot"}, {"report"}, {"serve"},
+                                             {"sweep"}, {"sweep", "run"}, {"sweep", "plan"},
+                                             {"sweep", "run-shard"}, {"sweep", "merge"}, {"sweep", "slurm"}}) {
+    std::vector<std::string> args = cmd;
+    args.push_back("--help");
+    const Outcome o = Run(args);
+    EXPECT_EQ(o.status, 0) << cmd.back() << ": " << o.err;
+    EXPECT_NE(o.out.find("Usage:"), std::string::npos) << cmd.back() << ": " << o.out;
+    EXPECT_NE(o.out.find(cmd.back()), std::string::npos) << o.out;
+  }
+  const Outcome all = Run({"--help"});
+  EXPECT_EQ(all.status, 0);
+  for (const char* c : {"run", "compare", "sweep", "snapshot", "report", "serve"})
+    EXPECT_NE(all.out.find(c), std::string::npos) << c;
+  const Outcome run = Run({"run", "--help"});
+  for (const char* f : {"--scenario", "--set", "--controller", "--csv", "--json", "--every", "--config-dir"})
+    EXPECT_NE(run.out.find(f), std::string::npos) << f;
+}
+
+TEST_F(CliTest, WholeNumberFlagsRefuseFractions) {
+  for (const std::vector<std::string>& args :
+       std::vector<std::vector<std::string>>{{"serve", "--port", "80.5"}, {"serve", "--workers", "1.5"},
+                                             {"serve", "--port", "70000"}, {"serve", "--max-steps", "1e3"},
+                                             {"run", "--every", "2.5"}}) {
+    const Outcome o = Run(args);
+    EXPECT_EQ(o.status, 2) << args[1] << ": " << o.err;
+    EXPECT_EQ(o.err.rfind("usage error: " + args[1] + " " + args[2], 0), 0u) << o.err;
+    EXPECT_NE(o.err.find("a whole number in ["), std::string::npos) << o.err;
+  }
+}
+
 }  // namespace
