@@ -5,6 +5,7 @@ set(AUVTUNE_TESTS
   test_so3
   test_dynamics
   test_controllers
+  test_metrics
   test_reference_figures
   test_tank
   test_config
