@@ -375,6 +375,56 @@ TEST(SweepExecutor, CancelAbandonsRunsUnderWay) {
   fs::remove_all(dir);
 }
 
+// A run abandoned by the cancel leaves no run-I.csv.part behind (a rerun starts it afresh), and
+// the time series of the runs that finished are whole. Run 0 is long (2000 s simulated) and runs
+// 1 and 2 short, so with two threads the cancel, once both short ones are done, always finds
+// run 0 under way.
+TEST(SweepExecutor, CancelledRunLeavesNoPartialTimeSeries) {
+  const std::string text = R"({
+    "scenario": "paper-table4",
+    "set": {"scenario.schedule": [{"t": 0}, {"t": 0.5, "theta_deg": 10}]},
+    "parameters": [{"path": "scenario.duration", "values": [2000, 1, 1.5]}],
+    "metrics": ["run.geodesic_iae_deg_s"], "timeseries": {"every": 10}})";
+  const sw::SweepSpec spec = Parse(text);
+  std::string tmpl = ::testing::TempDir() + "auvtune_part_XXXXXX";
+  ASSERT_NE(mkdtemp(tmpl.data()), nullptr);
+  const fs::path dir = tmpl, ts = dir / "ts";
+  std::atomic<bool> cancel{false};
+  bool part_seen = false;  // run 0's .part existed when the cancel came
+  sw::ExecuteOptions opt;
+  opt.jobs = 2;
+  opt.cancel = &cancel;
+  opt.progress_interval_s = 0.001;
+  opt.on_progress = [&](const sw::Progress& p) {
+    if (p.done >= 2 && !cancel) {
+      part_seen = fs::exists(ts / "run-0.csv.part");
+      cancel = true;
+    }
+  };
+  const sw::RunReport r = sw::run_into(spec, dir / "results.jsonl", {0, 1, 2}, ts, opt);
+  EXPECT_TRUE(r.cancelled);
+  EXPECT_TRUE(part_seen) << "run 0 was not under way at the cancel; the test proves nothing";
+  EXPECT_EQ(r.records.size(), 2u);
+  EXPECT_EQ(r.records.count(0), 0u) << "the long run finished before the cancel";
+  std::vector<std::string> left;
+  for (const auto& e : fs::directory_iterator(ts)) left.push_back(e.path().filename().string());
+  std::sort(left.begin(), left.end());
+  EXPECT_EQ(left, (std::vector<std::string>{"run-1.csv", "run-2.csv"}));
+
+  // The finished runs' CSVs are the same bytes as those of a sweep that was never cancelled.
+  const fs::path ts_ref = dir / "ts-ref";
+  sw::ExecuteOptions whole;
+  whole.jobs = 2;
+  sw::run_into(spec, dir / "results-ref.jsonl", {1, 2}, ts_ref, whole);
+  for (const char* name : {"run-1.csv", "run-2.csv"}) {
+    const std::string csv = ReadFile(ts / name);
+    EXPECT_EQ(csv, ReadFile(ts_ref / name)) << name;
+    EXPECT_EQ(Lines(csv).size(), std::string(name) == "run-1.csv" ? 101u : 151u)
+        << name << ": header and one row every 10 samples";
+  }
+  fs::remove_all(dir);
+}
+
 // ---------------------------------------------------------------------------------------------
 // The binary
 

@@ -39,6 +39,23 @@ Json steps_aggregates(const RunMetrics& m) {
   return j;
 }
 
+// Removes a run's .part file when the run leaves without renaming it: abandoned by a cancel
+// (RunAbandoned unwinds through here), or failed. A rerun writes the run afresh; a half time
+// series beside the finished ones would only mislead. After the rename there is nothing to remove.
+class PartFileRemover {
+ public:
+  explicit PartFileRemover(std::filesystem::path part) : part_(std::move(part)) {}
+  ~PartFileRemover() {
+    std::error_code ec;
+    std::filesystem::remove(part_, ec);
+  }
+  PartFileRemover(const PartFileRemover&) = delete;
+  PartFileRemover& operator=(const PartFileRemover&) = delete;
+
+ private:
+  std::filesystem::path part_;
+};
+
 Json null_metrics(const SweepSpec& spec) {
   Json m = Json::object();
   for (const auto& name : spec.metrics) m[name] = nullptr;
@@ -110,11 +127,16 @@ RunRecord run_one(const SweepSpec& spec, uint64_t index,
       valid = false;
     }
     if (valid) {
-      std::optional<io::CsvWriter> csv;
       const std::filesystem::path csv_path =
           timeseries_dir / ("run-" + std::to_string(index) + ".csv");
       const std::filesystem::path part = csv_path.string() + ".part";
-      if (spec.timeseries_every > 0) csv.emplace(part.string());
+      // Declared before the writer, so that it closes the file first.
+      std::optional<PartFileRemover> remove_part;
+      std::optional<io::CsvWriter> csv;
+      if (spec.timeseries_every > 0) {
+        remove_part.emplace(part);
+        csv.emplace(part.string());
+      }
       long n = 0;
       const long every = spec.timeseries_every;
       Simulation sim(cfg);

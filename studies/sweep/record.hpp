@@ -49,7 +49,8 @@ Json metric_value(const Json& doc, const std::string& name);
 struct RunAbandoned {};
 
 // Runs one index. With time series on, writes timeseries_dir/run-<index>.csv (through a .part
-// file renamed when complete). Checks `cancel` (if not null) at every control sample.
+// file renamed when complete, removed when the run is abandoned or fails). Checks `cancel` (if
+// not null) at every control sample.
 RunRecord run_one(const SweepSpec& spec, uint64_t index,
                   const std::filesystem::path& timeseries_dir,
                   const std::atomic<bool>* cancel = nullptr);
