@@ -19,8 +19,20 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_S
 
 add_library(auvtune_server STATIC
   live_sim.cpp
-  http_server.cpp
+  batch_json.cpp
   render_service.cpp
+  http_server.cpp
+  http/security.cpp
+  http/responses.cpp
+  http/static_files.cpp
+  http/body.cpp
+  http/router.cpp
+  http/session.cpp
+  routes/route_helpers.cpp
+  routes/live_routes.cpp
+  routes/experiment_routes.cpp
+  routes/sweep_routes.cpp
+  routes/picture_routes.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi.cpp)
 target_include_directories(auvtune_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(auvtune_server PUBLIC auvtune_experiments auvtune_report Boost::headers Threads::Threads)

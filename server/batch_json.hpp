@@ -1,0 +1,14 @@
+// A state batch as the WebSocket sends it (PROTOCOL.md "state"): one array per column.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "live_sim.hpp"
+
+namespace auvtune::server {
+
+// Keeps every n-th sample (n = the client's decimation) by its place on the run's time grid.
+std::shared_ptr<const std::string> batch_text(const StateBatch& b, int n);
+
+}  // namespace auvtune::server

@@ -1,0 +1,106 @@
+// Pictures (PROTOCOL.md "Pictures"): live snapshots and experiment reports, made on the render
+// thread (render_then_send); a full queue answers 503.
+#include <cstdio>
+
+#include "report.hpp"
+#include "routes/route_helpers.hpp"
+#include "io/results_json.hpp"
+
+namespace auvtune::server {
+using namespace routes;
+
+void Server::Impl::add_picture_routes() {
+  // Pictures (issue 5) run on the render thread (render_then_send); a full queue answers 503.
+  router.add(http::verb::post, "/api/snapshot", [this](S s, const Request& req, P&) {
+    auto b = body_of(s, req);
+    if (!b) return;
+    Json body = b->is_null() ? Json::object() : *b;
+    if (!body.is_object())
+      return err(s, req, http::status::bad_request, "malformed",
+                 "the body must be an object {\"camera\", \"size\", \"trail_s\"} (all optional)");
+    render::CameraPreset camera = render::CameraPreset::kIso;
+    int w = 1280, h = 720;
+    double trail_s = kTrailSeconds;
+    for (const auto& [k, v] : body.items()) {
+      if (k == "camera") {
+        const auto c = v.is_string() ? render::parse_camera(v.get<std::string>()) : std::nullopt;
+        if (!c)
+          return err(s, req, http::status::unprocessable_entity, "invalid",
+                     "camera = " + v.dump() + " is not a camera; valid: iso, side, top, chase", "camera");
+        camera = *c;
+      } else if (k == "size") {
+        try {
+          if (!v.is_string()) throw std::invalid_argument("size = " + v.dump() + " is not a string \"WxH\"");
+          std::tie(w, h) = render::parse_size("size", v.get<std::string>());
+        } catch (const std::invalid_argument& e) {
+          return err(s, req, http::status::unprocessable_entity, "invalid",
+                     std::string(e.what()) + " (each side 1 to " + std::to_string(render::kMaxImageSidePx) + ")",
+                     "size");
+        }
+      } else if (k == "trail_s") {
+        if (!v.is_number() || !(v.get<double>() >= 0.0) || v.get<double>() > kTrailSeconds)
+          return err(s, req, http::status::unprocessable_entity, "invalid",
+                     "trail_s = " + v.dump() + " is out of range; valid: [0, " + std::to_string(int(kTrailSeconds)) + "] s",
+                     "trail_s");
+        trail_s = v.get<double>();
+      } else {
+        return err(s, req, http::status::unprocessable_entity, "invalid",
+                   "unknown key " + k + "; valid keys: camera, size, trail_s", k);
+      }
+    }
+    snapshot_when_ready(s, req, camera, w, h, trail_s, 10);
+  });
+  // A report is rendered once, on the render thread, and cached beside the experiment
+  // (report.html); later requests stream that file. The render thread is serial, so a second
+  // request that queued behind the first finds the page the first one stored.
+  router.add(http::verb::get, "/api/experiments/{id}/report", [this](S s, const Request& req, P& p) {
+    const std::string id = p["id"];
+    if (auto cached = cached_report(id, req.version(), req.keep_alive())) return s->send(std::move(*cached));
+    render_then_send(s, req.version(), req.keep_alive(),
+                     [this, id](RenderService::Context&, unsigned v, bool k) -> http::message_generator {
+      if (auto cached = cached_report(id, v, k)) return std::move(*cached);
+      const auto j = experiments->get(id);
+      if (!j)
+        return json_response(http::status::not_found, error_json("not_found", "no experiment " + id, "id"), v, k);
+      if ((*j)["metrics"].is_null() || (*j)["config"].is_null())
+        return json_response(http::status::conflict,
+                             error_json("conflict", "experiment " + id + " is " + (*j)["status"].get<std::string>() +
+                                                        "; a report needs a finished run", "id"),
+                             v, k);
+      engine::Config cfg;
+      try {
+        cfg = io::config_from_json((*j)["config"]);
+      } catch (const engine::ConfigError& e) {
+        // Stored by an older engine whose config this one no longer reads.
+        return json_response(http::status::conflict,
+                             error_json("conflict",
+                                        "experiment " + id + "'s stored config no longer reads in this engine: " +
+                                            e.what(),
+                                        "config." + e.field()),
+                             v, k);
+      }
+      // The stored config run again: the engine is deterministic, so this is the stored run at
+      // the full control rate; a difference from the stored metrics is reported, not hidden.
+      // capture_run keeps bounded memory whatever the duration (figures decimated min/max).
+      render::CapturedRun run = render::capture_run(cfg);
+      render::Report rep = render::build_report({run});
+      rep.title += " (experiment " + id + ")";
+      if (io::to_json(run.metrics) != (*j)["metrics"])
+        rep.notes.push_back("this engine's rerun gives metrics that differ from the stored ones "
+                            "(the engine changed since the experiment ran); the report shows the rerun");
+      std::string html = render::report_html(rep, true);
+      try {
+        experiments->store_report(id, html);
+      } catch (const std::out_of_range&) {
+        return json_response(http::status::not_found, error_json("not_found", "no experiment " + id, "id"), v, k);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "report of %s not cached: %s\n", id.c_str(), e.what());  // still answered
+      }
+      Response res = text_response(http::status::ok, std::move(html), "text/html; charset=utf-8", v, k);
+      res.set("Content-Security-Policy", kReportCsp);
+      return res;
+    });
+  });
+}
+
+}  // namespace auvtune::server
