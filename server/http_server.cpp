@@ -119,7 +119,7 @@ Json Server::Impl::hello(const std::string& session) const {
           {"controller", cfg["controller"]},
           {"gains", {{"pid", cfg["controllers"]["pid"]}, {"adaptive", cfg["controllers"]["adaptive"]}}},
           {"schedule", cfg["live"]},
-          {"stream_rate_hz", live->stream_rate_hz()},
+          {"stream_rate_hz", live->streamed_rate_hz()},
           {"scenarios", live->scenario_names()},
           {"state", live->state_json()},
           {"status", status_json(live->status())}};

@@ -113,6 +113,7 @@ void LiveSim::rebuild(engine::Config cfg) {
   metrics_ = std::make_unique<engine::MetricsRecorder>(sim_->schedule(), cfg.scenario.duration_s,
                                                        cfg.control_period_s());
   decimation_ = std::max(1, static_cast<int>(std::lround(cfg.controllers.rate_hz / stream_rate_hz_)));
+  streamed_rate_hz_ = cfg.controllers.rate_hz / decimation_;
   pending_ = std::make_shared<StateBatch>();
   thinning_ = 1;
   raw_since_publish_ = 0;

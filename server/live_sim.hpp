@@ -91,7 +91,10 @@ class LiveSim {
   Json config_json() const;  // the resolved config now (live gains, controller, schedule)
   Json state_json() const;   // latest sample, live metrics, status
   LiveStatus status() const;
-  double stream_rate_hz() const { return stream_rate_hz_; }
+  double stream_rate_hz() const { return stream_rate_hz_; }  // asked for (--stream-rate)
+  // What is sent at 1x: the control rate over a whole decimation, which is below the rate asked
+  // for when that does not divide the control rate, and the control rate when it asks for more.
+  double streamed_rate_hz() const { return streamed_rate_hz_.load(); }
 
   // Names of the scenarios under config_dir/scenarios (the only ones `reset` accepts).
   std::vector<std::string> scenario_names() const;
@@ -121,6 +124,7 @@ class LiveSim {
   const double stream_rate_hz_;
   Hooks hooks_;
   const size_t max_schedule_rows_;
+  std::atomic<double> streamed_rate_hz_{0.0};  // set by rebuild, read by any thread
 
   // Owned by the simulation thread.
   engine::Config base_cfg_;  // the config resets go back to (live gains kept)

@@ -141,7 +141,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     }
     if (type == "stream") {
       const Json& r = m.contains("rate_hz") ? m["rate_hz"] : Json();
-      const double max_rate = srv_.live->stream_rate_hz();
+      // The rate actually streamed, not the --stream-rate asked for: with --stream-rate 2000 at
+      // a 1 kHz control rate the stream is 1000 Hz, and a client asking for 1000 gets all of it.
+      const double max_rate = srv_.live->streamed_rate_hz();
       if (!r.is_number() || !std::isfinite(r.get<double>()) || r.get<double>() < 1.0 ||
           r.get<double>() > max_rate) {
         return reply_error(id, 422, "invalid",

@@ -870,6 +870,25 @@ class WebSocketTests(ServerTestCase):
         figure("stream 200 Hz t steps", "distinct: %s" % sorted(set(steps)))
         self.assertEqual(bad, [], "t steps across batches other than 5 ms at rate_hz 200")
 
+    def test_stream_rate_ack_is_the_rate_sent(self):
+        # Issue 11: the ack was computed from --stream-rate, not from what is sent. At a 1 kHz
+        # control rate, --stream-rate 2000 streams every sample (1000 Hz).
+        s = self.start_server(args=["--stream-rate", "2000"])
+        c = s.ws()
+        self.addCleanup(c.close_socket)
+        self.assertEqual(hello_of(c)["stream_rate_hz"], 1000)
+        c.send_json({"type": "stream", "id": "r", "rate_hz": 1000})
+        ack = c.recv_until(lambda m: m["type"] == "ack")[0]
+        self.assertEqual(ack["rate_hz"], 1000)
+        c.recv_until(lambda m: m["type"] == "state")
+        m = c.recv_until(lambda m: m["type"] == "state")[0]
+        steps = {round(b - a, 6) for a, b in zip(m["t"], m["t"][1:])}
+        self.assertEqual(steps, {0.001}, "the client asked for 1000 Hz and was told so")
+        self.assertAlmostEqual(m["stride_s"], 0.001)
+        c.send_json({"type": "stream", "id": "over", "rate_hz": 1500})
+        e = c.recv_until(lambda m: m["type"] == "error")[0]
+        self.assertIn("valid: [1, 1000] Hz", e["error"]["message"])
+
     def test_events_segment_schedule(self):
         c = self.ws()
         sid = hello_of(c)["session"]
