@@ -321,154 +321,206 @@ void LiveSim::apply(Command& c) {
   if (c.done) c.done(std::move(r));
 }
 
+void LiveSim::event(const Command& c, const char* name, Json extra) {
+  Json e = {{"type", "event"}, {"event", name}, {"by", c.by}};
+  for (auto it = extra.begin(); it != extra.end(); ++it) e[it.key()] = it.value();
+  emit(std::move(e));
+}
+
+// One handler per command (STYLE.md 12): the name a client sends, and the member that applies it.
+const std::map<std::string, LiveSim::CommandHandler>& LiveSim::command_handlers() {
+  static const std::map<std::string, CommandHandler> handlers = {
+      {"set_controller", &LiveSim::on_set_controller},
+      {"set_gains", &LiveSim::on_set_gains},
+      {"set_setpoint", &LiveSim::on_set_setpoint},
+      {"set_schedule", &LiveSim::on_set_schedule},
+      {"pause", &LiveSim::on_pause},
+      {"resume", &LiveSim::on_resume},
+      {"step", &LiveSim::on_step},
+      {"reset", &LiveSim::on_reset},
+      {"set_speed", &LiveSim::on_set_speed},
+      {"ping", &LiveSim::on_ping},
+  };
+  return handlers;
+}
+
+void LiveSim::on_set_controller(const Command& c, CommandResult& /*r: an ack with no body of its own*/) {
+  const Json& b = c.body;
+    check_keys(b, {"controller"});
+    const auto kind = controller_from(b, "controller");
+    sim_->switch_controller(kind);
+    base_cfg_.controller = kind;
+    metrics_ = std::make_unique<engine::MetricsRecorder>(
+        sim_->schedule(), sim_->config().scenario.duration_s, sim_->config().control_period_s());
+    last_segment_ = -1;
+    event(c, "controller", {{"controller", engine::to_string(kind)}});
+}
+
+void LiveSim::on_set_gains(const Command& c, CommandResult& r) {
+  const Json& b = c.body;
+    check_keys(b, {"controller", "gains"});
+    const auto kind = controller_from(b, "controller");
+    if (!b.contains("gains"))
+      fail(422, "invalid", "gains is missing; valid: an object of this controller's gains", "gains");
+    Json gains;
+    if (kind == engine::ControllerKind::kPid) {
+      const auto g = io::pid_gains_from_json(b["gains"], sim_->config().controllers.pid, "gains");
+      sim_->set_pid_gains(g);
+      base_cfg_.controllers.pid = g;
+      gains = io::to_json(g);
+    } else {
+      const auto g = io::adaptive_gains_from_json(b["gains"], sim_->config().controllers.adaptive,
+                                                          "gains");
+      sim_->set_adaptive_gains(g);
+      base_cfg_.controllers.adaptive = g;
+      gains = io::to_json(g);
+    }
+    r.body["gains"] = gains;
+    event(c, "gains", {{"controller", engine::to_string(kind)}, {"gains", gains}});
+}
+
+void LiveSim::on_set_setpoint(const Command& c, CommandResult& r) {
+  const Json& b = c.body;
+    check_keys(b, {"phi_deg", "theta_deg", "psi_deg", "u"});
+    const int k = sim_->schedule().segment_at(sim_->time_s());
+    engine::ScheduleRow base = sim_->schedule().rows()[k];
+    base.t_s = 0.0;
+    const engine::ScheduleRow row = io::schedule_row_from_json(b.is_null() ? Json::object() : b, base, "");
+    sim_->replace_schedule({row}, sim_->config().scenario.smoothing);
+    schedule_start_s_ = sim_->time_s();
+    schedule_rows_ = {row};
+    metrics_ = std::make_unique<engine::MetricsRecorder>(
+        sim_->schedule(), 1e9, sim_->config().control_period_s());
+    last_segment_ = -1;
+    const Json row_json = io::to_json(std::vector<engine::ScheduleRow>{row})[0];
+    r.body["setpoint"] = row_json;
+    event(c, "setpoint", {{"setpoint", row_json}});
+}
+
+void LiveSim::on_set_schedule(const Command& c, CommandResult& /*r: an ack with no body of its own*/) {
+  const Json& b = c.body;
+    check_keys(b, {"schedule", "smoothing"});
+    if (!b.contains("schedule"))
+      fail(422, "invalid", "schedule is missing; valid: a list of rows {t, u, phi_deg, theta_deg, psi_deg}",
+           "schedule");
+    // Counted before a row is read: the rows of a huge schedule are never built.
+    if (b["schedule"].is_array() && b["schedule"].size() > max_schedule_rows_)
+      fail(422, "invalid",
+           "schedule has " + std::to_string(b["schedule"].size()) + " rows; valid: 1 to " +
+               std::to_string(max_schedule_rows_) + " rows (this server's --max-schedule-rows)",
+           "schedule");
+    auto rows = io::schedule_from_json(b["schedule"], "schedule");
+    const auto smoothing = b.contains("smoothing")
+                               ? io::smoothing_from_json(b["smoothing"], sim_->config().scenario.smoothing,
+                                                                 "smoothing")
+                               : sim_->config().scenario.smoothing;
+    io::validate_schedule(rows, smoothing, std::numeric_limits<double>::infinity(), "schedule");
+    sim_->replace_schedule(rows, smoothing);
+    schedule_start_s_ = sim_->time_s();
+    schedule_rows_ = rows;
+    metrics_ = std::make_unique<engine::MetricsRecorder>(
+        sim_->schedule(), schedule_start_s_ + rows.back().t_s + 1e9, sim_->config().control_period_s());
+    last_segment_ = -1;
+    event(c, "schedule", {{"schedule", io::to_json(rows)},
+                       {"smoothing", io::to_json(smoothing)},
+                       {"start_s", schedule_start_s_}});
+}
+
+void LiveSim::on_pause(const Command& c, CommandResult& /*r: an ack with no body of its own*/) {
+  const Json& b = c.body;
+    check_keys(b, {});
+    running_ = false;
+    event(c, "paused");
+}
+
+void LiveSim::on_resume(const Command& c, CommandResult& /*r: an ack with no body of its own*/) {
+  const Json& b = c.body;
+    check_keys(b, {});
+    if (sim_->fault())
+      fail(409, "conflict", "the run faulted (" + *sim_->fault() + "); reset clears it");
+    running_ = true;
+    anchor_clock();
+    event(c, "resumed");
+}
+
+void LiveSim::on_step(const Command& c, CommandResult& r) {
+  const Json& b = c.body;
+    check_keys(b, {"steps"});
+    if (running_) fail(409, "conflict", "step works while paused; pause first");
+    if (sim_->fault()) fail(409, "conflict", "the run faulted; reset clears it");
+    long n = 1;
+    if (b.is_object() && b.contains("steps")) {
+      const Json& v = b["steps"];
+      if (!v.is_number_integer() || v.get<long>() < 1 || v.get<long>() > 100000)
+        fail(422, "invalid", "steps = " + v.dump() + " is out of range; valid: whole number in [1, 100000]",
+             "steps");
+      n = v.get<long>();
+    }
+    const long physics_steps = n * sim_->config().control_ratio();
+    for (long i = 0; i < physics_steps && !sim_->fault(); ++i) step_once();
+    publish(true);
+    anchor_clock();
+    r.body["steps"] = n;
+}
+
+void LiveSim::on_reset(const Command& c, CommandResult& /*r: an ack with no body of its own*/) {
+  const Json& b = c.body;
+    check_keys(b, {"scenario"});
+    engine::Config cfg = base_cfg_;
+    std::string name = cfg.scenario.name;
+    if (b.is_object() && b.contains("scenario")) {
+      const auto names = scenario_names();
+      const Json& v = b["scenario"];
+      if (!v.is_string() || std::find(names.begin(), names.end(), v.get<std::string>()) == names.end()) {
+        std::string valid;
+        for (const auto& n : names) valid += (valid.empty() ? "" : ", ") + n;
+        fail(422, "invalid", "scenario = " + v.dump() + " is not a scenario; valid: " + valid, "scenario");
+      }
+      name = v.get<std::string>();
+      // Only names found in config/scenarios reach the loader: no path comes from a client.
+      cfg = io::load_config({config_dir_, name, {}});
+      cfg.controller = base_cfg_.controller;
+      cfg.controllers = base_cfg_.controllers;  // live gains survive a reset
+      io::validate(cfg);
+      base_cfg_ = cfg;
+    }
+    rebuild(cfg);
+    publish(true);
+    event(c, "reset", {{"scenario", name}});
+}
+
+void LiveSim::on_set_speed(const Command& c, CommandResult& /*r: an ack with no body of its own*/) {
+  const Json& b = c.body;
+    check_keys(b, {"speed"});
+    const Json v = b.is_object() && b.contains("speed") ? b["speed"] : Json();
+    if (v == "max") {
+      speed_ = 0.0;
+    } else if (v.is_number() && std::isfinite(v.get<double>()) && v.get<double>() >= kMinSpeed &&
+               v.get<double>() <= kMaxSpeed) {
+      speed_ = v.get<double>();
+    } else {
+      fail(422, "invalid", "speed = " + v.dump() + " is out of range; valid: [0.1, 100] or \"max\"", "speed");
+    }
+    anchor_clock();
+    event(c, "speed", {{"speed", speed_ == 0.0 ? Json("max") : Json(speed_)}});
+}
+
+void LiveSim::on_ping(const Command& c, CommandResult& /*r: an ack with no body of its own*/) {
+  const Json& b = c.body;
+    check_keys(b, {});
+}
+
 CommandResult LiveSim::apply_checked(Command& c) {
   CommandResult r;
-  const Json& b = c.body;
-  auto event = [&](const char* name, Json extra = Json::object()) {
-    Json e = {{"type", "event"}, {"event", name}, {"by", c.by}};
-    for (auto it = extra.begin(); it != extra.end(); ++it) e[it.key()] = it.value();
-    emit(std::move(e));
-  };
   try {
-    if (c.type == "set_controller") {
-      check_keys(b, {"controller"});
-      const auto kind = controller_from(b, "controller");
-      sim_->switch_controller(kind);
-      base_cfg_.controller = kind;
-      metrics_ = std::make_unique<engine::MetricsRecorder>(
-          sim_->schedule(), sim_->config().scenario.duration_s, sim_->config().control_period_s());
-      last_segment_ = -1;
-      event("controller", {{"controller", engine::to_string(kind)}});
-    } else if (c.type == "set_gains") {
-      check_keys(b, {"controller", "gains"});
-      const auto kind = controller_from(b, "controller");
-      if (!b.contains("gains"))
-        fail(422, "invalid", "gains is missing; valid: an object of this controller's gains", "gains");
-      Json gains;
-      if (kind == engine::ControllerKind::kPid) {
-        const auto g = io::pid_gains_from_json(b["gains"], sim_->config().controllers.pid, "gains");
-        sim_->set_pid_gains(g);
-        base_cfg_.controllers.pid = g;
-        gains = io::to_json(g);
-      } else {
-        const auto g = io::adaptive_gains_from_json(b["gains"], sim_->config().controllers.adaptive,
-                                                            "gains");
-        sim_->set_adaptive_gains(g);
-        base_cfg_.controllers.adaptive = g;
-        gains = io::to_json(g);
-      }
-      r.body["gains"] = gains;
-      event("gains", {{"controller", engine::to_string(kind)}, {"gains", gains}});
-    } else if (c.type == "set_setpoint") {
-      check_keys(b, {"phi_deg", "theta_deg", "psi_deg", "u"});
-      const int k = sim_->schedule().segment_at(sim_->time_s());
-      engine::ScheduleRow base = sim_->schedule().rows()[k];
-      base.t_s = 0.0;
-      const engine::ScheduleRow row = io::schedule_row_from_json(b.is_null() ? Json::object() : b, base, "");
-      sim_->replace_schedule({row}, sim_->config().scenario.smoothing);
-      schedule_start_s_ = sim_->time_s();
-      schedule_rows_ = {row};
-      metrics_ = std::make_unique<engine::MetricsRecorder>(
-          sim_->schedule(), 1e9, sim_->config().control_period_s());
-      last_segment_ = -1;
-      const Json row_json = io::to_json(std::vector<engine::ScheduleRow>{row})[0];
-      r.body["setpoint"] = row_json;
-      event("setpoint", {{"setpoint", row_json}});
-    } else if (c.type == "set_schedule") {
-      check_keys(b, {"schedule", "smoothing"});
-      if (!b.contains("schedule"))
-        fail(422, "invalid", "schedule is missing; valid: a list of rows {t, u, phi_deg, theta_deg, psi_deg}",
-             "schedule");
-      // Counted before a row is read: the rows of a huge schedule are never built.
-      if (b["schedule"].is_array() && b["schedule"].size() > max_schedule_rows_)
-        fail(422, "invalid",
-             "schedule has " + std::to_string(b["schedule"].size()) + " rows; valid: 1 to " +
-                 std::to_string(max_schedule_rows_) + " rows (this server's --max-schedule-rows)",
-             "schedule");
-      auto rows = io::schedule_from_json(b["schedule"], "schedule");
-      const auto smoothing = b.contains("smoothing")
-                                 ? io::smoothing_from_json(b["smoothing"], sim_->config().scenario.smoothing,
-                                                                   "smoothing")
-                                 : sim_->config().scenario.smoothing;
-      io::validate_schedule(rows, smoothing, std::numeric_limits<double>::infinity(), "schedule");
-      sim_->replace_schedule(rows, smoothing);
-      schedule_start_s_ = sim_->time_s();
-      schedule_rows_ = rows;
-      metrics_ = std::make_unique<engine::MetricsRecorder>(
-          sim_->schedule(), schedule_start_s_ + rows.back().t_s + 1e9, sim_->config().control_period_s());
-      last_segment_ = -1;
-      event("schedule", {{"schedule", io::to_json(rows)},
-                         {"smoothing", io::to_json(smoothing)},
-                         {"start_s", schedule_start_s_}});
-    } else if (c.type == "pause") {
-      check_keys(b, {});
-      running_ = false;
-      event("paused");
-    } else if (c.type == "resume") {
-      check_keys(b, {});
-      if (sim_->fault())
-        fail(409, "conflict", "the run faulted (" + *sim_->fault() + "); reset clears it");
-      running_ = true;
-      anchor_clock();
-      event("resumed");
-    } else if (c.type == "step") {
-      check_keys(b, {"steps"});
-      if (running_) fail(409, "conflict", "step works while paused; pause first");
-      if (sim_->fault()) fail(409, "conflict", "the run faulted; reset clears it");
-      long n = 1;
-      if (b.is_object() && b.contains("steps")) {
-        const Json& v = b["steps"];
-        if (!v.is_number_integer() || v.get<long>() < 1 || v.get<long>() > 100000)
-          fail(422, "invalid", "steps = " + v.dump() + " is out of range; valid: whole number in [1, 100000]",
-               "steps");
-        n = v.get<long>();
-      }
-      const long physics_steps = n * sim_->config().control_ratio();
-      for (long i = 0; i < physics_steps && !sim_->fault(); ++i) step_once();
-      publish(true);
-      anchor_clock();
-      r.body["steps"] = n;
-    } else if (c.type == "reset") {
-      check_keys(b, {"scenario"});
-      engine::Config cfg = base_cfg_;
-      std::string name = cfg.scenario.name;
-      if (b.is_object() && b.contains("scenario")) {
-        const auto names = scenario_names();
-        const Json& v = b["scenario"];
-        if (!v.is_string() || std::find(names.begin(), names.end(), v.get<std::string>()) == names.end()) {
-          std::string valid;
-          for (const auto& n : names) valid += (valid.empty() ? "" : ", ") + n;
-          fail(422, "invalid", "scenario = " + v.dump() + " is not a scenario; valid: " + valid, "scenario");
-        }
-        name = v.get<std::string>();
-        // Only names found in config/scenarios reach the loader: no path comes from a client.
-        cfg = io::load_config({config_dir_, name, {}});
-        cfg.controller = base_cfg_.controller;
-        cfg.controllers = base_cfg_.controllers;  // live gains survive a reset
-        io::validate(cfg);
-        base_cfg_ = cfg;
-      }
-      rebuild(cfg);
-      publish(true);
-      event("reset", {{"scenario", name}});
-    } else if (c.type == "set_speed") {
-      check_keys(b, {"speed"});
-      const Json v = b.is_object() && b.contains("speed") ? b["speed"] : Json();
-      if (v == "max") {
-        speed_ = 0.0;
-      } else if (v.is_number() && std::isfinite(v.get<double>()) && v.get<double>() >= kMinSpeed &&
-                 v.get<double>() <= kMaxSpeed) {
-        speed_ = v.get<double>();
-      } else {
-        fail(422, "invalid", "speed = " + v.dump() + " is out of range; valid: [0.1, 100] or \"max\"", "speed");
-      }
-      anchor_clock();
-      event("speed", {{"speed", speed_ == 0.0 ? Json("max") : Json(speed_)}});
-    } else if (c.type == "ping") {
-      check_keys(b, {});
-    } else {
-      fail(400, "malformed", "unknown command " + c.type, "type");
+    const auto& handlers = command_handlers();
+    const auto it = handlers.find(c.type);
+    if (it == handlers.end()) {
+      std::string valid;
+      for (const auto& [name, h] : handlers) valid += (valid.empty() ? "" : ", ") + name;
+      fail(400, "malformed", "unknown command " + c.type + "; valid: " + valid, "type");
     }
+    (this->*it->second)(c, r);
   } catch (const Refusal& f) {
     r.ok = false;
     r.error = f.error;

@@ -8,6 +8,7 @@
 #include <condition_variable>
 #include <deque>
 #include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -110,6 +111,22 @@ class LiveSim {
   void run();
   void apply(Command& c);
   CommandResult apply_checked(Command& c);
+  // The commands (PROTOCOL.md "Commands"), one member each; each either applies whole or
+  // throws a refusal and changes nothing. `r.body` is what the ack carries besides "ok" and "t".
+  using CommandHandler = void (LiveSim::*)(const Command& c, CommandResult& r);
+  static const std::map<std::string, CommandHandler>& command_handlers();
+  void on_set_controller(const Command& c, CommandResult& r);
+  void on_set_gains(const Command& c, CommandResult& r);
+  void on_set_setpoint(const Command& c, CommandResult& r);
+  void on_set_schedule(const Command& c, CommandResult& r);
+  void on_pause(const Command& c, CommandResult& r);
+  void on_resume(const Command& c, CommandResult& r);
+  void on_step(const Command& c, CommandResult& r);
+  void on_reset(const Command& c, CommandResult& r);
+  void on_set_speed(const Command& c, CommandResult& r);
+  void on_ping(const Command& c, CommandResult& r);
+  // An event named `name` by the command's sender, with `extra` fields.
+  void event(const Command& c, const char* name, Json extra = Json::object());
   void rebuild(engine::Config cfg);
   void publish(bool force);
   void emit(Json event);
