@@ -71,9 +71,9 @@ void ExpectTimeInSampleAfter(const std::optional<double>& measured, double exact
 // ---------------------------------------------------------------------------------------------
 // First-order step y = A (1 - e^{-t/T}): the error is -A e^{-t/T}.
 
-class FirstOrderStep : public ::testing::TestWithParam<double> {};
+class MetricsFirstOrderStep : public ::testing::TestWithParam<double> {};
 
-TEST_P(FirstOrderStep, EveryMetricMatchesItsClosedForm) {
+TEST_P(MetricsFirstOrderStep, EveryMetricMatchesItsClosedForm) {
   const double dt = GetParam();
   const double A_deg = 30.0, T = 1.0, L = 5.0;  // a Table 4 segment, settled before its end
   const double A = A_deg * kDegToRad;
@@ -152,7 +152,7 @@ TEST_P(FirstOrderStep, EveryMetricMatchesItsClosedForm) {
 }
 
 // The default control period (1 kHz) and a slower one: the tolerances scale with dt.
-INSTANTIATE_TEST_SUITE_P(ControlPeriods, FirstOrderStep, ::testing::Values(1e-3, 4e-3));
+INSTANTIATE_TEST_SUITE_P(ControlPeriods, MetricsFirstOrderStep, ::testing::Values(1e-3, 4e-3));
 
 // ---------------------------------------------------------------------------------------------
 // Second-order underdamped step:
@@ -188,7 +188,7 @@ struct SecondOrder {
   }
 };
 
-TEST(SecondOrderStep, OvershootRiseAndSettlingMatchTheClosedForm) {
+TEST(MetricsSecondOrderStep, OvershootRiseAndSettlingMatchTheClosedForm) {
   const double dt = 1e-3, A_deg = 20.0, L = 5.0;
   const SecondOrder sys{0.4, 6.0};
   const RunMetrics run = Record(PitchStep(A_deg), L, dt, [&](int, double t) {
@@ -237,7 +237,7 @@ RunMetrics FirstOrderWithBump(double bump_deg, double from_s, double to_s) {
   });
 }
 
-TEST(SettlingExcursion, SettlingIsAfterTheLastExcursion) {
+TEST(MetricsSettlingExcursion, SettlingIsAfterTheLastExcursion) {
   // 1 deg is outside the 2 % band (0.6 deg) and inside the 5 % band (1.5 deg).
   const RunMetrics run = FirstOrderWithBump(1.0, 4.2, 4.3);
   const SegmentMetrics& seg = run.segments.at(0);
@@ -257,7 +257,7 @@ TEST(SettlingExcursion, SettlingIsAfterTheLastExcursion) {
   EXPECT_NEAR(both.segments.at(0).axes[1].settling_5pct_s.value_or(-1.0), 4.3, 1e-9);
 }
 
-TEST(SettlingExcursion, EndingOutsideTheBandIsNotSettled) {
+TEST(MetricsSettlingExcursion, EndingOutsideTheBandIsNotSettled) {
   for (const double from_s : {4.9, 4.999}) {  // the last 100 samples, and the last one alone
     const RunMetrics run = FirstOrderWithBump(1.0, from_s, 5.0);
     const SegmentMetrics& seg = run.segments.at(0);
@@ -269,7 +269,7 @@ TEST(SettlingExcursion, EndingOutsideTheBandIsNotSettled) {
   }
 }
 
-TEST(SettlingExcursion, BandHasAFloorOfOneTenthDegree) {
+TEST(MetricsSettlingExcursion, BandHasAFloorOfOneTenthDegree) {
   // A 2 deg step: 2 % would be 0.04 deg, the floor makes it 0.1 deg. With T = 0.5 s the error
   // 2 e^{-t/T} deg reaches 0.1 deg at T ln 20 (the 5 % time, whose band is 0.1 deg too).
   const double T = 0.5;
@@ -284,7 +284,7 @@ TEST(SettlingExcursion, BandHasAFloorOfOneTenthDegree) {
 // ---------------------------------------------------------------------------------------------
 // Segments without a step
 
-TEST(NoStep, UnchangedSetpointHasNoStepMetrics) {
+TEST(MetricsNoStep, UnchangedSetpointHasNoStepMetrics) {
   // Row 1 repeats row 0's attitude (only the speed changes): no axis has a step there.
   const std::vector<ScheduleRow> rows = {{0.0, 0.4, 0.0, 30.0, 0.0}, {5.0, 0.8, 0.0, 30.0, 0.0}};
   const double T = 0.5;
@@ -314,7 +314,7 @@ TEST(NoStep, UnchangedSetpointHasNoStepMetrics) {
   EXPECT_NEAR(seg.axes[1].iae_deg_s, 0.5 + residual, 1e-3 + 30.0 * std::exp(-5.0 / T) * 1e-3);
 }
 
-TEST(NoStep, RollNeverStepsInTable4) {
+TEST(MetricsNoStep, RollNeverStepsInTable4) {
   // A perfect tracker on Table 4: roll (always 0) has no step in any segment, segment 0 (level
   // from level) none on any axis, and every axis that steps is settled at once.
   const auto rows = paper_table4_schedule();
