@@ -16,6 +16,13 @@ int Config::control_ratio() const {
   return static_cast<int>(std::lround(1.0 / (controllers.rate_hz * physics.dt_s)));
 }
 
+void apply_vehicle_defaults(Config& c) {
+  if (c.controllers.pid.inertia_estimate_from == ValueSource::kVehicle)
+    c.controllers.pid.inertia_estimate_kgm2 = inertia_estimate_of(c.vehicle);
+  if (c.controllers.adaptive.theta_max_from == ValueSource::kVehicle)
+    c.controllers.adaptive.theta_max = theta_max_of(c.vehicle);
+}
+
 const char* to_string(ControllerKind k) { return k == ControllerKind::kPid ? "pid" : "adaptive"; }
 const char* to_string(ErrorFrame f) { return f == ErrorFrame::kBody ? "body" : "ned"; }
 const char* to_string(Regressor r) {

@@ -18,6 +18,10 @@ enum class ControllerKind { kPid, kAdaptive };
 enum class ErrorFrame { kBody, kNed };
 // MODEL.md (39): reference = Slotine-Li reference rate w_r (default); desired = printed p_d, q_d, r_d.
 enum class Regressor { kReference, kDesired };
+// Where a controller value that MODEL.md derives from the vehicle comes from: the vehicle (the
+// default; io::config_from_json recomputes it from the config's vehicle) or the config itself
+// (a model-mismatch study).
+enum class ValueSource { kVehicle, kExplicit };
 
 struct VehicleConfig {
   double mass_kg = 16.0;                              // M (Table 1)
@@ -30,12 +34,23 @@ struct VehicleConfig {
   double surge_gain_Nspm = 40.0;                      // k_u of the surge force
 };
 
+// MODEL.md: the controllers' defaults that follow the vehicle. I-hat is the true I; Theta_max is
+// 4 x the vehicle's Theta = (Ixx, a_p, Iyy, a_q, Izz, a_r) (inertia and quadratic damping, (39)).
+inline Vec3 inertia_estimate_of(const VehicleConfig& v) { return v.inertia_kgm2; }
+inline Vec6 theta_max_of(const VehicleConfig& v) {
+  const Vec3& I = v.inertia_kgm2;
+  const Vec3& a = v.damping_quadratic_Nms2;
+  return 4.0 * (Vec6() << I.x(), a.x(), I.y(), a.y(), I.z(), a.z()).finished();
+}
+
 struct PidGains {
   Vec3 kp{60.0, 60.0, 45.0};
   Vec3 kd{35.0, 35.0, 25.0};
   Vec3 ki{10.0, 10.0, 5.0};
   ErrorFrame error_frame = ErrorFrame::kBody;
-  Vec3 inertia_estimate_kgm2{0.2568, 0.3841, 0.3716};  // diag(I-hat) used by (36) and tau = I-hat T^u
+  // diag(I-hat) used by (36) and tau = I-hat T^u: the vehicle's inertia unless set.
+  Vec3 inertia_estimate_kgm2 = inertia_estimate_of(VehicleConfig{});
+  ValueSource inertia_estimate_from = ValueSource::kVehicle;
 };
 
 struct AdaptiveGains {
@@ -43,7 +58,9 @@ struct AdaptiveGains {
   Vec3 lambda{25.0, 20.0, 20.0};         // Lambda (Table 5)
   Vec6 gamma = (Vec6() << 20, 20, 15, 15, 15, 15).finished();  // Gamma (Table 5)
   Vec6 theta0 = Vec6::Zero();            // Theta-hat(0) = (Ixx, a_p, Iyy, a_q, Izz, a_r)
-  Vec6 theta_max = 4.0 * (Vec6() << 0.2568, 0.29, 0.3841, 0.531, 0.3716, 0.345).finished();
+  // Upper bound of the projection (14): 4 x the vehicle's Theta unless set.
+  Vec6 theta_max = theta_max_of(VehicleConfig{});
+  ValueSource theta_max_from = ValueSource::kVehicle;
   Regressor regressor = Regressor::kReference;
 };
 
@@ -118,6 +135,10 @@ struct Config {
   int control_ratio() const;
   double control_period_s() const { return physics.dt_s * control_ratio(); }
 };
+
+// Sets the controller values marked ValueSource::kVehicle from c.vehicle. io::config_from_json
+// does it; a Config built in code that changes the vehicle calls it to keep them following.
+void apply_vehicle_defaults(Config& c);
 
 // Bad configuration, rejected at the boundary. `field` is the dotted path; what() is one line
 // naming the field, the value and the valid range.

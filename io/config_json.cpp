@@ -9,6 +9,7 @@
 #include <limits>
 #include <set>
 #include <sstream>
+#include <utility>
 
 namespace auvtune::io {
 namespace {
@@ -232,34 +233,63 @@ void visit(V& v, VehicleConfig& c) {
   v.num("surge_gain", c.surge_gain_Nspm, closed(0, 1e6), "N s/m");
 }
 
+// "vehicle": the value follows the config's vehicle (MODEL.md); "explicit": the config sets it.
 template <class V>
-void visit(V& v, PidGains& g) {
+void visit_source(V& v, const char* key, ValueSource& s) {
+  v.choice(key, s,
+           Options<ValueSource>{{"vehicle", ValueSource::kVehicle},
+                                {"explicit", ValueSource::kExplicit}});
+}
+
+// A gain set alone is the object the gains API reads and writes; inside a Config it also says
+// where the values that default to the vehicle's come from (in_config).
+template <class V>
+void visit(V& v, PidGains& g, bool in_config = false) {
   v.vec("kp", g.kp, closed(0, 1e5), "1/s^2");
   v.vec("kd", g.kd, closed(0, 1e5), "1/s");
   v.vec("ki", g.ki, closed(0, 1e5), "1/s^3");
   v.choice("error_frame", g.error_frame,
            Options<ErrorFrame>{{"body", ErrorFrame::kBody}, {"ned", ErrorFrame::kNed}});
   v.vec("inertia_estimate", g.inertia_estimate_kgm2, above(0, 1e4), "kg m^2");
+  if (in_config) visit_source(v, "inertia_estimate_from", g.inertia_estimate_from);
 }
 
 template <class V>
-void visit(V& v, AdaptiveGains& g) {
+void visit(V& v, AdaptiveGains& g, bool in_config = false) {
   v.vec("kd", g.kd, closed(0, 1e5), "N m s");
   v.vec("lambda", g.lambda, closed(0, 1e4), "1/s");
   v.vec("gamma", g.gamma, closed(0, 1e6), "");
   v.vec("theta0", g.theta0, closed(0, 1e4), "(kg m^2, N m s^2)");
   v.vec("theta_max", g.theta_max, above(0, 1e4), "(kg m^2, N m s^2)");
+  if (in_config) visit_source(v, "theta_max_from", g.theta_max_from);
   v.choice("regressor", g.regressor,
            Options<Regressor>{{"reference", Regressor::kReference},
                               {"desired", Regressor::kDesired}});
+}
+
+struct PidInConfig {
+  PidGains& g;
+};
+struct AdaptiveInConfig {
+  AdaptiveGains& g;
+};
+template <class V>
+void visit(V& v, PidInConfig& p) {
+  visit(v, p.g, true);
+}
+template <class V>
+void visit(V& v, AdaptiveInConfig& a) {
+  visit(v, a.g, true);
 }
 
 template <class V>
 void visit(V& v, ControllersConfig& c) {
   v.num("rate_hz", c.rate_hz, closed(1, 1e5), "Hz");
   v.num("torque_limit", c.torque_limit_Nm, above(0, 1e4), "N m");
-  v.object("pid", c.pid);
-  v.object("adaptive", c.adaptive);
+  PidInConfig pid{c.pid};
+  AdaptiveInConfig adaptive{c.adaptive};
+  v.object("pid", pid);
+  v.object("adaptive", adaptive);
 }
 
 template <class V>
@@ -391,6 +421,124 @@ T read(const Json& j, T value, const std::string& path) {
   return value;
 }
 
+// ---------------------------------------------------------------------------------------------
+// Values that follow the vehicle unless the config sets them (MODEL.md): I-hat and Theta_max
+
+template <int N>
+struct VehicleDefault {
+  const char* path;       // the value's path in a config document
+  const char* from_path;  // its "_from" key: vehicle | explicit
+  const char* source;     // what of the vehicle it is, for messages
+  Eigen::Matrix<double, N, 1> (*of)(const VehicleConfig&);
+  Eigen::Matrix<double, N, 1>& (*value)(Config&);
+  ValueSource& (*from)(Config&);
+};
+
+template <class F>
+void for_each_vehicle_default(F&& f) {
+  f(VehicleDefault<3>{
+      "controllers.pid.inertia_estimate", "controllers.pid.inertia_estimate_from",
+      "vehicle.inertia", inertia_estimate_of,
+      [](Config& c) -> Vec3& { return c.controllers.pid.inertia_estimate_kgm2; },
+      [](Config& c) -> ValueSource& { return c.controllers.pid.inertia_estimate_from; }});
+  f(VehicleDefault<6>{
+      "controllers.adaptive.theta_max", "controllers.adaptive.theta_max_from",
+      "4 x (vehicle.inertia, vehicle.damping_quadratic)", theta_max_of,
+      [](Config& c) -> Vec6& { return c.controllers.adaptive.theta_max; },
+      [](Config& c) -> ValueSource& { return c.controllers.adaptive.theta_max_from; }});
+}
+
+template <int N>
+Json numbers(const Eigen::Matrix<double, N, 1>& x) {
+  Json a = Json::array();
+  for (int i = 0; i < N; ++i) a.push_back(x[i]);
+  return a;
+}
+
+// The member that a dotted path of object keys reaches, or null.
+const Json* member_at(const Json& doc, const std::string& path) {
+  const Json* node = &doc;
+  std::stringstream parts(path);
+  for (std::string key; std::getline(parts, key, '.');) {
+    if (!node->is_object()) return nullptr;
+    auto it = node->find(key);
+    if (it == node->end()) return nullptr;
+    node = &*it;
+  }
+  return node;
+}
+Json* member_at(Json& doc, const std::string& path) {
+  return const_cast<Json*>(member_at(std::as_const(doc), path));
+}
+
+// Whether writing `value` at `path` (dotted; empty: the whole document) reaches `target`: a write
+// at or under the target does, one above it when the value holds the rest of the path.
+bool writes(const std::string& path, const Json& value, const std::string& target) {
+  if (path.empty()) return member_at(value, target) != nullptr;
+  if (!config_paths_overlap(path, target)) return false;
+  return path.size() >= target.size() || member_at(value, target.substr(path.size() + 1));
+}
+
+// Keeps a config document's vehicle-following values in step after `value` was written at `path`
+// (a --set, a merged file). A value written without its "_from" key becomes explicit; a value
+// still marked "vehicle" and not written takes the document's vehicle's (when the vehicle reads;
+// when it does not, the reader reports the vehicle). A value written together with "vehicle" is
+// left as it is, for config_from_json to check.
+void settle_vehicle_defaults(Json& doc, const std::string& path, const Json& value) {
+  std::optional<VehicleConfig> vehicle;
+  bool vehicle_read = false;
+  for_each_vehicle_default([&](const auto& d) {
+    Json* from = member_at(doc, d.from_path);
+    Json* x = member_at(doc, d.path);
+    if (!from) return;
+    const bool wrote_value = writes(path, value, d.path);
+    if (wrote_value && !writes(path, value, d.from_path)) {
+      *from = "explicit";
+      return;
+    }
+    if (wrote_value || !x || *from != "vehicle") return;
+    if (!vehicle_read) {
+      vehicle_read = true;
+      if (const Json* v = member_at(doc, "vehicle")) {
+        try {
+          vehicle = read(*v, VehicleConfig{}, "vehicle");
+        } catch (const ConfigError&) {
+        }
+      }
+    }
+    if (vehicle) *x = numbers(d.of(*vehicle));
+  });
+}
+
+// The vehicle-following values as a document states them: "_from": "vehicle" gives the vehicle's
+// (the document may repeat them, as a resolved config does, but not contradict them); values
+// given without a "_from" key are the document's own.
+void resolve_vehicle_defaults(const Json& j, Config& c) {
+  for_each_vehicle_default([&](const auto& d) {
+    const bool has_value = member_at(j, d.path) != nullptr;
+    ValueSource& from = d.from(c);
+    if (has_value && !member_at(j, d.from_path)) from = ValueSource::kExplicit;
+    if (from != ValueSource::kVehicle) return;
+    const auto of_vehicle = d.of(c.vehicle);
+    if (has_value && d.value(c) != of_vehicle) {
+      fail(d.path, "= " + show(numbers(d.value(c))) + " differs from " + d.source + " = " +
+                       show(numbers(of_vehicle)) + " while " + d.from_path +
+                       " = vehicle; valid: the vehicle's values, or " + d.from_path +
+                       " = explicit");
+    }
+    d.value(c) = of_vehicle;
+  });
+}
+
+// A value marked as the vehicle's that is not (a Config built in code with another vehicle) is
+// written as explicit: the resolved config says what runs.
+void mark_stale_vehicle_defaults(Config& c) {
+  for_each_vehicle_default([&](const auto& d) {
+    if (d.from(c) == ValueSource::kVehicle && d.value(c) != d.of(c.vehicle))
+      d.from(c) = ValueSource::kExplicit;
+  });
+}
+
 Json parse_file(const std::filesystem::path& file) {
   if (!std::filesystem::is_regular_file(file))
     throw ConfigError(file.string(), "config error: " + file.string() + " is not a file");
@@ -409,6 +557,7 @@ Json parse_file(const std::filesystem::path& file) {
 
 Json to_json(const Config& c) {
   Config copy = c;
+  mark_stale_vehicle_defaults(copy);
   return write(copy);
 }
 Json to_json(const PidGains& g) {
@@ -421,11 +570,15 @@ Json to_json(const AdaptiveGains& g) {
 }
 
 PidGains pid_gains_from_json(const Json& j, const PidGains& base, const std::string& path) {
-  return read(j, base, path);
+  PidGains g = read(j, base, path);
+  if (g.inertia_estimate_kgm2 != base.inertia_estimate_kgm2)
+    g.inertia_estimate_from = ValueSource::kExplicit;
+  return g;
 }
 AdaptiveGains adaptive_gains_from_json(const Json& j, const AdaptiveGains& base,
                                        const std::string& path) {
   AdaptiveGains g = read(j, base, path);
+  if (g.theta_max != base.theta_max) g.theta_max_from = ValueSource::kExplicit;
   for (int i = 0; i < 6; ++i) {
     if (g.theta0[i] > g.theta_max[i]) {
       fail(path + ".theta0[" + std::to_string(i) + "]",
@@ -473,6 +626,7 @@ Json to_json(const SmoothingConfig& s) {
 
 Config config_from_json(const Json& j) {
   Config c = read(j, Config{}, "");
+  resolve_vehicle_defaults(j, c);
   validate(c);
   return c;
 }
@@ -647,6 +801,7 @@ void apply_set(Json& doc, const std::string& assignment) {
     value = text;
   }
   *node = value;
+  settle_vehicle_defaults(doc, path, value);
 }
 
 Json load_config_json(const LoadRequest& req) {
@@ -659,7 +814,10 @@ Json load_config_json(const LoadRequest& req) {
   Json doc = to_json(Config{});
   for (const char* section : {"vehicle", "controllers", "tank", "physics"}) {
     const fs::path file = dir / (std::string(section) + ".json");
-    if (fs::exists(file)) merge_checked(doc[section], parse_file(file), file.string(), section);
+    if (!fs::exists(file)) continue;
+    const Json patch = parse_file(file);
+    merge_checked(doc[section], patch, file.string(), section);
+    settle_vehicle_defaults(doc, section, patch);
   }
   fs::path scenario_file(req.scenario);
   const bool is_path = req.scenario.find('/') != std::string::npos ||
@@ -674,6 +832,7 @@ Json load_config_json(const LoadRequest& req) {
   }
   Json scenario = parse_file(scenario_file);
   merge_checked(doc, scenario, scenario_file.string());
+  settle_vehicle_defaults(doc, "", scenario);
   if (!(scenario.contains("scenario") && scenario["scenario"].contains("name")))
     doc["scenario"]["name"] = scenario_file.stem().string();
   for (const auto& s : req.sets) apply_set(doc, s);

@@ -17,10 +17,17 @@ namespace auvtune::io {
 
 using Json = nlohmann::ordered_json;
 
+// The resolved config. I-hat and Theta_max, which follow the vehicle unless set (MODEL.md), are
+// written with the numbers that run and a key saying which: controllers.pid.inertia_estimate_from
+// and controllers.adaptive.theta_max_from, "vehicle" or "explicit". A value marked "vehicle" that
+// is not the vehicle's (a Config built in code) is written as "explicit".
 Json to_json(const Config& c);
-// Throws ConfigError naming the first bad field.
+// Throws ConfigError naming the first bad field. "_from": "vehicle" takes the value from the
+// vehicle (numbers beside it must be the vehicle's); numbers without a "_from" key are explicit.
 Config config_from_json(const Json& j);
 // Reads one controller's gain object ("pid" or "adaptive" shape) on top of `base`, all or nothing.
+// The gains API's object has no "_from" keys; an I-hat (Theta_max) that differs from base's
+// becomes explicit, the same numbers leave it following the vehicle.
 PidGains pid_gains_from_json(const Json& j, const PidGains& base, const std::string& path);
 AdaptiveGains adaptive_gains_from_json(const Json& j, const AdaptiveGains& base,
                                        const std::string& path);
@@ -56,7 +63,9 @@ bool config_paths_overlap(const std::string& a, const std::string& b);
 // A JSON file's document, or nothing when it cannot be read or parsed (a torn write).
 std::optional<Json> read_json_file(const std::filesystem::path& path);
 
-// Applies one "a.b.c=VALUE" override. VALUE is JSON; a bare word is taken as a string.
+// Applies one "a.b.c=VALUE" override. VALUE is JSON; a bare word is taken as a string. The
+// document stays in step: setting I-hat or Theta_max (without its "_from" key) makes it explicit,
+// and those still marked "vehicle" take the document's vehicle's values after every override.
 void apply_set(Json& doc, const std::string& assignment);
 
 struct LoadRequest {
@@ -71,7 +80,8 @@ struct LoadRequest {
 // The stems of config_dir/scenarios/*.json, sorted (empty if there is no such folder).
 std::vector<std::string> scenario_names(const std::string& config_dir);
 
-// Defaults <- config/{vehicle,controllers,tank,physics}.json <- scenario file <- --set.
+// Defaults <- config/{vehicle,controllers,tank,physics}.json <- scenario file <- --set; a layer
+// that gives I-hat or Theta_max sets it, as apply_set does.
 Json load_config_json(const LoadRequest& req);
 Config load_config(const LoadRequest& req);
 

@@ -353,8 +353,11 @@ TEST_F(CliTest, DivergedRunStopsWritesWhatItHasAndExitsThree) {
 TEST_F(CliTest, InertiaEstimateFarAboveTrueInertiaDiverges) {
   // The PID scales its torque by I-hat (MODEL.md (36)); with I-hat 250x the true inertia the
   // discrete loop at 1 ms is unstable and the first step at t = 5 s blows the rate bound up.
+  // I-hat is set, or it would follow the vehicle.
   const Outcome o = Run({"run", "--scenario", "paper-table4", "--controller", "pid", "--set",
-                         "vehicle.inertia=[0.001,0.001,0.001]", "--csv", Path("run.csv")});
+                         "vehicle.inertia=[0.001,0.001,0.001]", "--set",
+                         "controllers.pid.inertia_estimate=[0.2568,0.3841,0.3716]", "--csv",
+                         Path("run.csv")});
   EXPECT_EQ(o.status, 3) << o.err;
   EXPECT_NE(o.err.find("diverged"), std::string::npos) << o.err;
   EXPECT_NE(o.err.find("physics.max_rate = 100"), std::string::npos) << o.err;

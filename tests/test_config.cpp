@@ -319,6 +319,199 @@ TEST(ConfigSet, ApplySetEditsTheDocument) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// I-hat and Theta_max follow the vehicle unless the config sets them (MODEL.md)
+
+Vec6 ThetaMaxOf(const Vec3& I, const Vec3& a) {
+  return 4.0 * (Vec6() << I.x(), a.x(), I.y(), a.y(), I.z(), a.z()).finished();
+}
+
+void ExpectVec6Eq(const Vec6& v, const Vec6& expected) {
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(v[i], expected[i]) << i;
+}
+
+// The numbers config/controllers.json used to carry: 4 x the paper vehicle's Theta is them to the
+// last bit (x 4 is exact in binary), so the paper run is unchanged.
+TEST(ConfigVehicleDefaults, PaperVehicleGivesTheShippedNumbers) {
+  const Vec6 shipped = (Vec6() << 1.0272, 1.16, 1.5364, 2.124, 1.4864, 1.38).finished();
+  ExpectVec6Eq(theta_max_of(VehicleConfig{}), shipped);
+  const Config c = io::load_config(Request());
+  ExpectVec6Eq(c.controllers.adaptive.theta_max, shipped);
+  EXPECT_EQ(c.controllers.pid.inertia_estimate_kgm2, Vec3(0.2568, 0.3841, 0.3716));
+  EXPECT_EQ(c.controllers.pid.inertia_estimate_from, ValueSource::kVehicle);
+  EXPECT_EQ(c.controllers.adaptive.theta_max_from, ValueSource::kVehicle);
+}
+
+TEST(ConfigVehicleDefaults, SetVehicleMovesIHatAndThetaMaxWhenTheyAreNotSet) {
+  const Vec3 I(0.5, 0.6, 0.7), a(0.1, 0.2, 0.3);
+  const Config c =
+      io::load_config(Request("paper-table4", {"vehicle.inertia=[0.5,0.6,0.7]",
+                                               "vehicle.damping_quadratic=[0.1,0.2,0.3]"}));
+  EXPECT_EQ(c.controllers.pid.inertia_estimate_kgm2, I);
+  ExpectVec6Eq(c.controllers.adaptive.theta_max, ThetaMaxOf(I, a));
+  // The resolved config says so, with the numbers that run.
+  const Json j = io::to_json(c);
+  EXPECT_EQ(j["controllers"]["pid"]["inertia_estimate_from"], "vehicle");
+  EXPECT_EQ(j["controllers"]["pid"]["inertia_estimate"], Json::parse("[0.5,0.6,0.7]"));
+  EXPECT_EQ(j["controllers"]["adaptive"]["theta_max_from"], "vehicle");
+  EXPECT_EQ(j["controllers"]["adaptive"]["theta_max"], Json::parse("[2.0,0.4,2.4,0.8,2.8,1.2]"));
+}
+
+TEST(ConfigVehicleDefaults, SetVehicleLeavesThemAloneWhenTheyAreSet) {
+  const Vec3 I_hat(0.3, 0.3, 0.3);
+  const Vec6 theta_max = (Vec6() << 1, 1, 2, 2, 3, 3).finished();
+  // Either order: set explicitly, then the vehicle changes, or the other way round.
+  for (const auto& sets :
+       {std::vector<std::string>{"controllers.pid.inertia_estimate=[0.3,0.3,0.3]",
+                                 "controllers.adaptive.theta_max=[1,1,2,2,3,3]",
+                                 "vehicle.inertia=[0.5,0.6,0.7]"},
+        std::vector<std::string>{"vehicle.inertia=[0.5,0.6,0.7]",
+                                 "controllers.pid.inertia_estimate=[0.3,0.3,0.3]",
+                                 "controllers.adaptive.theta_max=[1,1,2,2,3,3]"}}) {
+    const Config c = io::load_config(Request("paper-table4", sets));
+    EXPECT_EQ(c.vehicle.inertia_kgm2, Vec3(0.5, 0.6, 0.7));
+    EXPECT_EQ(c.controllers.pid.inertia_estimate_kgm2, I_hat) << sets.front();
+    EXPECT_EQ(c.controllers.pid.inertia_estimate_from, ValueSource::kExplicit);
+    ExpectVec6Eq(c.controllers.adaptive.theta_max, theta_max);
+    EXPECT_EQ(c.controllers.adaptive.theta_max_from, ValueSource::kExplicit);
+    const Json j = io::to_json(c);
+    EXPECT_EQ(j["controllers"]["pid"]["inertia_estimate_from"], "explicit");
+    EXPECT_EQ(j["controllers"]["adaptive"]["theta_max_from"], "explicit");
+  }
+  // One component is a setting too; the others keep the vehicle's values of that moment.
+  const Config one = io::load_config(Request(
+      "paper-table4", {"controllers.pid.inertia_estimate.1=0.9", "vehicle.inertia=[0.5,0.6,0.7]"}));
+  EXPECT_EQ(one.controllers.pid.inertia_estimate_kgm2, Vec3(0.2568, 0.9, 0.3716));
+  EXPECT_EQ(one.controllers.pid.inertia_estimate_from, ValueSource::kExplicit);
+  ExpectVec6Eq(one.controllers.adaptive.theta_max,
+               ThetaMaxOf(Vec3(0.5, 0.6, 0.7), VehicleConfig{}.damping_quadratic_Nms2));
+  // Pinned at the vehicle's values without numbers; back to following with "vehicle".
+  const Config pinned =
+      io::load_config(Request("paper-table4", {"controllers.pid.inertia_estimate_from=explicit",
+                                               "vehicle.inertia=[0.5,0.6,0.7]"}));
+  EXPECT_EQ(pinned.controllers.pid.inertia_estimate_kgm2, Vec3(0.2568, 0.3841, 0.3716));
+  const Config back =
+      io::load_config(Request("paper-table4", {"controllers.pid.inertia_estimate=[0.3,0.3,0.3]",
+                                               "vehicle.inertia=[0.5,0.6,0.7]",
+                                               "controllers.pid.inertia_estimate_from=vehicle"}));
+  EXPECT_EQ(back.controllers.pid.inertia_estimate_kgm2, Vec3(0.5, 0.6, 0.7));
+  EXPECT_EQ(back.controllers.pid.inertia_estimate_from, ValueSource::kVehicle);
+}
+
+// The document stays in step at every --set, so what a sweep reads as the base of a relative
+// draw on controllers.pid.inertia_estimate is the I-hat that runs.
+TEST(ConfigVehicleDefaults, ApplySetKeepsTheDocumentInStep) {
+  Json doc = io::load_config_json(Request());
+  io::apply_set(doc, "vehicle.inertia=[1,2,3]");
+  EXPECT_EQ(doc["controllers"]["pid"]["inertia_estimate"], Json::parse("[1.0,2.0,3.0]"));
+  EXPECT_EQ(doc["controllers"]["adaptive"]["theta_max"][4], 12.0);
+  io::apply_set(doc, "controllers.pid.inertia_estimate=[0.5,0.5,0.5]");
+  EXPECT_EQ(doc["controllers"]["pid"]["inertia_estimate_from"], "explicit");
+  io::apply_set(doc, "vehicle.inertia=[4,5,6]");
+  EXPECT_EQ(doc["controllers"]["pid"]["inertia_estimate"], Json::parse("[0.5,0.5,0.5]"));
+  EXPECT_EQ(doc["controllers"]["adaptive"]["theta_max"][4], 24.0);
+  // A vehicle the reader will refuse leaves the followers as they were.
+  io::apply_set(doc, "vehicle.inertia=[-1,5,6]");
+  EXPECT_EQ(doc["controllers"]["adaptive"]["theta_max"][4], 24.0);
+}
+
+class ConfigVehicleDefaultsFiles : public TempDirTest {};
+
+TEST_F(ConfigVehicleDefaultsFiles, ResolvedConfigRoundTripsAndFeedsBack) {
+  const Config follows =
+      io::load_config(Request("paper-table4", {"vehicle.inertia=[0.5,0.6,0.7]"}));
+  const Config pinned =
+      io::load_config(Request("paper-table4", {"vehicle.inertia=[0.5,0.6,0.7]",
+                                               "controllers.pid.inertia_estimate=[0.3,0.3,0.3]",
+                                               "controllers.adaptive.theta_max_from=explicit"}));
+  for (const Config* c : {&follows, &pinned}) {
+    const Json j = io::to_json(*c);
+    const Config back = io::config_from_json(j);
+    EXPECT_EQ(back.controllers.pid.inertia_estimate_kgm2, c->controllers.pid.inertia_estimate_kgm2);
+    EXPECT_EQ(back.controllers.pid.inertia_estimate_from, c->controllers.pid.inertia_estimate_from);
+    ExpectVec6Eq(back.controllers.adaptive.theta_max, c->controllers.adaptive.theta_max);
+    EXPECT_EQ(back.controllers.adaptive.theta_max_from, c->controllers.adaptive.theta_max_from);
+    EXPECT_EQ(io::to_json(back).dump(), j.dump());
+  }
+  // Fed back in as a scenario file, then the vehicle changes: what followed follows, what was
+  // set stays.
+  const std::string f = Write("follows.json", io::to_json(follows).dump());
+  const std::string p = Write("pinned.json", io::to_json(pinned).dump());
+  const Config f2 = io::load_config(Request(f, {"vehicle.inertia=[1,1,1]"}));
+  EXPECT_EQ(f2.controllers.pid.inertia_estimate_kgm2, Vec3(1, 1, 1));
+  ExpectVec6Eq(f2.controllers.adaptive.theta_max,
+               ThetaMaxOf(Vec3(1, 1, 1), VehicleConfig{}.damping_quadratic_Nms2));
+  const Config p2 = io::load_config(Request(p, {"vehicle.inertia=[1,1,1]"}));
+  EXPECT_EQ(p2.controllers.pid.inertia_estimate_kgm2, Vec3(0.3, 0.3, 0.3));
+  ExpectVec6Eq(p2.controllers.adaptive.theta_max,
+               ThetaMaxOf(Vec3(0.5, 0.6, 0.7), VehicleConfig{}.damping_quadratic_Nms2));
+}
+
+TEST_F(ConfigVehicleDefaultsFiles, NumbersInAFileAreASetting) {
+  // A controllers.json or scenario that gives the numbers (as controllers.json once did) sets them.
+  const std::string file =
+      Write("pin.json", R"({"controllers": {"pid": {"inertia_estimate": [0.3, 0.3, 0.3]}},
+      "vehicle": {"inertia": [0.5, 0.6, 0.7]}})");
+  const Config c = io::load_config(Request(file));
+  EXPECT_EQ(c.controllers.pid.inertia_estimate_kgm2, Vec3(0.3, 0.3, 0.3));
+  EXPECT_EQ(c.controllers.pid.inertia_estimate_from, ValueSource::kExplicit);
+  EXPECT_EQ(c.controllers.adaptive.theta_max_from, ValueSource::kVehicle);
+  // config_from_json reads a document without the "_from" keys (an older resolved config) alike.
+  Json old = io::to_json(c);
+  old["controllers"]["pid"].erase("inertia_estimate_from");
+  old["controllers"]["adaptive"].erase("theta_max_from");
+  const Config from_old = io::config_from_json(old);
+  EXPECT_EQ(from_old.controllers.pid.inertia_estimate_from, ValueSource::kExplicit);
+  EXPECT_EQ(from_old.controllers.adaptive.theta_max_from, ValueSource::kExplicit);
+  ExpectVec6Eq(from_old.controllers.adaptive.theta_max, c.controllers.adaptive.theta_max);
+}
+
+TEST(ConfigVehicleDefaults, VehicleWithOtherNumbersIsRefused) {
+  // "vehicle" and numbers that are not the vehicle's: a hand edit of a resolved config, say.
+  Json doc = io::to_json(io::load_config(Request()));
+  doc["controllers"]["pid"]["inertia_estimate"] = Json::parse("[0.3, 0.3, 0.3]");
+  ExpectConfigError([&] { io::config_from_json(doc); }, "controllers.pid.inertia_estimate",
+                    {"[0.3,0.3,0.3]", "differs from vehicle.inertia", "[0.2568,0.3841,0.3716]",
+                     "controllers.pid.inertia_estimate_from = explicit"});
+  Json both = io::load_config_json(Request());
+  io::apply_set(
+      both, R"(controllers.adaptive={"theta_max": [1,1,1,1,1,1], "theta_max_from": "vehicle"})");
+  ExpectConfigError([&] { io::config_from_json(both); }, "controllers.adaptive.theta_max",
+                    {"differs from 4 x (vehicle.inertia, vehicle.damping_quadratic)"});
+  ExpectSetError({"controllers.pid.inertia_estimate_from=vehicl"},
+                 "controllers.pid.inertia_estimate_from", {"\"vehicl\"", "vehicle, explicit"});
+}
+
+// A Config built in code: the resolved config says what runs; apply_vehicle_defaults follows.
+TEST(ConfigVehicleDefaults, ConfigBuiltInCode) {
+  Config c;
+  c.vehicle.inertia_kgm2 = Vec3(0.5, 0.6, 0.7);
+  EXPECT_EQ(io::to_json(c)["controllers"]["pid"]["inertia_estimate_from"], "explicit");
+  EXPECT_EQ(io::config_from_json(io::to_json(c)).controllers.pid.inertia_estimate_kgm2,
+            Vec3(0.2568, 0.3841, 0.3716));
+  apply_vehicle_defaults(c);
+  EXPECT_EQ(c.controllers.pid.inertia_estimate_kgm2, Vec3(0.5, 0.6, 0.7));
+  EXPECT_EQ(io::to_json(c)["controllers"]["pid"]["inertia_estimate_from"], "vehicle");
+}
+
+// The gains API (a live set_gains): new numbers are the caller's own, the same ones change nothing.
+TEST(ConfigVehicleDefaults, GainObjectsKeepTheirShape) {
+  const PidGains base;
+  const Json api = io::to_json(base);
+  EXPECT_FALSE(api.contains("inertia_estimate_from")) << "the gains API's object is unchanged";
+  EXPECT_FALSE(io::to_json(AdaptiveGains{}).contains("theta_max_from"));
+  EXPECT_EQ(io::pid_gains_from_json(api, base, "gains").inertia_estimate_from,
+            ValueSource::kVehicle);
+  EXPECT_EQ(
+      io::pid_gains_from_json(Json::parse(R"({"inertia_estimate": [1, 1, 1]})"), base, "gains")
+          .inertia_estimate_from,
+      ValueSource::kExplicit);
+  EXPECT_EQ(io::adaptive_gains_from_json(Json::parse(R"({"theta_max": [9, 9, 9, 9, 9, 9]})"),
+                                         AdaptiveGains{}, "gains")
+                .theta_max_from,
+            ValueSource::kExplicit);
+}
+
+// ---------------------------------------------------------------------------------------------
 // Bad input: each class gives a ConfigError naming field, value and valid range, on one line.
 
 TEST(ConfigErrors, UnknownKeyViaSetSuggestsNearest) {

@@ -114,7 +114,7 @@ void ExpectComplete(const fs::path& dir, const std::string& status, size_t csv_l
   EXPECT_TRUE((*result)["engine"].is_object());
   const std::string csv = ReadFile(dir / "timeseries.csv");
   EXPECT_EQ(CountLines(csv), csv_lines);
-  EXPECT_EQ(csv.rfind(auvtune::io::kCsvHeader, 0), 0u);
+  EXPECT_EQ(csv.rfind(auvtune::io::csv_header(), 0), 0u);
   EXPECT_EQ(csv.back(), '\n') << "the last row is whole";
   EXPECT_EQ((*result)["timeseries"]["rows"].get<size_t>() + 1, CountLines(csv));
   // status.json, the completion record, is the newest file of the folder.
@@ -375,9 +375,13 @@ TEST(ExperimentStoreRun, DivergingRunEndsDivergedWithPartialData) {
   TempDir tmp;
   ExperimentStore store(tmp.path(), kConfigDir, 1);
   // The PID scales its torque by I-hat (MODEL.md (36)): a true inertia 250x smaller than I-hat
-  // spins the vehicle past physics.max_rate at the first setpoint step (t = 5 s).
+  // spins the vehicle past physics.max_rate at the first setpoint step (t = 5 s). I-hat is set,
+  // or it would follow the vehicle.
   const std::string id = store.submit(
-      {{"scenario", "paper-table4"}, {"overrides", {{"vehicle.inertia", {0.001, 0.001, 0.001}}}}});
+      {{"scenario", "paper-table4"},
+       {"overrides",
+        {{"vehicle.inertia", {0.001, 0.001, 0.001}},
+         {"controllers.pid.inertia_estimate", {0.2568, 0.3841, 0.3716}}}}});
   ASSERT_TRUE(store.wait_idle(10s));
   const auto got = store.get(id);
   ASSERT_TRUE(got.has_value());
@@ -707,7 +711,7 @@ TEST(ExperimentStoreRecovery, MarksUnfinishedInterruptedAndKeepsFinished) {
       {"finished", nullptr},
       {"error", nullptr}}.dump();
   std::ofstream(ex / running / "timeseries.csv.part")
-      << auvtune::io::kCsvHeader << "\n0.0,";
+      << auvtune::io::csv_header() << "\n0.0,";
   fs::create_directories(ex / no_status);
   std::ofstream(ex / no_status / "request.json") << R"({"scenario": "tank-bump"})";
   std::ofstream(ex / no_status / ".config.json.tmp-AbCdEf") << "{\"contr";

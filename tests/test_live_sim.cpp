@@ -131,14 +131,15 @@ TEST(LiveSim, BadCommandsAreRefusedWithTheField) {
 
 TEST(LiveSim, DivergenceLatchesAFaultThatResetClears) {
   // Saturation keeps every live gain change bounded, so the diverging case is a scenario: a
-  // vehicle whose true inertia is 250 times below the PID's estimate.
+  // vehicle whose true inertia is 250 times below the PID's estimate (set, or it would follow).
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / "auvtune-live-diverge";
   fs::remove_all(dir);
   fs::copy(kConfigDir, dir, fs::copy_options::recursive);
   {
     std::ofstream f(dir / "scenarios" / "diverge.json");
-    f << R"({"vehicle": {"inertia": [0.001, 0.001, 0.001]}})";
+    f << R"({"vehicle": {"inertia": [0.001, 0.001, 0.001]},
+            "controllers": {"pid": {"inertia_estimate": [0.2568, 0.3841, 0.3716]}}})";
   }
   Harness h("paper-table4", dir.string());
   ASSERT_TRUE(h.send("set_speed", {{"speed", "max"}}).ok);
