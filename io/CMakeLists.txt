@@ -4,6 +4,7 @@ add_library(auvtune_io STATIC
   config_json.cpp
   json_text.cpp
   results_json.cpp
+  sample_columns.cpp
   csv_writer.cpp
   metrics_tables.cpp
   atomic_file.cpp)

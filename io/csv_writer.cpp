@@ -2,32 +2,37 @@
 
 #include <cerrno>
 #include <cstring>
-#include <numbers>
 #include <stdexcept>
+
+#include "io/sample_columns.hpp"
 
 namespace auvtune::io {
 
 CsvWriter::CsvWriter(const std::string& path) {
   file_ = std::fopen(path.c_str(), "w");
   if (!file_) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
-  ok_ = std::fprintf(file_, "%s\n", kCsvHeader) > 0;
+  ok_ = std::fprintf(file_, "%s\n", csv_header().c_str()) > 0;
 }
 
 CsvWriter::~CsvWriter() { close(); }
 
 void CsvWriter::write(const ControlSample& s) {
-  constexpr double deg = 180.0 / std::numbers::pi;
-  const Vec3 e = s.euler_rad * deg, ed = s.euler_d_rad * deg;
   // Fixed formats: the same run gives the same bytes (tests diff two runs).
-  const int n = std::fprintf(
-      file_,
-      "%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,"
-      "%.6f,%.6f,%d\n",
-      s.t_s, s.x.p_N_m.x(), s.x.p_N_m.y(), s.x.p_N_m.z(), s.x.v_B_mps.x(), s.x.v_B_mps.y(),
-      s.x.v_B_mps.z(), e.x(), e.y(), e.z(), s.x.w_B_radps.x(), s.x.w_B_radps.y(),
-      s.x.w_B_radps.z(), s.tau_B_Nm.x(), s.tau_B_Nm.y(), s.tau_B_Nm.z(), ed.x(), ed.y(), ed.z(),
-      s.err_rad * deg, s.contact ? 1 : 0);
-  ok_ = ok_ && n > 0;
+  char row[1024];
+  size_t n = 0;
+  for (const auto& c : sample_columns()) {
+    if (!c.in_csv) continue;
+    const double v = c.value(s);
+    const int k = c.integer ? std::snprintf(row + n, sizeof row - n, "%s%d", n ? "," : "", static_cast<int>(v))
+                            : std::snprintf(row + n, sizeof row - n, "%s%.6f", n ? "," : "", v);
+    if (k < 0 || static_cast<size_t>(k) >= sizeof row - n - 1) {
+      ok_ = false;  // a value of over 300 digits: not a number this engine makes
+      return;
+    }
+    n += static_cast<size_t>(k);
+  }
+  row[n++] = '\n';
+  ok_ = ok_ && std::fwrite(row, 1, n, file_) == n;
 }
 
 bool CsvWriter::close() {

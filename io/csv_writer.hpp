@@ -1,4 +1,5 @@
-// The run CSV: one row per control sample, header fixed by the engine issue.
+// The run CSV: one row per control sample, the in_csv columns of io/sample_columns.hpp with
+// their header ("t,x,...,contact"); reals with 6 decimals, so the same run gives the same bytes.
 #pragma once
 
 #include <cstdio>
@@ -7,11 +8,10 @@
 #include "simulation.hpp"
 
 #include "io/engine_types.hpp"
+#include "io/sample_columns.hpp"
 
 namespace auvtune::io {
 
-inline constexpr const char* kCsvHeader =
-    "t,x,y,z,u,v,w,phi,theta,psi,p,q,r,tau_x,tau_y,tau_z,phi_d,theta_d,psi_d,err_deg,contact";
 
 class CsvWriter {
  public:

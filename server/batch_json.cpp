@@ -1,40 +1,13 @@
 #include "batch_json.hpp"
 
 #include "http/responses.hpp"
+#include "io/sample_columns.hpp"
 
 namespace auvtune::server {
 
-// Serialises a batch's columns, keeping every n-th sample (n = the client's decimation). The
-// column names and units are those of sample_json and the CSV.
+// The batch's columns are the in_batch ones of io/sample_columns.hpp, whose names and units the
+// CSV and sample_json share.
 std::shared_ptr<const std::string> batch_text(const StateBatch& b, int n) {
-  constexpr double deg = 180.0 / 3.14159265358979323846;
-  using Sample = engine::ControlSample;
-  static const std::vector<std::pair<const char*, double (*)(const Sample&)>> columns = {
-      {"t", [](const Sample& s) { return s.t_s; }},
-      {"x", [](const Sample& s) { return s.x.p_N_m.x(); }},
-      {"y", [](const Sample& s) { return s.x.p_N_m.y(); }},
-      {"z", [](const Sample& s) { return s.x.p_N_m.z(); }},
-      {"u", [](const Sample& s) { return s.x.v_B_mps.x(); }},
-      {"v", [](const Sample& s) { return s.x.v_B_mps.y(); }},
-      {"w", [](const Sample& s) { return s.x.v_B_mps.z(); }},
-      {"phi", [](const Sample& s) { return s.euler_rad.x() * deg; }},
-      {"theta", [](const Sample& s) { return s.euler_rad.y() * deg; }},
-      {"psi", [](const Sample& s) { return s.euler_rad.z() * deg; }},
-      {"p", [](const Sample& s) { return s.x.w_B_radps.x(); }},
-      {"q", [](const Sample& s) { return s.x.w_B_radps.y(); }},
-      {"r", [](const Sample& s) { return s.x.w_B_radps.z(); }},
-      {"tau_x", [](const Sample& s) { return s.tau_B_Nm.x(); }},
-      {"tau_y", [](const Sample& s) { return s.tau_B_Nm.y(); }},
-      {"tau_z", [](const Sample& s) { return s.tau_B_Nm.z(); }},
-      {"phi_d", [](const Sample& s) { return s.euler_d_rad.x() * deg; }},
-      {"theta_d", [](const Sample& s) { return s.euler_d_rad.y() * deg; }},
-      {"psi_d", [](const Sample& s) { return s.euler_d_rad.z() * deg; }},
-      {"err_deg", [](const Sample& s) { return s.err_rad * deg; }},
-      {"qw", [](const Sample& s) { return s.x.q_NB.w(); }},
-      {"qx", [](const Sample& s) { return s.x.q_NB.x(); }},
-      {"qy", [](const Sample& s) { return s.x.q_NB.y(); }},
-      {"qz", [](const Sample& s) { return s.x.q_NB.z(); }},
-  };
   // Keep a sample by its place on the run's own time grid, not in the batch, so a client's
   // rate holds across batch boundaries.
   std::vector<size_t> keep;
@@ -43,14 +16,15 @@ std::shared_ptr<const std::string> batch_text(const StateBatch& b, int n) {
   Json j;
   j["type"] = "state";
   j["seq"] = b.seq;
-  for (const auto& [name, get] : columns) {
+  for (const auto& c : io::sample_columns()) {
+    if (!c.in_batch) continue;
     Json col = Json::array();
-    for (size_t i : keep) col.push_back(get(b.samples[i]));
-    j[name] = std::move(col);
+    for (size_t i : keep) {
+      const double v = c.value(b.samples[i]);
+      col.push_back(c.integer ? Json(static_cast<long>(v)) : Json(v));
+    }
+    j[c.name] = std::move(col);
   }
-  Json contact = Json::array();
-  for (size_t i : keep) contact.push_back(b.samples[i].contact ? 1 : 0);
-  j["contact"] = std::move(contact);
   j["stride_s"] = b.stride_s * n;
   if (b.adaptive) {
     Json theta_hat = Json::array();
@@ -64,6 +38,13 @@ std::shared_ptr<const std::string> batch_text(const StateBatch& b, int n) {
   j["segment"] = b.segment;
   j["metrics"] = b.metrics;
   return std::make_shared<const std::string>(dump(j));
+}
+
+Json batch_columns_json() {
+  Json cols = Json::array();
+  for (const auto& c : io::sample_columns())
+    if (c.in_batch) cols.push_back({{"name", c.name}, {"unit", c.unit}});
+  return cols;
 }
 
 }  // namespace auvtune::server

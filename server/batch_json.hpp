@@ -11,4 +11,7 @@ namespace auvtune::server {
 // Keeps every n-th sample (n = the client's decimation) by its place on the run's time grid.
 std::shared_ptr<const std::string> batch_text(const StateBatch& b, int n);
 
+// [{"name", "unit"}, ...]: the batch's columns, in hello, so the dashboard reads the same table.
+Json batch_columns_json();
+
 }  // namespace auvtune::server

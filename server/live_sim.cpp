@@ -9,6 +9,7 @@
 #include <numbers>
 
 #include "io/results_json.hpp"
+#include "io/sample_columns.hpp"
 
 namespace auvtune::server {
 namespace {
@@ -58,18 +59,12 @@ engine::ControllerKind controller_from(const Json& body, const char* key) {
 }  // namespace
 
 Json sample_json(const engine::ControlSample& s) {
-  const engine::Vec3 e = s.euler_rad * kRadToDeg, ed = s.euler_d_rad * kRadToDeg;
-  return Json{{"t", s.t_s},
-              {"x", s.x.p_N_m.x()}, {"y", s.x.p_N_m.y()}, {"z", s.x.p_N_m.z()},
-              {"u", s.x.v_B_mps.x()}, {"v", s.x.v_B_mps.y()}, {"w", s.x.v_B_mps.z()},
-              {"phi", e.x()}, {"theta", e.y()}, {"psi", e.z()},
-              {"p", s.x.w_B_radps.x()}, {"q", s.x.w_B_radps.y()}, {"r", s.x.w_B_radps.z()},
-              {"tau_x", s.tau_B_Nm.x()}, {"tau_y", s.tau_B_Nm.y()}, {"tau_z", s.tau_B_Nm.z()},
-              {"phi_d", ed.x()}, {"theta_d", ed.y()}, {"psi_d", ed.z()},
-              {"err_deg", s.err_rad * kRadToDeg},
-              {"qw", s.x.q_NB.w()}, {"qx", s.x.q_NB.x()}, {"qy", s.x.q_NB.y()}, {"qz", s.x.q_NB.z()},
-              {"contact", s.contact ? 1 : 0},
-              {"segment", s.setpoint.segment}};
+  Json j = Json::object();
+  for (const auto& c : io::sample_columns()) {
+    const double v = c.value(s);
+    j[c.name] = c.integer ? Json(static_cast<long>(v)) : Json(v);
+  }
+  return j;
 }
 
 LiveSim::LiveSim(engine::Config cfg, std::string config_dir, double stream_rate_hz, Hooks hooks,

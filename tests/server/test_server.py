@@ -870,6 +870,19 @@ class WebSocketTests(ServerTestCase):
         figure("stream 200 Hz t steps", "distinct: %s" % sorted(set(steps)))
         self.assertEqual(bad, [], "t steps across batches other than 5 ms at rate_hz 200")
 
+    def test_hello_columns_are_the_batch_columns(self):
+        # Issue 11: one table of sample columns; the hello lists what every batch carries.
+        c = self.ws()
+        h = hello_of(c)
+        names = [col["name"] for col in h["columns"]]
+        self.assertEqual(names[:3], ["t", "x", "y"])
+        self.assertEqual({col["name"]: col["unit"] for col in h["columns"]}["theta"], "deg")
+        m = c.recv_until(lambda m: m["type"] == "state")[0]
+        per_sample = {k for k, v in m.items() if isinstance(v, list) and k != "theta_hat"}
+        self.assertEqual(per_sample, set(names))
+        # The CSV's header is the same table's CSV columns, in order.
+        self.assertEqual([n for n in names if n not in ("qw", "qx", "qy", "qz")], CSV_HEADER.split(","))
+
     def test_stream_rate_ack_is_the_rate_sent(self):
         # Issue 11: the ack was computed from --stream-rate, not from what is sent. At a 1 kHz
         # control rate, --stream-rate 2000 streams every sample (1000 Hz).

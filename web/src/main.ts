@@ -187,6 +187,10 @@ function onHello(m: Hello): void {
   schedule.setLive(m.schedule);
   simPanel.setStreamRate(wantedRate || serverRate);
   if (m.state?.metrics) tm.metrics = m.state.metrics;
+  if (m.columns) {
+    const unknown = tm.setServerColumns(m.columns.map((c) => c.name));
+    if (unknown.length) log.add(`the server sends columns this page does not plot: ${unknown.join(", ")}`);
+  }
   board.invalidate();
   log.add(`hello: session ${m.session}, ${m.controller}, stream ${m.stream_rate_hz} Hz${conn.connects > 1 ? " (reconnected, resynchronised)" : ""}`);
   // The running/paused state and speed are not in hello; ask. So for sweeps' progress.

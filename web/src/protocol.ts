@@ -67,6 +67,8 @@ export interface Hello {
   gains: { pid: Gains; adaptive: Gains };
   schedule: LiveSchedule;
   stream_rate_hz: number;
+  /** The state batch's columns, from the server's one table of sample columns. */
+  columns?: { name: string; unit: string }[];
   scenarios?: string[];
   state: { sample?: Record<string, number>; metrics?: SegmentMetrics; status?: Status };
 }

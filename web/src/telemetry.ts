@@ -17,11 +17,14 @@ export const COLUMNS = [
 ] as const;
 export type Column = (typeof COLUMNS)[number];
 
-/** Straight from the batch (same name); the rest are derived in ingest. */
+/** Straight from the batch (same name) until the server's hello says which columns it sends;
+ * the rest are derived in ingest. */
 const DIRECT: readonly Column[] = [
   "phi", "theta", "psi", "phi_d", "theta_d", "psi_d", "err_deg", "p", "q", "r",
   "tau_x", "tau_y", "tau_z", "u", "x", "y", "z", "qw", "qx", "qy", "qz", "contact",
 ];
+
+const isColumn = (name: string): name is Column => (COLUMNS as readonly string[]).includes(name);
 
 export const MAX_WINDOW_S = 300;
 
@@ -118,9 +121,18 @@ export class Telemetry {
     if (this.ring.length === 0) this.current = { kind: "connect", controller, t0: t, label: "" };
   }
 
+  /** The batch columns the server's hello lists (its one table of sample columns): those the
+   * page stores are read from each batch. Returns the names it does not know (new columns). */
+  setServerColumns(names: readonly string[]): string[] {
+    this.direct = names.filter(isColumn).filter((n) => n !== "segment");
+    return names.filter((n) => !isColumn(n) && n !== "t");
+  }
+
+  private direct: readonly Column[] = DIRECT;
+
   ingest(b: StateBatch): MergeResult {
     if (this.lastSeq >= 0 && b.seq > this.lastSeq + 1) this.gaps += b.seq - this.lastSeq - 1;
-    const cols = DIRECT.map((name) => [this.colIndex[name], b[name] as number[] | undefined] as const);
+    const cols = this.direct.map((name) => [this.colIndex[name], b[name] as number[] | undefined] as const);
     const th = b.theta_hat;
     const row = this.row;
     const ci = this.colIndex;

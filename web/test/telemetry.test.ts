@@ -32,6 +32,20 @@ describe("Telemetry", () => {
     expect(capacityFor(50)).toBeGreaterThanOrEqual(15_000);
   });
 
+  it("reads the columns the server's hello lists, and names those it does not know", () => {
+    const tm = new Telemetry(1000);
+    expect(tm.setServerColumns(["t", "theta", "qw", "qx", "qy", "qz", "thrust_1"])).toEqual(["thrust_1"]);
+    const b = batch(1, 0, 5, { thetaDeg: 12 });
+    (b as Record<string, unknown>).phi = [7, 7, 7, 7, 7];
+    tm.ingest(b);
+    const i = tm.ring.length - 1;
+    expect(tm.ring.valueAt(COLUMNS.indexOf("theta"), i)).toBeCloseTo(12, 5);
+    expect(tm.ring.valueAt(COLUMNS.indexOf("phi"), i)).not.toBe(7); // not listed: not read
+    const all = new Telemetry(1000);
+    all.ingest(b);
+    expect(all.ring.valueAt(COLUMNS.indexOf("phi"), all.ring.length - 1)).toBe(7);
+  });
+
   it("stores every column and derives the NED rates", () => {
     const tm = new Telemetry(1000);
     tm.ingest(batch(1, 0, 20, { thetaDeg: 90 }));
