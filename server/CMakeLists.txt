@@ -5,6 +5,7 @@ find_package(Threads REQUIRED)
 # (and usable) without the HTTP layer.
 add_library(auvtune_experiments STATIC
   store_ids.cpp
+  experiment_request.cpp
   experiment_store.cpp
   sweep_store.cpp)
 target_include_directories(auvtune_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
