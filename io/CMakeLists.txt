@@ -2,6 +2,8 @@
 # loading and validation, results JSON, the CSV, atomic files, tables, and the one JSON reader.
 add_library(auvtune_io STATIC
   config_json.cpp
+  config_files.cpp
+  config_checks.cpp
   json_text.cpp
   results_json.cpp
   sample_columns.cpp

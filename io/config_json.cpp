@@ -1,4 +1,5 @@
 #include "config_json.hpp"
+#include "io/config_detail.hpp"
 #include "json_text.hpp"
 
 #include <algorithm>
@@ -13,6 +14,7 @@
 
 namespace auvtune::io {
 namespace {
+using namespace detail;
 
 // ---------------------------------------------------------------------------------------------
 // Ranges and messages
@@ -27,12 +29,16 @@ struct Range {
 constexpr Range closed(double lo, double hi) { return {lo, hi, false, false}; }
 constexpr Range above(double lo, double hi) { return {lo, hi, true, false}; }  // (lo, hi]
 
+}  // namespace
+namespace detail {
 std::string fmt_num(double x) {
   std::ostringstream s;
   s.precision(12);
   s << x;
   return s.str();
 }
+}  // namespace detail
+namespace {
 
 std::string describe(const Range& r, const std::string& unit) {
   std::string s = (r.lo_open ? "(" : "[") + fmt_num(r.lo) + ", " + fmt_num(r.hi) +
@@ -41,19 +47,31 @@ std::string describe(const Range& r, const std::string& unit) {
   return s;
 }
 
+}  // namespace
+namespace detail {
 std::string show(const Json& v) {
   std::string s = v.dump();
   if (s.size() > 60) s = s.substr(0, 57) + "...";
   return s;
 }
+}  // namespace detail
+namespace {
 
+}  // namespace
+namespace detail {
 [[noreturn]] void fail(const std::string& field, const std::string& what) {
   throw ConfigError(field, "config error: " + field + " " + what);
 }
+}  // namespace detail
+namespace {
 
+}  // namespace
+namespace detail {
 std::string join(const std::string& path, const std::string& key) {
   return path.empty() ? key : path + "." + key;
 }
+}  // namespace detail
+namespace {
 
 size_t edit_distance(const std::string& a, const std::string& b) {
   std::vector<size_t> row(b.size() + 1);
@@ -70,6 +88,8 @@ size_t edit_distance(const std::string& a, const std::string& b) {
   return row[b.size()];
 }
 
+}  // namespace
+namespace detail {
 [[noreturn]] void fail_unknown_key(const std::string& path, const std::string& key,
                                    const std::vector<std::string>& known,
                                    const std::string& origin) {
@@ -89,6 +109,8 @@ size_t edit_distance(const std::string& a, const std::string& b) {
   }
   throw ConfigError(join(path, key), msg);
 }
+}  // namespace detail
+namespace {
 
 // A string that spells a non-finite number ("nan", "-inf", "Infinity"): JSON cannot carry
 // those, so --set and hand-written files that try get a message about finiteness, not type.
@@ -479,6 +501,8 @@ bool writes(const std::string& path, const Json& value, const std::string& targe
   return path.size() >= target.size() || member_at(value, target.substr(path.size() + 1));
 }
 
+}  // namespace
+namespace detail {
 // Keeps a config document's vehicle-following values in step after `value` was written at `path`
 // (a --set, a merged file). A value written without its "_from" key becomes explicit; a value
 // still marked "vehicle" and not written takes the document's vehicle's (when the vehicle reads;
@@ -509,6 +533,8 @@ void settle_vehicle_defaults(Json& doc, const std::string& path, const Json& val
     if (vehicle) *x = numbers(d.of(*vehicle));
   });
 }
+}  // namespace detail
+namespace {
 
 // The vehicle-following values as a document states them: "_from": "vehicle" gives the vehicle's
 // (the document may repeat them, as a resolved config does, but not contradict them); values
@@ -539,6 +565,8 @@ void mark_stale_vehicle_defaults(Config& c) {
   });
 }
 
+}  // namespace
+namespace detail {
 Json parse_file(const std::filesystem::path& file) {
   if (!std::filesystem::is_regular_file(file))
     throw ConfigError(file.string(), "config error: " + file.string() + " is not a file");
@@ -550,6 +578,8 @@ Json parse_file(const std::filesystem::path& file) {
   }
   throw ConfigError(file.string(), "config error: cannot read " + file.string());
 }
+}  // namespace detail
+namespace {
 
 }  // namespace
 
@@ -631,82 +661,6 @@ Config config_from_json(const Json& j) {
   return c;
 }
 
-void validate_schedule(const std::vector<ScheduleRow>& rows, const SmoothingConfig& smoothing,
-                       double end_s, const std::string& path) {
-  const std::string p = path.empty() ? "schedule" : path;
-  if (rows.front().t_s != 0.0) {
-    fail(p + "[0].t", "= " + fmt_num(rows.front().t_s) +
-                          " must be 0; valid: the first row starts at 0 s");
-  }
-  for (size_t i = 1; i < rows.size(); ++i) {
-    if (!(rows[i].t_s > rows[i - 1].t_s)) {
-      fail(p + "[" + std::to_string(i) + "].t",
-           "= " + fmt_num(rows[i].t_s) + " is not after the previous row (" +
-               fmt_num(rows[i - 1].t_s) + " s); valid: strictly increasing start times");
-    }
-  }
-  if (!smoothing.enabled) return;
-  for (size_t i = 0; i < rows.size(); ++i) {
-    const double end = i + 1 < rows.size() ? rows[i + 1].t_s : end_s;
-    if (smoothing.duration_s > end - rows[i].t_s + 1e-9) {
-      const std::string sp = path.empty() ? "smoothing" : path.substr(0, path.rfind('.') + 1) + "smoothing";
-      fail(sp + ".duration", "= " + fmt_num(smoothing.duration_s) + " is longer than segment " +
-                                 std::to_string(i) + "; valid: (0, " +
-                                 fmt_num(end - rows[i].t_s) + "] s");
-    }
-  }
-}
-
-void validate(const Config& c) {
-  const auto& s = c.scenario;
-  validate_schedule(s.schedule, s.smoothing, s.duration_s, "scenario.schedule");
-  if (!(s.schedule.back().t_s < s.duration_s)) {
-    fail("scenario.duration", "= " + fmt_num(s.duration_s) +
-                                  " ends before the last schedule row; valid: > " +
-                                  fmt_num(s.schedule.back().t_s) + " s");
-  }
-  if (std::abs(s.initial.euler_deg[1]) > 90.0) {
-    fail("scenario.initial.euler_deg[1]", "= " + fmt_num(s.initial.euler_deg[1]) +
-                                              " is out of range; valid: [-90, 90] deg");
-  }
-  const double steps = s.duration_s / c.physics.dt_s;
-  if (steps > 1e9) {
-    fail("scenario.duration", "= " + fmt_num(s.duration_s) + " s at physics.dt = " +
-                                  fmt_num(c.physics.dt_s) + " s is " + fmt_num(steps) +
-                                  " steps; valid: at most 1e9 steps (duration <= " +
-                                  fmt_num(1e9 * c.physics.dt_s) + " s)");
-  }
-  const double period = 1.0 / c.controllers.rate_hz;
-  const double ratio = period / c.physics.dt_s;
-  if (ratio < 1.0 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-6) {
-    fail("controllers.rate_hz",
-         "= " + fmt_num(c.controllers.rate_hz) + " gives a control period of " +
-             fmt_num(period) + " s, not a whole multiple of physics.dt = " +
-             fmt_num(c.physics.dt_s) + " s; valid: 1/(n dt) Hz for whole n >= 1, at most " +
-             fmt_num(1.0 / c.physics.dt_s) + " Hz");
-  }
-  for (int i = 0; i < 6; ++i) {
-    if (c.controllers.adaptive.theta0[i] > c.controllers.adaptive.theta_max[i]) {
-      fail("controllers.adaptive.theta0[" + std::to_string(i) + "]",
-           "= " + fmt_num(c.controllers.adaptive.theta0[i]) + " is above theta_max; valid: [0, " +
-               fmt_num(c.controllers.adaptive.theta_max[i]) + "]");
-    }
-  }
-  // The vehicle must start inside the tank: its rotated box (bounding AABB) within the walls.
-  const Mat3 R = rot_from_euler_zyx(s.initial.euler_deg[0] * M_PI / 180.0,
-                                    s.initial.euler_deg[1] * M_PI / 180.0,
-                                    s.initial.euler_deg[2] * M_PI / 180.0);
-  const Vec3 half_box = R.cwiseAbs() * (0.5 * c.vehicle.size_m);
-  const Vec3 offset = (s.initial.position_m - c.tank.center_m).cwiseAbs() + half_box;
-  for (int i = 0; i < 3; ++i) {
-    if (offset[i] > 0.5 * c.tank.size_m[i]) {
-      fail("scenario.initial.position[" + std::to_string(i) + "]",
-           "= " + fmt_num(s.initial.position_m[i]) + " puts the vehicle outside the tank; valid: [" +
-               fmt_num(c.tank.center_m[i] - 0.5 * c.tank.size_m[i] + half_box[i]) + ", " +
-               fmt_num(c.tank.center_m[i] + 0.5 * c.tank.size_m[i] - half_box[i]) + "] m");
-    }
-  }
-}
 
 void merge_checked(Json& base, const Json& patch, const std::string& origin,
                    const std::string& path) {
@@ -727,129 +681,5 @@ void merge_checked(Json& base, const Json& patch, const std::string& origin,
     }
   }
 }
-
-std::string normalize_config_path(const std::string& path) {
-  std::string out;
-  for (char c : path) {
-    if (c == '[') out += '.';
-    else if (c != ']') out += c;
-  }
-  return out;
-}
-
-bool config_paths_overlap(const std::string& a, const std::string& b) {
-  const std::string& shorter = a.size() <= b.size() ? a : b;
-  const std::string& longer = a.size() <= b.size() ? b : a;
-  return longer.compare(0, shorter.size(), shorter) == 0 &&
-         (longer.size() == shorter.size() || longer[shorter.size()] == '.');
-}
-
-std::optional<Json> read_json_file(const std::filesystem::path& path) {
-  try {
-    return parse_json_file(path);
-  } catch (const JsonTextError&) {
-    return std::nullopt;
-  }
-}
-
-void apply_set(Json& doc, const std::string& assignment) {
-  const auto eq = assignment.find('=');
-  if (eq == std::string::npos || eq == 0) {
-    throw ConfigError("--set", "config error: --set " + assignment +
-                                   " is not PATH=VALUE; valid: e.g. --set physics.dt=0.0005");
-  }
-  // Error messages name rows as schedule[2]; accept that spelling as well as schedule.2.
-  const std::string path = normalize_config_path(assignment.substr(0, eq));
-  const std::string text = assignment.substr(eq + 1);
-  Json* node = &doc;
-  std::string walked;
-  std::stringstream parts(path);
-  for (std::string key; std::getline(parts, key, '.');) {
-    if (node->is_array()) {
-      const bool digits = !key.empty() && key.size() <= 9 &&
-                          std::all_of(key.begin(), key.end(), ::isdigit);
-      const size_t index = digits ? std::stoul(key) : node->size();
-      if (index >= node->size()) {
-        fail(walked + "[" + key + "]",
-             node->empty() ? "does not exist; " + walked + " is an empty list"
-                           : "is not an index of " + walked + "; valid: 0 to " +
-                                 std::to_string(node->size() - 1));
-      }
-      node = &(*node)[index];
-      walked += "[" + key + "]";
-      continue;
-    } else if (node->is_object() && node->contains(key)) {
-      node = &(*node)[key];
-    } else if (!node->is_object()) {
-      fail(join(walked, key), "does not exist: " + walked + " = " + show(*node) +
-                                  " is a value, not an object");
-    } else {
-      std::vector<std::string> known;
-      for (auto k = node->begin(); k != node->end(); ++k) known.push_back(k.key());
-      fail_unknown_key(walked, key, known, "--set");
-    }
-    walked = join(walked, key);
-  }
-  Json value;
-  try {
-    value = parse_json(text);
-  } catch (const JsonTextError& e) {
-    if (e.kind() == JsonTextError::Kind::kTooDeep || e.kind() == JsonTextError::Kind::kDuplicateKey)
-      throw ConfigError(path, "config error: --set " + path + "=...: " + e.what());
-    // A bare word (--set controllers.pid.error_frame=ned), or a numeral out of double's range,
-    // which the reader then reports as not finite, with the field's valid range.
-    value = text;
-  }
-  *node = value;
-  settle_vehicle_defaults(doc, path, value);
-}
-
-Json load_config_json(const LoadRequest& req) {
-  namespace fs = std::filesystem;
-  const fs::path dir(req.config_dir);
-  if (!fs::is_directory(dir)) {
-    throw ConfigError("--config-dir", "config error: config directory " + req.config_dir +
-                                          " does not exist");
-  }
-  Json doc = to_json(Config{});
-  for (const char* section : {"vehicle", "controllers", "tank", "physics"}) {
-    const fs::path file = dir / (std::string(section) + ".json");
-    if (!fs::exists(file)) continue;
-    const Json patch = parse_file(file);
-    merge_checked(doc[section], patch, file.string(), section);
-    settle_vehicle_defaults(doc, section, patch);
-  }
-  fs::path scenario_file(req.scenario);
-  const bool is_path = req.scenario.find('/') != std::string::npos ||
-                       scenario_file.extension() == ".json";
-  if (!is_path) scenario_file = dir / "scenarios" / (req.scenario + ".json");
-  if ((is_path && req.names_only) || !fs::exists(scenario_file)) {
-    std::string available;
-    for (const auto& n : scenario_names(req.config_dir)) available += (available.empty() ? "" : ", ") + n;
-    throw ConfigError("--scenario", "config error: --scenario " + req.scenario +
-                                        (is_path ? " is a path" : " not found") + "; valid: " +
-                                        (req.names_only ? "" : "a file, or ") + "one of: " + available);
-  }
-  Json scenario = parse_file(scenario_file);
-  merge_checked(doc, scenario, scenario_file.string());
-  settle_vehicle_defaults(doc, "", scenario);
-  if (!(scenario.contains("scenario") && scenario["scenario"].contains("name")))
-    doc["scenario"]["name"] = scenario_file.stem().string();
-  for (const auto& s : req.sets) apply_set(doc, s);
-  return doc;
-}
-
-std::vector<std::string> scenario_names(const std::string& config_dir) {
-  std::vector<std::string> names;
-  std::error_code ec;
-  for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(config_dir) / "scenarios", ec))
-    if (e.path().extension() == ".json") names.push_back(e.path().stem().string());
-  std::sort(names.begin(), names.end());
-  return names;
-}
-
-Config load_config(const LoadRequest& req) { return config_from_json(load_config_json(req)); }
-
-std::string default_config_dir() { return AUVTUNE_CONFIG_DIR; }
 
 }  // namespace auvtune::io
