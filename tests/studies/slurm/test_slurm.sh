@@ -6,7 +6,7 @@
 # from timings). The daemons are stopped by their pids; nothing outside a temporary folder is
 # touched apart from the packages, /run/munge and the munge key that the munge package made.
 #
-# usage: tests/slurm/test_slurm.sh [path/to/auvtune]      (as root: it installs packages)
+# usage: tests/studies/slurm/test_slurm.sh [path/to/auvtune]      (as root: it installs packages)
 #
 # Pitfalls met on this machine (gVisor, no systemd), each handled below:
 # - the cgroup plugins fail: ProctrackType=proctrack/linuxproc, TaskPlugin=task/none;
@@ -17,7 +17,7 @@
 set -euo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
-bin=$(readlink -f "${1:-$here/../../build/auvtune}")
+bin=$(readlink -f "${1:-$here/../../../build/auvtune}")
 [[ -x $bin ]] || { echo "test_slurm: no auvtune binary at $bin" >&2; exit 1; }
 now() { date +%s.%N; }
 elapsed() { awk -v a="$1" -v b="$(now)" 'BEGIN { printf "%.1f", b - a }'; }
