@@ -1,7 +1,7 @@
 // Sweeps submitted over REST (issue 6, "Server"; PROTOCOL.md "Sweeps"): a spec validated at
 // submit exactly as `auvtune sweep run` validates it, queued, and run one sweep at a time on a
 // pool of `workers` threads (the experiment workers' count) at nice +10, so the live simulation
-// keeps its deadline. Each sweep is an ordinary sweep folder (engine/sweep/sweep_dir.hpp) under
+// keeps its deadline. Each sweep is an ordinary sweep folder (studies/sweep/sweep_dir.hpp) under
 // DATA/sweeps/ID/, so `auvtune sweep run` and `merge` read it too, plus:
 //   request.json   the request body as received
 //   status.json    {"id", "status", "name", "runs", "created", "started", "finished", "error"},
@@ -112,7 +112,7 @@ class SweepStore {
   mutable std::map<std::string, Json> summary_cache_;  // ended sweeps' summaries
   Listener listener_;
   std::atomic<bool> stopping_{false};
-  // The running sweep's cancel flag (engine/sweep/executor.hpp): set by cancel() or the shutdown.
+  // The running sweep's cancel flag (studies/sweep/executor.hpp): set by cancel() or the shutdown.
   std::atomic<bool> abort_run_{false};
   std::thread thread_;
 };

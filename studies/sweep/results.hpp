@@ -3,7 +3,7 @@
 // last. Crash safety: a line is one write(2) on an O_APPEND descriptor and counts only when it is
 // whole (its newline written, it parses, its index and seed belong to this sweep), so a kill -9
 // or a power cut can lose a run, never fake one; the rewrite goes through a temporary file,
-// fsync and rename (engine/io/atomic_file.hpp). A lock file beside it keeps two processes out.
+// fsync and rename (io/atomic_file.hpp). A lock file beside it keeps two processes out.
 //
 // Also the two summaries: summary.csv and the table printed on stdout.
 #pragma once

@@ -1,4 +1,4 @@
-// In-process tests of the config layer (engine/io/config_json): the shipped files, the JSON round
+// In-process tests of the config layer (io/config_json): the shipped files, the JSON round
 // trip, --set overrides and every class of bad input the issue lists (exit 2 in the CLI is
 // covered by test_cli; here we check the ConfigError itself: field, value, range, one line).
 #include <gtest/gtest.h>

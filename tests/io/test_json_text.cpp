@@ -1,4 +1,4 @@
-// The one JSON reader (engine/io/json_text.hpp, issue 10): its limits, checked at their edges.
+// The one JSON reader (io/json_text.hpp, issue 10): its limits, checked at their edges.
 #include <gtest/gtest.h>
 
 #include <string>
