@@ -227,6 +227,23 @@ class ReportMemoryTests(ServerTestCase):
         self.assertErrorShape(self.s.get("/api/experiments/%s/report" % eid), 404, "not_found")
 
 
+class StoredConfigTests(ServerTestCase):
+    def test_report_of_a_config_this_engine_no_longer_reads_is_409(self):
+        # Issue 11: a stored experiment whose config.json no longer parses answered 500.
+        eid = self.s.post("/api/experiments", {"scenario": "paper-table4"}).json["id"]
+        wait_for(lambda: self.s.get("/api/experiments/" + eid).json["status"] == "done", 20, 0.05, "the run")
+        path = os.path.join(self.s.data_dir, "experiments", eid, "config.json")
+        with open(path) as f:
+            cfg = json.load(f)
+        cfg["physics"]["dtt"] = cfg["physics"].pop("dt")  # as if an older engine had named it so
+        with open(path, "w") as f:
+            json.dump(cfg, f)
+        e = self.assertErrorShape(self.s.get("/api/experiments/%s/report" % eid), 409, "conflict")
+        self.assertIn("no longer reads", e["message"])
+        self.assertTrue(e["field"].startswith("config.physics"), e)
+        self.s.health()
+
+
 class ScheduleCapTests(ServerTestCase):
     def setUp(self):
         self.s = self.start_server(args=["--max-schedule-rows", "1000"])

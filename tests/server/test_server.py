@@ -137,6 +137,8 @@ class RestReadTests(ServerTestCase):
         self.assertEqual(h1["status"], "ok")
         self.assertEqual(h1["protocol"], 1)
         self.assertIsInstance(h1["version"], str)
+        # The engine version, as reports print it (project version and commit), not a constant.
+        self.assertRegex(h1["version"], r"^\d+\.\d+\.\d+ \(git [0-9a-f]+(-dirty)?\)$|^\d+\.\d+\.\d+ \(git unknown\)$")
         for k in ("t", "running", "speed", "fault", "missed_deadlines", "steps"):
             self.assertIn(k, h1["sim"])
         self.assertTrue(h1["sim"]["running"])
