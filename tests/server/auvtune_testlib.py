@@ -652,3 +652,18 @@ def non_loopback_ipv4():
     except OSError:
         pass
     return None
+
+
+def binary_from_argv(argv, script):
+    """(the auvtune binary, unittest's argv): the binary is the first argument, or AUVTUNE_BIN.
+    Exits 2 with the usage line when neither names an executable."""
+    import sys
+    args = list(argv)
+    if len(args) > 1 and not args[1].startswith("-"):
+        binary = args.pop(1)
+    else:
+        binary = os.environ.get("AUVTUNE_BIN")
+    if not binary or not os.access(binary, os.X_OK):
+        print("usage: %s PATH/TO/auvtune (or set AUVTUNE_BIN); got %r" % (script, binary), file=sys.stderr)
+        sys.exit(2)
+    return os.path.abspath(binary), args

@@ -53,6 +53,7 @@ import zlib
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from auvtune_testlib import (  # noqa: E402
+    binary_from_argv,
     ConnectionGone, ServerProc, WSClosed, build_frame, hello_of, http_request)
 
 BIN = None
@@ -1510,15 +1511,7 @@ class WebSocketFuzzTests(FuzzTestCase):
 
 def main():
     global BIN
-    args = sys.argv[:]
-    if len(args) > 1 and not args[1].startswith("-"):
-        BIN = args.pop(1)
-    else:
-        BIN = os.environ.get("AUVTUNE_BIN")
-    if not BIN or not os.access(BIN, os.X_OK):
-        print("usage: test_fuzz.py PATH/TO/auvtune (or set AUVTUNE_BIN); got %r" % BIN, file=sys.stderr)
-        return 2
-    BIN = os.path.abspath(BIN)
+    BIN, args = binary_from_argv(sys.argv, "test_fuzz.py")
     t0 = time.monotonic()
     prog = unittest.main(argv=args, exit=False, verbosity=2)
     total = time.monotonic() - t0

@@ -21,7 +21,7 @@ import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from auvtune_testlib import (  # noqa: E402
-    HandshakeRefused, WSClosed, hello_of, non_loopback_ipv4, raw_http)
+    HandshakeRefused, WSClosed, binary_from_argv, hello_of, non_loopback_ipv4, raw_http)
 import test_server  # noqa: E402
 from test_server import ServerTestCase, figure, wait_for  # noqa: E402
 
@@ -458,13 +458,6 @@ class DiskTests(ServerTestCase):
         subprocess.run(["mount", "-o", "remount,rw", self.mnt], check=True)
 
 if __name__ == "__main__":
-    args = sys.argv[:]
-    if len(args) > 1 and not args[1].startswith("-"):
-        test_server.BIN = os.path.abspath(args.pop(1))
-    else:
-        test_server.BIN = os.environ.get("AUVTUNE_BIN")
-    if not test_server.BIN or not os.access(test_server.BIN, os.X_OK):
-        print("usage: test_hardening.py PATH/TO/auvtune", file=sys.stderr)
-        sys.exit(2)
+    test_server.BIN, args = binary_from_argv(sys.argv, "test_hardening.py")
     prog = unittest.main(argv=args, exit=False, verbosity=2)
     sys.exit(0 if prog.result.wasSuccessful() else 1)

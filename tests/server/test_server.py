@@ -20,6 +20,7 @@ import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from auvtune_testlib import (  # noqa: E402
+    binary_from_argv,
     HandshakeRefused, ServerProc, StreamRecorder, WSClient, WSClosed,
     build_frame, hello_of, non_loopback_ipv4, raw_http, seq_gaps, t_steps, tcp_send_queue)
 
@@ -1706,15 +1707,7 @@ class PictureTests(ServerTestCase):
 
 def main():
     global BIN
-    args = sys.argv[:]
-    if len(args) > 1 and not args[1].startswith("-"):
-        BIN = args.pop(1)
-    else:
-        BIN = os.environ.get("AUVTUNE_BIN")
-    if not BIN or not os.access(BIN, os.X_OK):
-        print("usage: test_server.py PATH/TO/auvtune (or set AUVTUNE_BIN); got %r" % BIN, file=sys.stderr)
-        return 2
-    BIN = os.path.abspath(BIN)
+    BIN, args = binary_from_argv(sys.argv, "test_server.py")
     t0 = time.monotonic()
     prog = unittest.main(argv=args, exit=False, verbosity=2)
     print("\n==== measured figures (%.1f s wall) ====" % (time.monotonic() - t0))
