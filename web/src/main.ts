@@ -189,7 +189,8 @@ function onHello(m: Hello): void {
   if (m.state?.metrics) tm.metrics = m.state.metrics;
   if (m.columns) {
     const unknown = tm.setServerColumns(m.columns.map((c) => c.name));
-    if (unknown.length) log.add(`the server sends columns this page does not plot: ${unknown.join(", ")}`);
+    // Said once per page, not at every reconnection.
+    if (unknown.length && conn.connects <= 1) log.add(`the server also streams (not plotted here): ${unknown.join(", ")}`);
   }
   board.invalidate();
   log.add(`hello: session ${m.session}, ${m.controller}, stream ${m.stream_rate_hz} Hz${conn.connects > 1 ? " (reconnected, resynchronised)" : ""}`);
