@@ -1,4 +1,4 @@
-// Checks made before anything is sent, with the server's own ranges (engine/io/config_json.cpp)
+// Checks made before anything is sent, with the server's own ranges (io/config_json.cpp)
 // and messages in its form ("kp[2] = -3 is out of range; valid: [0, 100000] 1/s^2"), so that a
 // typo is caught at the field. The server checks again; a refusal it sends is shown the same way.
 
