@@ -1210,7 +1210,9 @@ class ClientLoadTests(ServerTestCase):
         ratio = (h1["sim"]["t"] - h0["sim"]["t"]) / (w1 - w0)
         figure("sim ratio after clients vanished", "%.3f" % ratio)
         self.assertTrue(0.9 <= ratio <= 1.1, ratio)
-        self.assertEqual(h1["sim"]["missed_deadlines"], 0)
+        # Over the window after the clients vanished: the count since start-up also holds the
+        # seconds of connecting, where one late step on a busy 2-core machine failed a CI run.
+        self.assertEqual(h1["sim"]["missed_deadlines"] - h0["sim"]["missed_deadlines"], 0)
         for r, mark in zip(readers, marks):
             b, _ = r.snapshot()
             self.assertIsNone(r.error)
