@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
+#include <vector>
 
 #include "io/sample_columns.hpp"
 
@@ -18,10 +19,17 @@ CsvWriter::~CsvWriter() { close(); }
 
 void CsvWriter::write(const ControlSample& s) {
   // Fixed formats: the same run gives the same bytes (tests diff two runs).
+  // The CSV's columns, picked from the table once rather than at every row.
+  static const std::vector<const SampleColumn*> csv_columns = [] {
+    std::vector<const SampleColumn*> cols;
+    for (const auto& c : sample_columns())
+      if (c.in_csv) cols.push_back(&c);
+    return cols;
+  }();
   char row[1024];
   size_t n = 0;
-  for (const auto& c : sample_columns()) {
-    if (!c.in_csv) continue;
+  for (const SampleColumn* col : csv_columns) {
+    const SampleColumn& c = *col;
     const double v = c.value(s);
     const int k = c.integer ? std::snprintf(row + n, sizeof row - n, "%s%d", n ? "," : "", static_cast<int>(v))
                             : std::snprintf(row + n, sizeof row - n, "%s%.6f", n ? "," : "", v);

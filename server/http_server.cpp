@@ -151,23 +151,25 @@ std::optional<ErrorBody> Server::Impl::check_host_origin(const Request& req, boo
   return std::nullopt;
 }
 
-bool Server::Impl::authenticated(const Request& req) const {
-  if (token.empty()) return true;
+// The bearer header or the cookie. The cookie is set by a page load with ?token= (see
+// token_redirect); SameSite=Strict keeps other sites' pages from sending it, and the Origin
+// check stands as well.
+bool Server::Impl::carries_token(const Request& req) const {
   const std::string auth(req[http::field::authorization]);
   if (auth.rfind("Bearer ", 0) == 0 && constant_time_equal(auth.substr(7), token)) return true;
-  if (const auto c = cookie_value(req, kTokenCookie); c && constant_time_equal(*c, token)) return true;
+  const auto c = cookie_value(req, kTokenCookie);
+  return c && constant_time_equal(*c, token);
+}
+
+bool Server::Impl::authenticated(const Request& req) const {
+  if (token.empty() || carries_token(req)) return true;
   const auto q = query_param(std::string(req.target()), "token");
   return q && constant_time_equal(*q, token);
 }
 
 std::optional<ErrorBody> Server::Impl::check_request(const Request& req) const {
   if (!token.empty()) {
-    const std::string auth(req[http::field::authorization]);
-    const bool bearer = auth.rfind("Bearer ", 0) == 0 && constant_time_equal(auth.substr(7), token);
-    // The cookie is set by a page load with ?token= (see token_redirect); SameSite=Strict keeps
-    // other sites' pages from sending it, and the Origin check above stands as well.
-    const auto c = cookie_value(req, kTokenCookie);
-    if (!bearer && !(c && constant_time_equal(*c, token))) {
+    if (!carries_token(req)) {
       return ErrorBody{http::status::unauthorized, "unauthorized",
                        "this server needs Authorization: Bearer TOKEN (printed at start-up), or open "
                        "/?token=TOKEN once in a browser",

@@ -87,6 +87,8 @@ struct Server::Impl {
   std::optional<ErrorBody> check_request(const Request& req) const;
   // The request proves the token (header, cookie or ?token=), or none is needed.
   bool authenticated(const Request& req) const;
+  // The token in the Authorization header or the cookie (REST takes no ?token=).
+  bool carries_token(const Request& req) const;
   void broadcast_batch(std::shared_ptr<const StateBatch> batch);
   void broadcast_event(const Json& event);
   Json hello(const std::string& session) const;
