@@ -389,18 +389,19 @@ try {
   await check("a running sweep's progress shows in the header (done/total, runs/s, ETA), then its end", async () => {
     const spec = {
       name: "e2e", scenario: "paper-table4", controller: "pid",
-      parameters: [{ path: "controllers.pid.kp", range: { from: 40, to: 200, count: 10 } }, { path: "controllers.pid.kd", range: { from: 10, to: 60, count: 10 } }],
+      parameters: [{ path: "controllers.pid.kp", range: { from: 40, to: 200, count: 20 } }, { path: "controllers.pid.kd", range: { from: 10, to: 60, count: 30 } }],
     };
+    // 600 runs: long enough (seconds on two cores) that the page sees it running, not only done.
     const r = await rest(base, "POST", "/api/sweeps", { spec });
     assert(r.status === 202, `POST /api/sweeps: ${r.status} ${JSON.stringify(r.json)}`);
     const id = r.json.id;
-    const progress = new RegExp(`^sweep ${id}: \\d+/100 runs · [\\d.]+ runs/s · ETA `);
+    const progress = new RegExp(`^sweep ${id}: \\d+/600 runs · [\\d.]+ runs/s · ETA `);
     let seen = null;
     const end = await until(async () => {
       const text = await page.textContent("#sweep-info");
       if (progress.test(text)) seen = text;
-      return text === `sweep ${id} done: 100/100 runs` ? text : null;
-    }, 30000, 100);
+      return text === `sweep ${id} done: 600/600 runs` ? text : null;
+    }, 90000, 100);
     assert(seen, `no progress line seen (last: ${await page.textContent("#sweep-info")})`);
     assert(end, `no end: ${await page.textContent("#sweep-info")}`);
     console.log(`    ${seen}`);
