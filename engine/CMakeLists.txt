@@ -5,6 +5,7 @@ add_library(auvtune_engine STATIC
   so3.cpp
   config.cpp
   dynamics.cpp
+  plant.cpp
   controller.cpp
   pid_controller.cpp
   adaptive_controller.cpp

@@ -1,19 +1,27 @@
 #include "adaptive_controller.hpp"
 
+#include <algorithm>
+
 namespace auvtune::engine {
 
 VehicleFixedAdaptive::VehicleFixedAdaptive(const AdaptiveGains& gains, double torque_limit_Nm)
-    : gains_(gains), torque_limit_Nm_(torque_limit_Nm), theta_hat_(gains.theta0) {}
+    : gains_(gains),
+      torque_limit_Nm_(torque_limit_Nm),
+      theta_hat_(gains.theta0),
+      restoring_hat_Nm_(gains.restoring_theta0) {}
 
 void VehicleFixedAdaptive::reset() {
   theta_hat_ = gains_.theta0;
+  restoring_hat_Nm_ = gains_.restoring_theta0;
   telemetry_ = {};
   telemetry_.theta_hat = theta_hat_;
+  telemetry_.restoring_hat_Nm = restoring_hat_Nm_;
 }
 
 void VehicleFixedAdaptive::set_gains(const AdaptiveGains& gains) {
   gains_ = gains;
   theta_hat_ = theta_hat_.cwiseMax(0.0).cwiseMin(gains_.theta_max);
+  restoring_hat_Nm_ = std::clamp(restoring_hat_Nm_, 0.0, gains_.restoring_theta_max);
 }
 
 Vec3 VehicleFixedAdaptive::update(const RigidBodyState& x, const AttitudeSetpoint& sp,
@@ -48,13 +56,23 @@ Vec3 VehicleFixedAdaptive::update(const RigidBodyState& x, const AttitudeSetpoin
     Phi(i, 2 * i + 1) = std::abs(rate[i]) * rate[i];
   }
 
-  const Vec3 tau_unsat = Phi * theta_hat_ + gains_.kd.cwiseProduct(S);  // (12)
+  Vec3 tau_unsat = Phi * theta_hat_ + gains_.kd.cwiseProduct(S);  // (12)
+  // The restoring column of Phi, -(e_3 x R^T e_3): with Theta's z_b B it is minus the pendulum
+  // moment r_B x f_B of PLANT.md 1 for r_B = (0, 0, -z_b), so the term cancels it once learnt.
+  Vec3 phi_restoring = Vec3::Zero();
+  if (gains_.restoring_term) {
+    const Vec3 down_B = x.q_NB.conjugate() * Vec3::UnitZ();
+    phi_restoring = -Vec3::UnitZ().cross(down_B);
+    tau_unsat += phi_restoring * restoring_hat_Nm_;
+  }
   const Vec3 tau = saturate(tau_unsat, torque_limit_Nm_);
 
   telemetry_.attitude_error_B = g;
   telemetry_.rate_error_B = S;
   telemetry_.integrator_B.setZero();
   telemetry_.theta_hat = theta_hat_;
+  telemetry_.restoring_hat_Nm = restoring_hat_Nm_;
+  telemetry_.tau_restoring_B_Nm = phi_restoring * restoring_hat_Nm_;
   telemetry_.tau_unsat_B_Nm = tau_unsat;
   telemetry_.saturated = tau != tau_unsat;
 
@@ -62,6 +80,10 @@ Vec3 VehicleFixedAdaptive::update(const RigidBodyState& x, const AttitudeSetpoin
   // Theta-hat winds up while the torque saturates (MODEL.md).
   theta_hat_ += dt_s * gains_.gamma.cwiseProduct(Phi.transpose() * S);
   theta_hat_ = theta_hat_.cwiseMax(0.0).cwiseMin(gains_.theta_max);
+  if (gains_.restoring_term) {
+    restoring_hat_Nm_ += dt_s * gains_.restoring_gamma * phi_restoring.dot(S);
+    restoring_hat_Nm_ = std::clamp(restoring_hat_Nm_, 0.0, gains_.restoring_theta_max);
+  }
   return tau;
 }
 

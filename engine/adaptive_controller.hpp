@@ -23,6 +23,7 @@ class VehicleFixedAdaptive final : public AttitudeController {
   AdaptiveGains gains_;
   double torque_limit_Nm_;
   Vec6 theta_hat_;  // (I_xx, a_p, I_yy, a_q, I_zz, a_r)
+  double restoring_hat_Nm_ = 0.0;  // z_b B estimate of the restoring term
   ControllerTelemetry telemetry_;
 };
 

@@ -21,6 +21,30 @@ void apply_vehicle_defaults(Config& c) {
     c.controllers.pid.inertia_estimate_kgm2 = inertia_estimate_of(c.vehicle);
   if (c.controllers.adaptive.theta_max_from == ValueSource::kVehicle)
     c.controllers.adaptive.theta_max = theta_max_of(c.vehicle);
+  if (c.controllers.pid.buoyancy_estimate_from == ValueSource::kVehicle)
+    c.controllers.pid.buoyancy_estimate_N = weight_of(c.vehicle);
+  if (c.plant.hydrostatics.buoyancy_from == ValueSource::kVehicle)
+    c.plant.hydrostatics.buoyancy_N = weight_of(c.vehicle);
+}
+
+std::vector<Thruster> default_thruster_layout() {
+  // PLANT.md 6: bow pair at x = +0.18, stern pair at x = -0.18, y = +-0.15 (starboard +), vectored
+  // at 45 degrees so that each pair's side forces cancel in surge; vertical pair at x = +-0.16
+  // pointing down (+z body). f in [-40, 50] N, T = 0.05 s.
+  const double c = std::sqrt(0.5);
+  auto t = [](Vec3 r, Vec3 d) {
+    Thruster th;
+    th.position_m = r;
+    th.direction = d;
+    return th;
+  };
+  return {t({0.18, 0.15, 0}, {c, -c, 0}),  t({0.18, -0.15, 0}, {c, c, 0}),
+          t({-0.18, 0.15, 0}, {c, c, 0}),  t({-0.18, -0.15, 0}, {c, -c, 0}),
+          t({0.16, 0, 0}, {0, 0, 1}),      t({-0.16, 0, 0}, {0, 0, 1})};
+}
+
+const char* to_string(ActuatorModel m) {
+  return m == ActuatorModel::kTorqueBox ? "torque_box" : "thrusters";
 }
 
 const char* to_string(ControllerKind k) { return k == ControllerKind::kPid ? "pid" : "adaptive"; }

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "plant_config.hpp"
 #include "so3.hpp"
 
 namespace auvtune::engine {
@@ -18,10 +19,6 @@ enum class ControllerKind { kPid, kAdaptive };
 enum class ErrorFrame { kBody, kNed };
 // MODEL.md (39): reference = Slotine-Li reference rate w_r (default); desired = printed p_d, q_d, r_d.
 enum class Regressor { kReference, kDesired };
-// Where a controller value that MODEL.md derives from the vehicle comes from: the vehicle (the
-// default; io::config_from_json recomputes it from the config's vehicle) or the config itself
-// (a model-mismatch study).
-enum class ValueSource { kVehicle, kExplicit };
 
 struct VehicleConfig {
   double mass_kg = 16.0;                              // M (Table 1)
@@ -42,6 +39,8 @@ inline Vec6 theta_max_of(const VehicleConfig& v) {
   const Vec3& a = v.damping_quadratic_Nms2;
   return 4.0 * (Vec6() << I.x(), a.x(), I.y(), a.y(), I.z(), a.z()).finished();
 }
+// W = M g (PLANT.md 1): the default buoyancy of the plant and of the PID's estimate (neutral).
+inline double weight_of(const VehicleConfig& v) { return v.mass_kg * kGravity_mps2; }
 
 struct PidGains {
   Vec3 kp{60.0, 60.0, 45.0};
@@ -51,6 +50,12 @@ struct PidGains {
   // diag(I-hat) used by (36) and tau = I-hat T^u: the vehicle's inertia unless set.
   Vec3 inertia_estimate_kgm2 = inertia_estimate_of(VehicleConfig{});
   ValueSource inertia_estimate_from = ValueSource::kVehicle;
+  // Restoring feed-forward (PLANT.md 1 seen from the controller): tau -= r_B-hat x f_B-hat with
+  // f_B-hat = R^T [0, 0, -B-hat], from the controller's own estimates, not the plant's values.
+  bool restoring_feedforward = false;
+  Vec3 r_B_estimate_m{0.0, 0.0, -0.02};
+  double buoyancy_estimate_N = 16.0 * kGravity_mps2;  // the weight M g unless set
+  ValueSource buoyancy_estimate_from = ValueSource::kVehicle;
 };
 
 struct AdaptiveGains {
@@ -62,6 +67,12 @@ struct AdaptiveGains {
   Vec6 theta_max = theta_max_of(VehicleConfig{});
   ValueSource theta_max_from = ValueSource::kVehicle;
   Regressor regressor = Regressor::kReference;
+  // Restoring term (Fossen's regressor form): Theta gains the coefficient z_b B and Phi the
+  // column -(e_3 x R^T e_3), so the law learns and cancels the pendulum moment of PLANT.md 1.
+  bool restoring_term = false;
+  double restoring_gamma = 20.0;      // its adaptation gain
+  double restoring_theta0 = 0.0;      // its estimate at t = 0, N m
+  double restoring_theta_max = 4.0 * 0.02 * 16.0 * kGravity_mps2;  // 4 x z_b W of PLANT.md, N m
 };
 
 struct ControllersConfig {
@@ -129,6 +140,7 @@ struct Config {
   ControllersConfig controllers;
   TankConfig tank;
   PhysicsConfig physics;
+  PlantConfig plant;
   ScenarioConfig scenario;
 
   // Number of physics steps per control period.

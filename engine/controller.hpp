@@ -20,6 +20,8 @@ struct ControllerTelemetry {
   Vec3 rate_error_B = Vec3::Zero();      // Omega_e (35) for the PID, S (10) for the adaptive
   Vec3 integrator_B = Vec3::Zero();      // Omega_i (36); zero for the adaptive controller
   Vec6 theta_hat = Vec6::Zero();         // Theta-hat (14); zero for the PID
+  double restoring_hat_Nm = 0.0;         // the restoring coefficient z_b B estimate (adaptive)
+  Vec3 tau_restoring_B_Nm = Vec3::Zero();  // the restoring term or feed-forward in the torque
   Vec3 tau_unsat_B_Nm = Vec3::Zero();    // torque before saturation
   bool saturated = false;                // some axis was clipped this sample
 };

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "plant.hpp"
+
 namespace auvtune::engine {
 namespace {
 
@@ -21,14 +23,6 @@ RigidBodyState unpack(const Packed& s) {
   x.q_NB = Quat(s[6], s[7], s[8], s[9]);
   x.w_B_radps = s.segment<3>(10);
   return x;
-}
-
-// R(q / |q|) v for a quaternion slightly off the unit sphere (RK4 stages drift by O(dt^5)):
-// v + k (w (u x v) + u x (u x v)) with k = 2 / |q|^2 needs no square root and no matrix.
-Vec3 rotate_unnormalised(double qw, const Vec3& u, const Vec3& v) {
-  const double k = 2.0 / (qw * qw + u.squaredNorm());
-  const Vec3 uxv = u.cross(v);
-  return v + k * (qw * uxv + u.cross(uxv));
 }
 
 Packed derivative(const VehicleConfig& veh, const Vec3& inv_I, const Packed& s,
@@ -60,6 +54,65 @@ Packed derivative(const VehicleConfig& veh, const Vec3& inv_I, const Packed& s,
   d[6] = -0.5 * qv.dot(w);
   d.segment<3>(7) = 0.5 * (qw * w + qv.cross(w));
   d.segment<3>(10) = (torque - w.cross(I.cwiseProduct(w))).cwiseProduct(inv_I);  // (5)
+  return d;
+}
+
+// PLANT.md 1-4: MODEL.md's equations with hydrostatics, the current (drag on v_r), the
+// disturbance torque and added mass. Kept apart from `derivative` so that a run with these parts
+// off computes exactly what it did before they existed.
+Packed derivative_plant(const VehicleConfig& veh, const Vec3& inv_I, const Packed& s,
+                        const BodyWrench& actuator, const ContactSet* contacts,
+                        const ContactConfig& cp, const PlantStep& ps, double t_s) {
+  const PlantConfig& pc = *ps.plant;
+  const Vec3 v = s.segment<3>(3);
+  const Vec3 w = s.segment<3>(10);
+  const double qw = s[6];
+  const Vec3 qv = s.segment<3>(7);
+
+  // R^T v_c: the current seen from the body (the conjugate rotates NED into body).
+  const Vec3 vc_B = pc.current.enabled ? rotate_unnormalised(qw, -qv, ps.v_c_N_mps) : Vec3::Zero();
+  const Vec3 v_r = v - vc_B;
+  Vec3 force = actuator.f_B_N + drag_force_B(veh, v_r);
+  Vec3 torque = actuator.tau_B_Nm + disturbance_torque_B(veh, w) + ps.tau_held_B_Nm;
+  if (!pc.disturbance.wave.empty()) torque += wave_torque_B_Nm(pc.disturbance.wave, t_s);
+  if (pc.hydrostatics.enabled) {
+    const BodyWrench h = hydrostatic_wrench_B(ps.weight_N, pc.hydrostatics.buoyancy_N,
+                                              pc.hydrostatics.r_B_m, Quat(qw, qv.x(), qv.y(), qv.z()));
+    force += h.f_B_N;
+    torque += h.tau_B_Nm;
+  }
+  if (contacts && contacts->count > 0) {
+    RigidBodyState x;
+    x.p_N_m = s.segment<3>(0);
+    x.v_B_mps = v;
+    x.q_NB = Quat(qw, qv.x(), qv.y(), qv.z()).normalized();
+    x.w_B_radps = w;
+    const BodyWrench c = contact_wrench_B(*contacts, cp, x);
+    force += c.f_B_N;
+    torque += c.tau_B_Nm;
+  }
+
+  const Vec3& I = veh.inertia_kgm2;
+  const double M = veh.mass_kg;
+  Packed d;
+  d.segment<3>(0) = rotate_unnormalised(qw, qv, v);
+  if (pc.added_mass.enabled) {
+    // PLANT.md 2: (M + A_1) dv/dt = -M w x v - w x (A_1 v_r) - A_1 (w x R^T v_c) + F,
+    //             (I + A_2) dw/dt = -w x (I w) - w x (A_2 w) - v_r x (A_1 v_r) + T.
+    const Vec3& A1 = pc.added_mass.A1_kg;
+    const Vec3& A2 = pc.added_mass.A2_kgm2;
+    d.segment<3>(3) = (force - M * w.cross(v) - w.cross(A1.cwiseProduct(v_r)) -
+                       A1.cwiseProduct(w.cross(vc_B)))
+                          .cwiseQuotient(A1 + Vec3::Constant(M));
+    d.segment<3>(10) = (torque - w.cross(I.cwiseProduct(w)) - w.cross(A2.cwiseProduct(w)) -
+                        munk_term_B(A1, v_r))
+                           .cwiseQuotient(I + A2);
+  } else {
+    d.segment<3>(3) = force * (1.0 / M) - w.cross(v);
+    d.segment<3>(10) = (torque - w.cross(I.cwiseProduct(w))).cwiseProduct(inv_I);
+  }
+  d[6] = -0.5 * qv.dot(w);
+  d.segment<3>(7) = 0.5 * (qw * w + qv.cross(w));
   return d;
 }
 
@@ -106,9 +159,22 @@ BodyWrench contact_wrench_B(const ContactSet& contacts, const ContactConfig& cp,
 
 RigidBodyState rk4_step(const VehicleConfig& veh, const RigidBodyState& x,
                         const BodyWrench& actuator, const ContactSet* contacts,
-                        const ContactConfig& cp, double h) {
+                        const ContactConfig& cp, double h, const PlantStep* plant) {
   const Vec3 inv_I = veh.inertia_kgm2.cwiseInverse();
   const Packed s0 = pack(x);
+  if (plant && plant->plant) {
+    const PlantStep& ps = *plant;
+    const double t0 = ps.t0_s;
+    const Packed k1 = derivative_plant(veh, inv_I, s0, actuator, contacts, cp, ps, t0);
+    const Packed k2 =
+        derivative_plant(veh, inv_I, s0 + 0.5 * h * k1, actuator, contacts, cp, ps, t0 + 0.5 * h);
+    const Packed k3 =
+        derivative_plant(veh, inv_I, s0 + 0.5 * h * k2, actuator, contacts, cp, ps, t0 + 0.5 * h);
+    const Packed k4 = derivative_plant(veh, inv_I, s0 + h * k3, actuator, contacts, cp, ps, t0 + h);
+    RigidBodyState out = unpack(s0 + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4));
+    out.q_NB.normalize();
+    return out;
+  }
   const Packed k1 = derivative(veh, inv_I, s0, actuator, contacts, cp);
   const Packed k2 = derivative(veh, inv_I, s0 + 0.5 * h * k1, actuator, contacts, cp);
   const Packed k3 = derivative(veh, inv_I, s0 + 0.5 * h * k2, actuator, contacts, cp);

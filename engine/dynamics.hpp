@@ -48,11 +48,24 @@ Vec3 surge_force_B(const VehicleConfig& v, double u_desired_mps, double u_mps);
 BodyWrench contact_wrench_B(const ContactSet& contacts, const ContactConfig& params,
                             const RigidBodyState& x);
 
+// What the plant of PLANT.md adds over one physics step: hydrostatics and added mass from the
+// config, the current and the held part of the disturbance torque at the step's start t_k.
+struct PlantStep {
+  const PlantConfig* plant = nullptr;     // null: MODEL.md's plant, unchanged
+  double weight_N = 0.0;                  // W = M g
+  Vec3 v_c_N_mps = Vec3::Zero();          // water current, NED, held over the step (PLANT.md 3)
+  Vec3 tau_held_B_Nm = Vec3::Zero();      // bias + pulses + random at t_k (PLANT.md 4)
+  double t0_s = 0.0;                      // t_k, for the wave evaluated at each stage
+};
+
 // One RK4 step of length dt with the actuator wrench held (zero-order hold). The disturbance,
-// drag and contact forces are re-evaluated at each stage. `contacts` may be null.
+// drag and contact forces are re-evaluated at each stage. `contacts` may be null. With `plant`
+// (PLANT.md 1-4 on), drag acts on the velocity relative to the water, hydrostatics and the wave
+// are evaluated at each stage, and added mass enters both equations of motion.
 RigidBodyState rk4_step(const VehicleConfig& vehicle, const RigidBodyState& x,
                         const BodyWrench& actuator, const ContactSet* contacts,
-                        const ContactConfig& contact_params, double dt_s);
+                        const ContactConfig& contact_params, double dt_s,
+                        const PlantStep* plant = nullptr);
 
 double kinetic_energy_J(const VehicleConfig& vehicle, const RigidBodyState& x);
 

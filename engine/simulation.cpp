@@ -34,6 +34,30 @@ Simulation::Simulation(const Config& cfg)
       control_ratio_(cfg.control_ratio()),
       steps_total_(std::lround(cfg.scenario.duration_s / cfg.physics.dt_s)) {
   if (cfg_.physics.contacts) tank_ = std::make_unique<TankContacts>(cfg_.tank, cfg_.vehicle);
+  build_plant(x_);
+}
+
+void Simulation::build_plant(const RigidBodyState& x_seen_before) {
+  const PlantConfig& p = cfg_.plant;
+  const double dt = cfg_.physics.dt_s;
+  plant_step_ = PlantStep{};
+  if (p.physics_on()) {
+    plant_step_.plant = &cfg_.plant;
+    plant_step_.weight_N = weight_of(cfg_.vehicle);
+  }
+  current_ = p.current.enabled ? GaussMarkov3(p.current.gauss_markov, dt) : GaussMarkov3();
+  disturbance_ = DisturbanceModel(p.disturbance, dt);
+  sensors_.reset();
+  if (p.sensors.enabled)
+    sensors_ = std::make_unique<SensorModel>(p.sensors, x_seen_before, cfg_.control_period_s());
+  thrusters_.reset();
+  if (p.thrusters())
+    thrusters_ = std::make_unique<ThrusterBank>(p.actuators.thrusters, cfg_.control_period_s());
+}
+
+void Simulation::set_plant(const PlantConfig& p) {
+  cfg_.plant = p;
+  build_plant(x_);
 }
 
 void Simulation::switch_controller(ControllerKind kind) {
@@ -73,13 +97,49 @@ const ControlSample* Simulation::step() {
   if (step_ % control_ratio_ == 0) {
     const double dt_control = dt * control_ratio_;
     sample_.setpoint = schedule_.at(t);
-    actuator_.tau_B_Nm = controller_->update(x_, sample_.setpoint.attitude, dt_control);
-    actuator_.f_B_N = surge_force_B(cfg_.vehicle, sample_.setpoint.u_d_mps, x_.v_B_mps.x());
+    // PLANT.md 5: with sensors on, the controller sees the measured state, not the true one.
+    const RigidBodyState& seen = sensors_ ? sensors_->sample(x_) : x_;
+    const Vec3 tau_ctrl = controller_->update(seen, sample_.setpoint.attitude, dt_control);
+    const Vec3 f_surge = surge_force_B(cfg_.vehicle, sample_.setpoint.u_d_mps, seen.v_B_mps.x());
+    PlantTelemetry& pt = sample_.plant;
+    if (thrusters_) {
+      // PLANT.md 6: the demanded wrench is the surge force and the torque before any clipping.
+      pt.tau_demanded_B_Nm = controller_->telemetry().tau_unsat_B_Nm;
+      Wrench6 w_d;
+      w_d << f_surge, pt.tau_demanded_B_Nm;
+      const Wrench6 w = thrusters_->update(w_d);
+      actuator_.f_B_N = w.head<3>();
+      actuator_.tau_B_Nm = w.tail<3>();
+      const Eigen::VectorXd& f = thrusters_->thrust_N();
+      pt.at_limit_mask = 0;
+      for (int i = 0; i < thrusters_->size(); ++i) {
+        pt.thrust_N[i] = f[i];
+        if (thrusters_->at_limit()[i]) pt.at_limit_mask |= 1u << i;
+      }
+    } else {
+      // The torque box: the controller's torque clipped per axis (a no-op at the paper's 50 N m,
+      // which the controller already applied).
+      pt.tau_demanded_B_Nm = tau_ctrl;
+      actuator_.tau_B_Nm = saturate(tau_ctrl, cfg_.plant.actuators.torque_limit_Nm);
+      actuator_.f_B_N = f_surge;
+    }
+    pt.tau_achieved_B_Nm = actuator_.tau_B_Nm;
+    pt.f_achieved_B_N = actuator_.f_B_N;
+    if (sensors_) {
+      pt.measured = seen;
+      pt.euler_measured_rad = euler_zyx_from_quat(seen.q_NB);
+    }
+    if (plant_step_.plant) {
+      pt.tau_disturbance_B_Nm = disturbance_.held_B_Nm(t);
+      if (!cfg_.plant.disturbance.wave.empty())
+        pt.tau_disturbance_B_Nm += wave_torque_B_Nm(cfg_.plant.disturbance.wave, t);
+      pt.v_current_N_mps = cfg_.plant.current.velocity_ned_mps + current_.value();
+    }
     sample_.step = step_;
     sample_.t_s = t;
     sample_.x = x_;
-    sample_.tau_B_Nm = actuator_.tau_B_Nm;
-    sample_.f_B_N = actuator_.f_B_N;
+    sample_.tau_B_Nm = tau_ctrl;
+    sample_.f_B_N = f_surge;
     sample_.euler_rad = euler_zyx_from_quat(x_.q_NB);
     sample_.euler_d_rad = sample_.setpoint.euler_d_rad;
     sample_.err_rad = geodesic_angle(x_.q_NB, sample_.setpoint.attitude.q_ND);
@@ -88,8 +148,19 @@ const ControlSample* Simulation::step() {
     produced = &sample_;
   }
 
-  x_ = rk4_step(cfg_.vehicle, x_, actuator_, tank_ ? &contact_set_ : nullptr,
-                cfg_.tank.contact, dt);
+  if (plant_step_.plant) {
+    // PLANT.md 3, 4: the current and the held part of the disturbance at this step's start.
+    plant_step_.t0_s = t;
+    plant_step_.v_c_N_mps = cfg_.plant.current.velocity_ned_mps + current_.value();
+    plant_step_.tau_held_B_Nm = disturbance_.held_B_Nm(t);
+    x_ = rk4_step(cfg_.vehicle, x_, actuator_, tank_ ? &contact_set_ : nullptr,
+                  cfg_.tank.contact, dt, &plant_step_);
+    current_.advance();
+    disturbance_.advance();
+  } else {
+    x_ = rk4_step(cfg_.vehicle, x_, actuator_, tank_ ? &contact_set_ : nullptr,
+                  cfg_.tank.contact, dt);
+  }
   ++step_;
 
   // Divergence (MODEL.md "Actuation and sampling"): detect and latch, never throw in the loop.

@@ -9,10 +9,24 @@
 #include <string>
 
 #include "controller.hpp"
+#include "plant.hpp"
 #include "setpoint_schedule.hpp"
 #include "tank_contacts.hpp"
 
 namespace auvtune::engine {
+
+// The plant's side of a control sample (PLANT.md): what the parts that are on did.
+struct PlantTelemetry {
+  RigidBodyState measured;              // what the controller saw (sensors on: noisy, delayed)
+  Vec3 euler_measured_rad = Vec3::Zero();
+  Vec3 tau_demanded_B_Nm = Vec3::Zero();  // the torque asked of the actuators
+  Vec3 tau_achieved_B_Nm = Vec3::Zero();  // the torque they produce (box: clipped; thrusters: B F)
+  Vec3 f_achieved_B_N = Vec3::Zero();
+  std::array<double, kMaxThrusters> thrust_N{};  // F_k per thruster
+  unsigned at_limit_mask = 0;           // bit i: thruster i's allocation was clipped
+  Vec3 tau_disturbance_B_Nm = Vec3::Zero();  // PLANT.md 4 at the sample time
+  Vec3 v_current_N_mps = Vec3::Zero();
+};
 
 // What the run looked like at one control sample (the row of the CSV).
 struct ControlSample {
@@ -27,11 +41,15 @@ struct ControlSample {
   double err_rad = 0.0;             // geodesic angle between R and R_d(t)
   bool contact = false;             // some point penetrates a wall at this sample
   bool saturated = false;
+  PlantTelemetry plant;
 };
 
 class Simulation {
  public:
   explicit Simulation(const Config& cfg);
+  // Not movable: the plant step points into the simulation's own config.
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
 
   const Config& config() const { return cfg_; }
   const SetpointSchedule& schedule() const { return schedule_; }
@@ -62,6 +80,10 @@ class Simulation {
   // Replaces the schedule from now on: row times count from the current time, and the first
   // move starts from the current desired attitude. Metrics recorders must be recreated.
   void replace_schedule(std::vector<ScheduleRow> rows, SmoothingConfig smoothing);
+  // Replaces the plant from the next step (PLANT.md parts switched or changed live). The new
+  // parts start fresh: thrust 0, sensor FIFO filled with the present state, processes at 0.
+  void set_plant(const PlantConfig& p);
+  const ThrusterBank* thrusters() const { return thrusters_.get(); }
   // A live run has no end: done() only on a fault.
   void set_unbounded() { steps_total_ = std::numeric_limits<long>::max(); }
 
@@ -74,6 +96,13 @@ class Simulation {
   ContactSet contact_set_;
   BodyWrench actuator_;
   ControlSample sample_;
+  // PLANT.md's parts, built by build_plant from cfg_.plant; each null or off when switched off.
+  void build_plant(const RigidBodyState& x_seen_before);
+  PlantStep plant_step_;
+  GaussMarkov3 current_;
+  DisturbanceModel disturbance_;
+  std::unique_ptr<SensorModel> sensors_;
+  std::unique_ptr<ThrusterBank> thrusters_;
   int control_ratio_ = 1;
   long step_ = 0;
   long steps_total_ = 0;

@@ -66,6 +66,14 @@ Mat3 so3_exp(const Vec3& phi_rad) {
   return Eigen::AngleAxisd(angle, phi_rad / angle).toRotationMatrix();
 }
 
+Quat quat_exp(const Vec3& phi_rad) {
+  const double angle = phi_rad.norm();
+  // sin(a/2)/a = 1/2 - a^2/48 + ...: the series below 1e-4 rad is exact to double precision.
+  const double half_sinc = angle < 1e-4 ? 0.5 - angle * angle / 48.0 : std::sin(0.5 * angle) / angle;
+  const Vec3 u = half_sinc * phi_rad;
+  return Quat(std::cos(0.5 * angle), u.x(), u.y(), u.z());
+}
+
 Vec3 so3_log(const Mat3& R) {
   Quat q(R);
   q.normalize();

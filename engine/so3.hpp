@@ -38,4 +38,17 @@ Quat quat_error_shortest(const Quat& q_a, const Quat& q_b);
 // Geodesic angle between two attitudes: 2 acos(|w|) of the error quaternion, in [0, pi].
 double geodesic_angle(const Quat& q_a, const Quat& q_b);
 
+// R(q / |q|) v for a quaternion (qw, u) slightly off the unit sphere (RK4 stages drift by
+// O(dt^5)): v + k (w (u x v) + u x (u x v)) with k = 2 / |q|^2 needs no square root and no
+// matrix. R^T v is rotate_unnormalised(qw, -u, v). Inline: it runs in every RK4 stage.
+inline Vec3 rotate_unnormalised(double qw, const Vec3& u, const Vec3& v) {
+  const double k = 2.0 / (qw * qw + u.squaredNorm());
+  const Vec3 uxv = u.cross(v);
+  return v + k * (qw * uxv + u.cross(uxv));
+}
+
+// The unit quaternion of the rotation vector phi (exp of so(3) in quaternion form), with the
+// small-angle branch.
+Quat quat_exp(const Vec3& phi_rad);
+
 }  // namespace auvtune::engine

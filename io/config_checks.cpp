@@ -1,6 +1,6 @@
 // The checks across fields of a Config (after each field's own range): schedule order and
 // pitch, the control period against physics.dt, the start inside the tank, smoothing against
-// the segments.
+// the segments, and the plant's (unit thruster directions, thrust ranges, pulse times).
 #include <cmath>
 
 #include "io/config_detail.hpp"
@@ -36,7 +36,42 @@ void validate_schedule(const std::vector<ScheduleRow>& rows, const SmoothingConf
   }
 }
 
+namespace {
+
+void validate_plant(const PlantConfig& p) {
+  const auto& th = p.actuators.thrusters;
+  for (size_t i = 0; i < th.size(); ++i) {
+    const std::string at = "plant.actuators.thrusters[" + std::to_string(i) + "]";
+    const double n = th[i].direction.norm();
+    if (std::abs(n - 1.0) > 1e-6) {
+      fail(at + ".direction", "has length " + fmt_num(n) +
+                                  "; valid: a unit vector (length 1 within 1e-6)");
+    }
+    if (!(th[i].min_N < th[i].max_N)) {
+      fail(at + ".min_N", "= " + fmt_num(th[i].min_N) + " is not below max_N = " +
+                              fmt_num(th[i].max_N) + "; valid: min_N < max_N");
+    }
+  }
+  const auto& pulses = p.disturbance.pulses;
+  for (size_t i = 0; i < pulses.size(); ++i) {
+    if (!(pulses[i].t_end_s > pulses[i].t_start_s)) {
+      fail("plant.disturbance.pulses[" + std::to_string(i) + "].t_end",
+           "= " + fmt_num(pulses[i].t_end_s) + " is not after t_start = " +
+               fmt_num(pulses[i].t_start_s) + "; valid: > t_start s");
+    }
+  }
+}
+
+}  // namespace
+
 void validate(const Config& c) {
+  validate_plant(c.plant);
+  if (c.controllers.adaptive.restoring_theta0 > c.controllers.adaptive.restoring_theta_max) {
+    fail("controllers.adaptive.restoring_theta0",
+         "= " + fmt_num(c.controllers.adaptive.restoring_theta0) +
+             " is above restoring_theta_max; valid: [0, " +
+             fmt_num(c.controllers.adaptive.restoring_theta_max) + "] N m");
+  }
   const auto& s = c.scenario;
   validate_schedule(s.schedule, s.smoothing, s.duration_s, "scenario.schedule");
   if (!(s.schedule.back().t_s < s.duration_s)) {

@@ -1,6 +1,7 @@
 #include "config_json.hpp"
 #include "io/config_detail.hpp"
 #include "json_text.hpp"
+#include "plant.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -161,9 +162,15 @@ class Writer {
     for (const auto& [name, value] : opts)
       if (value == e) out_[key] = name;
   }
+  template <class I>
+  void whole(const char* key, I& x, double, double) { out_[key] = x; }
   template <class T>
   void object(const char* key, T& sub);
-  void rows(const char* key, std::vector<ScheduleRow>& rows);
+  template <class T>
+  void list(const char* key, std::vector<T>& items, size_t, size_t, const char*, const char*);
+  // A value computed from the others (a report): written, and ignored when read back.
+  template <class F>
+  void derived(const char* key, F&& make) { out_[key] = make(); }
 
  private:
   Json& out_;
@@ -220,9 +227,27 @@ class Reader {
     }
     fail(join(path_, key), "= " + show(*v) + " is not one of the choices; valid: " + valid);
   }
+  // A whole number in [lo, hi] (seeds, counts, an axis index); 3.0 reads as 3, 3.5 does not.
+  template <class I>
+  void whole(const char* key, I& x, double lo, double hi) {
+    const Json* v = take(key);
+    if (!v) return;
+    const std::string field = join(path_, key);
+    const std::string valid = "; valid: a whole number in [" + fmt_num(lo) + ", " + fmt_num(hi) + "]";
+    const double d = read_number(*v, field, closed(lo, hi), "");
+    if (d != std::floor(d)) fail(field, "= " + show(*v) + " is not a whole number" + valid);
+    // Above 2^53 a double no longer holds every whole number: read those from the integer.
+    if (v->is_number_unsigned()) x = static_cast<I>(v->get<uint64_t>());
+    else if (v->is_number_integer()) x = static_cast<I>(v->get<int64_t>());
+    else x = static_cast<I>(d);
+  }
   template <class T>
   void object(const char* key, T& sub);
-  void rows(const char* key, std::vector<ScheduleRow>& rows);
+  template <class T>
+  void list(const char* key, std::vector<T>& items, size_t min, size_t max, const char* noun,
+            const char* shape);
+  template <class F>
+  void derived(const char* key, F&&) { take(key); }
 
   // Rejects every key the schema did not visit, suggesting the nearest valid one.
   void finish(const std::string& origin = "") const {
@@ -274,6 +299,10 @@ void visit(V& v, PidGains& g, bool in_config = false) {
            Options<ErrorFrame>{{"body", ErrorFrame::kBody}, {"ned", ErrorFrame::kNed}});
   v.vec("inertia_estimate", g.inertia_estimate_kgm2, above(0, 1e4), "kg m^2");
   if (in_config) visit_source(v, "inertia_estimate_from", g.inertia_estimate_from);
+  v.flag("restoring_feedforward", g.restoring_feedforward);
+  v.vec("r_B_estimate_m", g.r_B_estimate_m, closed(-10, 10), "m");
+  v.num("buoyancy_estimate_N", g.buoyancy_estimate_N, closed(0, 1e7), "N");
+  if (in_config) visit_source(v, "buoyancy_estimate_from", g.buoyancy_estimate_from);
 }
 
 template <class V>
@@ -287,6 +316,10 @@ void visit(V& v, AdaptiveGains& g, bool in_config = false) {
   v.choice("regressor", g.regressor,
            Options<Regressor>{{"reference", Regressor::kReference},
                               {"desired", Regressor::kDesired}});
+  v.flag("restoring_term", g.restoring_term);
+  v.num("restoring_gamma", g.restoring_gamma, closed(0, 1e6), "");
+  v.num("restoring_theta0", g.restoring_theta0, closed(0, 1e6), "N m");
+  v.num("restoring_theta_max", g.restoring_theta_max, above(0, 1e6), "N m");
 }
 
 struct PidInConfig {
@@ -362,13 +395,156 @@ void visit(V& v, SmoothingConfig& c) {
   v.num("duration", c.duration_s, above(0, 1e3), "s");
 }
 
+constexpr size_t kMaxScheduleRows = 100000;
+constexpr const char* kScheduleRowShape = "{t, u, phi_deg, theta_deg, psi_deg}";
+
+template <class V>
+void schedule_rows(V& v, std::vector<ScheduleRow>& rows, const char* key = "schedule") {
+  v.list(key, rows, 1, kMaxScheduleRows, "rows", kScheduleRowShape);
+}
+
 template <class V>
 void visit(V& v, ScenarioConfig& c) {
   v.text("name", c.name);
   v.num("duration", c.duration_s, above(0, 1e5), "s");
   v.object("initial", c.initial);
-  v.rows("schedule", c.schedule);
+  schedule_rows(v, c.schedule);
   v.object("smoothing", c.smoothing);
+}
+
+
+}  // namespace
+
+Json allocation_json(const std::vector<Thruster>& thrusters) {
+  const AllocationReport r = allocation_report(thrusters);
+  Json j = {{"thrusters", r.thrusters}, {"rank", r.rank}};
+  Json dirs = Json::array();
+  for (const Wrench6& u : r.unreachable) {
+    Json d = Json::array();
+    for (int i = 0; i < 6; ++i) d.push_back(u[i]);
+    dirs.push_back(d);
+  }
+  // Wrench directions [X, Y, Z, K, M, N] (N, N m) that no thrust produces: those the pseudo-inverse
+  // gives nothing (PLANT.md 6).
+  j["unreachable"] = dirs;
+  return j;
+}
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// The plant of PLANT.md. Its keys carry their units (buoyancy_N, r_B_m, ...), as the issue that
+// asked for it named them.
+
+constexpr uint64_t kMaxSeed = 9007199254740992ull;  // 2^53: every whole number below is a double
+
+struct CurrentGaussMarkov {
+  GaussMarkovConfig& g;
+};
+struct TorqueGaussMarkov {
+  GaussMarkovConfig& g;
+};
+template <class V>
+void visit(V& v, CurrentGaussMarkov& c) {
+  v.num("sigma_mps", c.g.sigma, closed(0, 10), "m/s");
+  v.num("tau_s", c.g.tau_s, above(0, 1e6), "s");
+  v.whole("seed", c.g.seed, 0, static_cast<double>(kMaxSeed));
+}
+template <class V>
+void visit(V& v, TorqueGaussMarkov& c) {
+  v.num("sigma_Nm", c.g.sigma, closed(0, 1e4), "N m");
+  v.num("tau_s", c.g.tau_s, above(0, 1e6), "s");
+  v.whole("seed", c.g.seed, 0, static_cast<double>(kMaxSeed));
+}
+
+template <class V>
+void visit(V& v, HydrostaticsConfig& c) {
+  v.flag("enabled", c.enabled);
+  v.num("buoyancy_N", c.buoyancy_N, closed(0, 1e7), "N");
+  visit_source(v, "buoyancy_from", c.buoyancy_from);
+  v.vec("r_B_m", c.r_B_m, closed(-10, 10), "m");
+}
+
+template <class V>
+void visit(V& v, AddedMassConfig& c) {
+  v.flag("enabled", c.enabled);
+  v.vec("A1_kg", c.A1_kg, closed(0, 1e5), "kg");
+  v.vec("A2_kgm2", c.A2_kgm2, closed(0, 1e5), "kg m^2");
+}
+
+template <class V>
+void visit(V& v, CurrentConfig& c) {
+  v.flag("enabled", c.enabled);
+  v.vec("velocity_ned_mps", c.velocity_ned_mps, closed(-10, 10), "m/s");
+  CurrentGaussMarkov gm{c.gauss_markov};
+  v.object("gauss_markov", gm);
+}
+
+template <class V>
+void visit(V& v, TorquePulse& p) {
+  v.num("t_start", p.t_start_s, closed(0, 1e6), "s");
+  v.num("t_end", p.t_end_s, closed(0, 1e6), "s");
+  v.vec("torque_Nm", p.torque_Nm, closed(-1e4, 1e4), "N m");
+}
+
+template <class V>
+void visit(V& v, TorqueWave& w) {
+  v.whole("axis", w.axis, 0, 2);
+  v.num("amplitude_Nm", w.amplitude_Nm, closed(0, 1e4), "N m");
+  v.num("frequency_hz", w.frequency_hz, closed(0, 1e3), "Hz");
+  v.num("phase_deg", w.phase_deg, closed(-360, 360), "deg");
+}
+
+template <class V>
+void visit(V& v, DisturbanceConfig& c) {
+  v.vec("bias_Nm", c.bias_Nm, closed(-1e4, 1e4), "N m");
+  v.list("pulses", c.pulses, 0, 1000, "pulses", "{t_start, t_end, torque_Nm}");
+  v.list("wave", c.wave, 0, 100, "waves", "{axis, amplitude_Nm, frequency_hz, phase_deg}");
+  TorqueGaussMarkov gm{c.random};
+  v.object("random", gm);
+}
+
+template <class V>
+void visit(V& v, SensorsConfig& c) {
+  v.flag("enabled", c.enabled);
+  v.num("gyro_sigma_radps", c.gyro_sigma_radps, closed(0, 10), "rad/s");
+  v.num("gyro_bias_walk_radps_sqrt_s", c.gyro_bias_walk_radps_sqrt_s, closed(0, 10),
+        "rad/s/sqrt(s)");
+  v.num("attitude_sigma_rad", c.attitude_sigma_rad, closed(0, 1), "rad");
+  v.whole("delay_samples", c.delay_samples, 0, 10000);
+  v.whole("seed", c.seed, 0, static_cast<double>(kMaxSeed));
+}
+
+template <class V>
+void visit(V& v, Thruster& t) {
+  v.vec("position_m", t.position_m, closed(-100, 100), "m");
+  v.vec("direction", t.direction, closed(-1, 1), "(unit vector)");
+  v.num("min_N", t.min_N, closed(-1e5, 1e5), "N");
+  v.num("max_N", t.max_N, closed(-1e5, 1e5), "N");
+  v.num("time_constant_s", t.time_constant_s, closed(0, 100), "s");
+}
+
+template <class V>
+void visit(V& v, ActuatorsConfig& c) {
+  v.choice("model", c.model,
+           Options<ActuatorModel>{{"torque_box", ActuatorModel::kTorqueBox},
+                                  {"thrusters", ActuatorModel::kThrusters}});
+  v.num("torque_limit_Nm", c.torque_limit_Nm, above(0, 1e4), "N m");
+  v.list("thrusters", c.thrusters, 1, static_cast<size_t>(kMaxThrusters), "thrusters",
+         "{position_m, direction, min_N, max_N, time_constant_s}");
+  // What the layout can reach: derived from the thrusters, written for the reader of the resolved
+  // config, ignored when read back.
+  v.derived("allocation", [&] { return allocation_json(c.thrusters); });
+}
+
+template <class V>
+void visit(V& v, PlantConfig& c) {
+  v.object("hydrostatics", c.hydrostatics);
+  v.object("added_mass", c.added_mass);
+  v.object("current", c.current);
+  v.object("disturbance", c.disturbance);
+  v.object("sensors", c.sensors);
+  v.object("actuators", c.actuators);
 }
 
 template <class V>
@@ -380,6 +556,7 @@ void visit(V& v, Config& c) {
   v.object("controllers", c.controllers);
   v.object("tank", c.tank);
   v.object("physics", c.physics);
+  v.object("plant", c.plant);
   v.object("scenario", c.scenario);
 }
 
@@ -389,12 +566,13 @@ void Writer::object(const char* key, T& sub) {
   visit(w, sub);
 }
 
-void Writer::rows(const char* key, std::vector<ScheduleRow>& rows) {
+template <class T>
+void Writer::list(const char* key, std::vector<T>& items, size_t, size_t, const char*, const char*) {
   Json a = Json::array();
-  for (auto& r : rows) {
+  for (auto& item : items) {
     Json row;
     Writer w(row);
-    visit(w, r);
+    visit(w, item);
     a.push_back(row);
   }
   out_[key] = a;
@@ -409,22 +587,24 @@ void Reader::object(const char* key, T& sub) {
   r.finish();
 }
 
-void Reader::rows(const char* key, std::vector<ScheduleRow>& rows) {
+template <class T>
+void Reader::list(const char* key, std::vector<T>& items, size_t min, size_t max, const char* noun,
+                  const char* shape) {
   const Json* v = take(key);
   if (!v) return;
   const std::string field = join(path_, key);
-  if (!v->is_array() || v->empty() || v->size() > 100000) {
-    fail(field, "= " + show(*v) +
-                    " is not a list of rows; valid: 1 to 100000 objects {t, u, phi_deg, "
-                    "theta_deg, psi_deg}");
+  if (!v->is_array() || v->size() < min || v->size() > max) {
+    fail(field, "= " + show(*v) + " is not a list of " + noun + "; valid: " +
+                    std::to_string(min) + " to " + std::to_string(max) + " objects " + shape);
   }
-  std::vector<ScheduleRow> out(v->size());
+  // Each item starts from the type's defaults: a key left out keeps its default.
+  std::vector<T> out(v->size());
   for (size_t i = 0; i < v->size(); ++i) {
     Reader r((*v)[i], field + "[" + std::to_string(i) + "]");
     visit(r, out[i]);
     r.finish();
   }
-  rows = std::move(out);
+  items = std::move(out);
 }
 
 template <class T>
@@ -446,28 +626,38 @@ T read(const Json& j, T value, const std::string& path) {
 // ---------------------------------------------------------------------------------------------
 // Values that follow the vehicle unless the config sets them (MODEL.md): I-hat and Theta_max
 
-template <int N>
+template <class T>
 struct VehicleDefault {
   const char* path;       // the value's path in a config document
   const char* from_path;  // its "_from" key: vehicle | explicit
   const char* source;     // what of the vehicle it is, for messages
-  Eigen::Matrix<double, N, 1> (*of)(const VehicleConfig&);
-  Eigen::Matrix<double, N, 1>& (*value)(Config&);
+  T (*of)(const VehicleConfig&);
+  T& (*value)(Config&);
   ValueSource& (*from)(Config&);
 };
 
 template <class F>
 void for_each_vehicle_default(F&& f) {
-  f(VehicleDefault<3>{
+  f(VehicleDefault<Vec3>{
       "controllers.pid.inertia_estimate", "controllers.pid.inertia_estimate_from",
       "vehicle.inertia", inertia_estimate_of,
       [](Config& c) -> Vec3& { return c.controllers.pid.inertia_estimate_kgm2; },
       [](Config& c) -> ValueSource& { return c.controllers.pid.inertia_estimate_from; }});
-  f(VehicleDefault<6>{
+  f(VehicleDefault<Vec6>{
       "controllers.adaptive.theta_max", "controllers.adaptive.theta_max_from",
       "4 x (vehicle.inertia, vehicle.damping_quadratic)", theta_max_of,
       [](Config& c) -> Vec6& { return c.controllers.adaptive.theta_max; },
       [](Config& c) -> ValueSource& { return c.controllers.adaptive.theta_max_from; }});
+  f(VehicleDefault<double>{
+      "controllers.pid.buoyancy_estimate_N", "controllers.pid.buoyancy_estimate_from",
+      "the weight vehicle.mass x 9.81", weight_of,
+      [](Config& c) -> double& { return c.controllers.pid.buoyancy_estimate_N; },
+      [](Config& c) -> ValueSource& { return c.controllers.pid.buoyancy_estimate_from; }});
+  f(VehicleDefault<double>{
+      "plant.hydrostatics.buoyancy_N", "plant.hydrostatics.buoyancy_from",
+      "the weight vehicle.mass x 9.81", weight_of,
+      [](Config& c) -> double& { return c.plant.hydrostatics.buoyancy_N; },
+      [](Config& c) -> ValueSource& { return c.plant.hydrostatics.buoyancy_from; }});
 }
 
 template <int N>
@@ -476,6 +666,7 @@ Json numbers(const Eigen::Matrix<double, N, 1>& x) {
   for (int i = 0; i < N; ++i) a.push_back(x[i]);
   return a;
 }
+Json numbers(double x) { return x; }
 
 // The member that a dotted path of object keys reaches, or null.
 const Json* member_at(const Json& doc, const std::string& path) {
@@ -603,6 +794,8 @@ PidGains pid_gains_from_json(const Json& j, const PidGains& base, const std::str
   PidGains g = read(j, base, path);
   if (g.inertia_estimate_kgm2 != base.inertia_estimate_kgm2)
     g.inertia_estimate_from = ValueSource::kExplicit;
+  if (g.buoyancy_estimate_N != base.buoyancy_estimate_N)
+    g.buoyancy_estimate_from = ValueSource::kExplicit;
   return g;
 }
 AdaptiveGains adaptive_gains_from_json(const Json& j, const AdaptiveGains& base,
@@ -628,7 +821,7 @@ std::vector<ScheduleRow> schedule_from_json(const Json& j, const std::string& pa
   Json holder = Json::object();
   holder[key] = j;
   Reader r(holder, parent);
-  r.rows(key.c_str(), rows);
+  r.list(key.c_str(), rows, 1, kMaxScheduleRows, "rows", kScheduleRowShape);
   return rows;
 }
 
@@ -645,7 +838,7 @@ Json to_json(const std::vector<ScheduleRow>& rows) {
   std::vector<ScheduleRow> copy = rows;
   Json holder;
   Writer w(holder);
-  w.rows("rows", copy);
+  schedule_rows(w, copy, "rows");
   return holder["rows"];
 }
 

@@ -48,6 +48,11 @@ Json to_json(const SmoothingConfig& s);
 void validate_schedule(const std::vector<ScheduleRow>& rows, const SmoothingConfig& smoothing,
                        double end_s, const std::string& path);
 
+// The rank of a thruster layout's configuration matrix and the wrench directions [X, Y, Z, K, M, N]
+// it cannot produce (PLANT.md 6): {"thrusters", "rank", "unreachable": [[6 numbers], ...]}. The
+// resolved config carries it as plant.actuators.allocation.
+Json allocation_json(const std::vector<Thruster>& thrusters);
+
 // Cross-field checks that no single field can make (schedule order, rates, start inside tank).
 void validate(const Config& c);
 

@@ -242,7 +242,7 @@ TEST(ConfigRoundTrip, ToJsonIsStable) {
   std::vector<std::string> keys;
   for (auto it = j.begin(); it != j.end(); ++it) keys.push_back(it.key());
   EXPECT_EQ(keys, (std::vector<std::string>{"controller", "vehicle", "controllers", "tank",
-                                             "physics", "scenario"}));
+                                             "physics", "plant", "scenario"}));
   EXPECT_EQ(j["controllers"]["pid"]["error_frame"], "ned");
   EXPECT_EQ(j["controller"], "adaptive");
 }

@@ -1,0 +1,168 @@
+#include "plant.hpp"
+
+#include <Eigen/SVD>
+#include <cmath>
+#include <numbers>
+
+namespace auvtune::engine {
+namespace {
+// The schedule's tolerance on times (MODEL.md "Setpoints"), used for the pulses' edges too.
+constexpr double kTimeTolerance_s = 1e-9;
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Random processes and the disturbance torque (PLANT.md 3, 4)
+
+GaussMarkov3::GaussMarkov3(const GaussMarkovConfig& c, double dt_s)
+    : on_(c.sigma > 0.0), rng_(c.seed) {
+  a_ = std::exp(-dt_s / c.tau_s);
+  b_ = c.sigma * std::sqrt(1.0 - a_ * a_);
+}
+
+void GaussMarkov3::advance() {
+  if (!on_) return;
+  for (int i = 0; i < 3; ++i) x_[i] = a_ * x_[i] + b_ * rng_.normal();
+}
+
+DisturbanceModel::DisturbanceModel(const DisturbanceConfig& c, double dt_s)
+    : cfg_(c), random_(c.random, dt_s) {}
+
+Vec3 DisturbanceModel::held_B_Nm(double t_k) const {
+  Vec3 tau = cfg_.bias_Nm + random_.value();
+  for (const TorquePulse& p : cfg_.pulses) {
+    if (t_k >= p.t_start_s - kTimeTolerance_s && t_k < p.t_end_s - kTimeTolerance_s)
+      tau += p.torque_Nm;
+  }
+  return tau;
+}
+
+Vec3 wave_torque_B_Nm(const std::vector<TorqueWave>& waves, double t_s) {
+  Vec3 tau = Vec3::Zero();
+  constexpr double kDeg = std::numbers::pi / 180.0;
+  for (const TorqueWave& w : waves)
+    tau[w.axis] += w.amplitude_Nm * std::sin(2.0 * std::numbers::pi * w.frequency_hz * t_s +
+                                              w.phase_deg * kDeg);
+  return tau;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Sensors (PLANT.md 5)
+
+SensorModel::SensorModel(const SensorsConfig& c, const RigidBodyState& x0, double dt_control_s)
+    : cfg_(c), sqrt_dt_(std::sqrt(dt_control_s)), rng_(c.seed), seen_(x0) {
+  // Before delay_samples measurements exist the controller sees the initial state.
+  fifo_.assign(static_cast<size_t>(c.delay_samples), x0);
+}
+
+const RigidBodyState& SensorModel::sample(const RigidBodyState& x) {
+  RigidBodyState m = x;
+  Vec3 n_gyro, delta;
+  for (int i = 0; i < 3; ++i) n_gyro[i] = rng_.normal();
+  for (int i = 0; i < 3; ++i) delta[i] = rng_.normal();
+  // The gyro reads with this sample's bias b_k; the walk then moves it to b_k+1.
+  m.w_B_radps = x.w_B_radps + bias_ + cfg_.gyro_sigma_radps * n_gyro;
+  // q_m = q (x) exp(delta / 2), delta ~ N(0, sigma_a^2) per axis: an error in body axes.
+  m.q_NB = (x.q_NB * quat_exp(cfg_.attitude_sigma_rad * delta)).normalized();
+  for (int i = 0; i < 3; ++i) bias_[i] += cfg_.gyro_bias_walk_radps_sqrt_s * sqrt_dt_ * rng_.normal();
+  if (cfg_.delay_samples == 0) {
+    seen_ = m;
+  } else {
+    fifo_.push_back(m);
+    seen_ = fifo_.front();
+    fifo_.pop_front();
+  }
+  return seen_;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Thrusters (PLANT.md 6)
+
+Eigen::Matrix<double, 6, Eigen::Dynamic> configuration_matrix(const std::vector<Thruster>& t) {
+  Eigen::Matrix<double, 6, Eigen::Dynamic> B(6, static_cast<Eigen::Index>(t.size()));
+  for (size_t i = 0; i < t.size(); ++i) {
+    B.col(static_cast<Eigen::Index>(i)) << t[i].direction, t[i].position_m.cross(t[i].direction);
+  }
+  return B;
+}
+
+namespace {
+// Singular values below this fraction of the largest are taken as zero: far above rounding
+// (1e-16) and far below any physical lever arm ratio of a vehicle (1e-3).
+constexpr double kRankTolerance = 1e-9;
+}  // namespace
+
+AllocationReport allocation_report(const std::vector<Thruster>& t) {
+  AllocationReport r;
+  r.thrusters = static_cast<int>(t.size());
+  const Eigen::MatrixXd B = configuration_matrix(t);
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(B, Eigen::ComputeFullU);
+  const Eigen::VectorXd& s = svd.singularValues();
+  const double cut = kRankTolerance * (s.size() ? s[0] : 0.0);
+  for (Eigen::Index i = 0; i < s.size(); ++i)
+    if (s[i] > cut) ++r.rank;
+  // The left singular vectors past the rank span what B^T annihilates: no thrust produces them.
+  for (int i = r.rank; i < 6; ++i) {
+    Wrench6 u = svd.matrixU().col(i);
+    // A sign convention, so that the report reads the same on every machine: largest entry > 0.
+    Eigen::Index k;
+    u.cwiseAbs().maxCoeff(&k);
+    if (u[k] < 0) u = -u;
+    for (Eigen::Index j = 0; j < 6; ++j)
+      if (std::abs(u[j]) < 1e-12) u[j] = 0.0;
+    r.unreachable.push_back(u);
+  }
+  return r;
+}
+
+ThrusterBank::ThrusterBank(const std::vector<Thruster>& thrusters, double dt_control_s) {
+  const Eigen::Index n = static_cast<Eigen::Index>(thrusters.size());
+  B_ = configuration_matrix(thrusters);
+  // B^+ by the SVD, with the rank cut of allocation_report: least squares in the wrench, and the
+  // least-norm thrust among those.
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(B_, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  const Eigen::VectorXd& s = svd.singularValues();
+  const double cut = kRankTolerance * (s.size() ? s[0] : 0.0);
+  Eigen::VectorXd s_inv = Eigen::VectorXd::Zero(s.size());
+  for (Eigen::Index i = 0; i < s.size(); ++i)
+    if (s[i] > cut) s_inv[i] = 1.0 / s[i];
+  B_pinv_ = svd.matrixV() * s_inv.asDiagonal() * svd.matrixU().transpose();
+  f_min_.resize(n);
+  f_max_.resize(n);
+  lag_.resize(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Thruster& t = thrusters[static_cast<size_t>(i)];
+    f_min_[i] = t.min_N;
+    f_max_[i] = t.max_N;
+    lag_[i] = t.time_constant_s > 0.0 ? std::exp(-dt_control_s / t.time_constant_s) : 0.0;
+  }
+  f_ = Eigen::VectorXd::Zero(n);
+  f_cmd_ = Eigen::VectorXd::Zero(n);
+  at_limit_.assign(static_cast<size_t>(n), false);
+}
+
+Wrench6 ThrusterBank::update(const Wrench6& w_demanded) {
+  const Eigen::VectorXd f_alloc = B_pinv_ * w_demanded;
+  for (Eigen::Index i = 0; i < f_alloc.size(); ++i) {
+    f_cmd_[i] = std::clamp(f_alloc[i], f_min_[i], f_max_[i]);
+    at_limit_[static_cast<size_t>(i)] = f_cmd_[i] != f_alloc[i];
+    // The exact first-order lag over one control period: F_k = f + (F_k-1 - f) exp(-T_c / T).
+    f_[i] = f_cmd_[i] + (f_[i] - f_cmd_[i]) * lag_[i];
+  }
+  return B_ * f_;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Hydrostatics and the Munk moment (PLANT.md 1, 2)
+
+BodyWrench hydrostatic_wrench_B(double W, double B, const Vec3& r_B, const Quat& q) {
+  // R^T e_3: the NED down axis seen from the body.
+  const Vec3 down_B = rotate_unnormalised(q.w(), -q.vec(), Vec3::UnitZ());
+  BodyWrench out;
+  out.f_B_N = (W - B) * down_B;            // f_W + f_B
+  out.tau_B_Nm = r_B.cross(-B * down_B);   // r_B x f_B
+  return out;
+}
+
+Vec3 munk_term_B(const Vec3& A1, const Vec3& v_r) { return v_r.cross(A1.cwiseProduct(v_r)); }
+
+}  // namespace auvtune::engine

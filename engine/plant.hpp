@@ -1,0 +1,118 @@
+// The plant's models beyond MODEL.md (PLANT.md): the random processes, the disturbance torque,
+// the sensors and the thruster allocation. Each is a small class with its state; Simulation owns
+// one of each that its config switches on. No I/O.
+#pragma once
+
+#include <deque>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "dynamics.hpp"
+#include "splitmix64.hpp"
+
+namespace auvtune::engine {
+
+// First-order Gauss-Markov per axis with the exact discretisation of PLANT.md 3:
+// x_k+1 = a x_k + sigma sqrt(1 - a^2) N(0, 1), a = exp(-dt / tau), x_0 = 0. Draws x, y, z in order.
+class GaussMarkov3 {
+ public:
+  GaussMarkov3() = default;
+  GaussMarkov3(const GaussMarkovConfig& c, double dt_s);
+  bool on() const { return on_; }
+  const Vec3& value() const { return x_; }
+  void advance();
+
+ private:
+  bool on_ = false;
+  double a_ = 0.0, b_ = 0.0;
+  Vec3 x_ = Vec3::Zero();
+  SplitMix64 rng_{1};
+};
+
+// The body-frame disturbance torque of PLANT.md 4. bias, pulses and random are held over a physics
+// step at their value at its start; the wave is summed at each RK4 stage (wave_B_Nm).
+class DisturbanceModel {
+ public:
+  DisturbanceModel() = default;
+  DisturbanceModel(const DisturbanceConfig& c, double dt_s);
+  // bias + pulses on at t_k + random's x_k: the part held over the step starting at t_k.
+  Vec3 held_B_Nm(double t_k_s) const;
+  // The random part's next value (once per physics step, after the step).
+  void advance() { random_.advance(); }
+  const std::vector<TorqueWave>& waves() const { return cfg_.wave; }
+
+ private:
+  DisturbanceConfig cfg_;
+  GaussMarkov3 random_;
+};
+
+// Sum of the sinusoids at time t (PLANT.md 4).
+Vec3 wave_torque_B_Nm(const std::vector<TorqueWave>& waves, double t_s);
+
+// What the controllers see (PLANT.md 5): gyro with white noise and a random-walk bias, an
+// attitude with a small random rotation, both delay_samples control periods late. Draws per sample
+// from one SplitMix64 in the order gyro x, y, z, attitude x, y, z, then the bias walk x, y, z.
+class SensorModel {
+ public:
+  SensorModel(const SensorsConfig& c, const RigidBodyState& x0, double dt_control_s);
+  // Measures x at this control sample and returns the measurement the controller sees now: the
+  // one made delay_samples samples ago, or x0 (unmeasured) before that many exist. Position and
+  // velocity pass through unchanged.
+  const RigidBodyState& sample(const RigidBodyState& x);
+  const Vec3& gyro_bias_B_radps() const { return bias_; }
+
+ private:
+  SensorsConfig cfg_;
+  double sqrt_dt_;
+  SplitMix64 rng_;
+  Vec3 bias_ = Vec3::Zero();
+  std::deque<RigidBodyState> fifo_;
+  RigidBodyState seen_;
+};
+
+using Wrench6 = Eigen::Matrix<double, 6, 1>;  // [force (N), torque (N m)], body frame
+
+// The configuration matrix's reach (PLANT.md 6): its rank, and an orthonormal basis of the wrench
+// directions it cannot produce (empty at full rank 6).
+struct AllocationReport {
+  int thrusters = 0;
+  int rank = 0;
+  std::vector<Wrench6> unreachable;
+};
+
+// B = [d_1 ... d_n; r_1 x d_1 ... r_n x d_n], 6 x n.
+Eigen::Matrix<double, 6, Eigen::Dynamic> configuration_matrix(const std::vector<Thruster>& t);
+AllocationReport allocation_report(const std::vector<Thruster>& t);
+
+// Pseudo-inverse allocation, clipping and the exact first-order lag of PLANT.md 6, sampled at the
+// control period; F_-1 = 0.
+class ThrusterBank {
+ public:
+  ThrusterBank(const std::vector<Thruster>& thrusters, double dt_control_s);
+  int size() const { return static_cast<int>(f_.size()); }
+  // Allocates the demanded wrench for this control sample and returns the achieved one, B F_k.
+  Wrench6 update(const Wrench6& w_demanded);
+  const Eigen::VectorXd& thrust_N() const { return f_; }        // F_k
+  const Eigen::VectorXd& command_N() const { return f_cmd_; }   // B^+ w_d clipped
+  // Per thruster: whether B^+ w_d was outside [f_min, f_max] at the last sample.
+  const std::vector<bool>& at_limit() const { return at_limit_; }
+  const Eigen::Matrix<double, Eigen::Dynamic, 6>& pseudo_inverse() const { return B_pinv_; }
+
+ private:
+  Eigen::Matrix<double, 6, Eigen::Dynamic> B_;
+  Eigen::Matrix<double, Eigen::Dynamic, 6> B_pinv_;
+  Eigen::VectorXd f_min_, f_max_, lag_;  // lag_i = exp(-T_c / T_i), 0 when T_i = 0
+  Eigen::VectorXd f_, f_cmd_;
+  std::vector<bool> at_limit_;
+};
+
+// Hydrostatic force and moment of PLANT.md 1 for the body-to-NED rotation q (need not be unit:
+// RK4 stages drift off the sphere by O(dt^5)).
+BodyWrench hydrostatic_wrench_B(double weight_N, double buoyancy_N, const Vec3& r_B_m,
+                                const Quat& q_NB);
+// The Munk moment term v_r x (A_1 v_r) of PLANT.md 2 (it enters the rotational equation with a
+// minus sign).
+Vec3 munk_term_B(const Vec3& A1_kg, const Vec3& v_r_B_mps);
+
+}  // namespace auvtune::engine
