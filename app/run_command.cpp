@@ -24,7 +24,7 @@ int run(const Flags& f) {
   std::optional<io::CsvWriter> csv;
   if (csv_path) {
     try {
-      csv.emplace(*csv_path);
+      csv.emplace(*csv_path, cfg.plant);
     } catch (const std::exception& e) {
       throw UsageError(std::string("--csv: ") + e.what());
     }

@@ -13,6 +13,7 @@ add_library(auvtune_engine STATIC
   tank_contacts.cpp
   simulation.cpp
   metrics.cpp
+  plant_metrics.cpp
   runner.cpp)
 target_include_directories(auvtune_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(auvtune_engine PUBLIC Eigen3::Eigen PRIVATE PkgConfig::BULLET)

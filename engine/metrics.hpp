@@ -7,6 +7,7 @@
 #include <optional>
 #include <vector>
 
+#include "plant_metrics.hpp"
 #include "simulation.hpp"
 
 namespace auvtune::engine {
@@ -51,6 +52,7 @@ struct RunMetrics {
   double contact_share = 0.0;
   double max_error_deg = 0.0;
   long samples = 0;
+  PlantMetrics plant;  // disturbance pulses and thrusters, when the plant has them (run_to_end)
 };
 
 class MetricsRecorder {

@@ -17,6 +17,7 @@ struct RunResult {
   long contact_steps = 0;
   long bullet_queries = 0;
   Vec6 theta_hat_final = Vec6::Zero();
+  double restoring_hat_final_Nm = 0.0;  // the adaptive restoring term's estimate (z_b B)
 };
 
 using SampleSink = std::function<void(const ControlSample&)>;

@@ -36,12 +36,10 @@ void validate_schedule(const std::vector<ScheduleRow>& rows, const SmoothingConf
   }
 }
 
-namespace {
-
-void validate_plant(const PlantConfig& p) {
+void validate_plant(const PlantConfig& p, const std::string& path) {
   const auto& th = p.actuators.thrusters;
   for (size_t i = 0; i < th.size(); ++i) {
-    const std::string at = "plant.actuators.thrusters[" + std::to_string(i) + "]";
+    const std::string at = path + ".actuators.thrusters[" + std::to_string(i) + "]";
     const double n = th[i].direction.norm();
     if (std::abs(n - 1.0) > 1e-6) {
       fail(at + ".direction", "has length " + fmt_num(n) +
@@ -55,14 +53,12 @@ void validate_plant(const PlantConfig& p) {
   const auto& pulses = p.disturbance.pulses;
   for (size_t i = 0; i < pulses.size(); ++i) {
     if (!(pulses[i].t_end_s > pulses[i].t_start_s)) {
-      fail("plant.disturbance.pulses[" + std::to_string(i) + "].t_end",
+      fail(path + ".disturbance.pulses[" + std::to_string(i) + "].t_end",
            "= " + fmt_num(pulses[i].t_end_s) + " is not after t_start = " +
                fmt_num(pulses[i].t_start_s) + "; valid: > t_start s");
     }
   }
 }
-
-}  // namespace
 
 void validate(const Config& c) {
   validate_plant(c.plant);

@@ -812,6 +812,31 @@ AdaptiveGains adaptive_gains_from_json(const Json& j, const AdaptiveGains& base,
   return g;
 }
 
+PlantConfig plant_from_json(const Json& j, const PlantConfig& base, const VehicleConfig& vehicle,
+                            const std::string& path) {
+  PlantConfig p = read(j, base, path);
+  const Json* h = j.is_object() && j.contains("hydrostatics") ? &j["hydrostatics"] : nullptr;
+  const bool set_b = h && h->is_object() && h->contains("buoyancy_N");
+  const bool set_from = h && h->is_object() && h->contains("buoyancy_from");
+  if (set_b && !set_from) p.hydrostatics.buoyancy_from = ValueSource::kExplicit;
+  if (p.hydrostatics.buoyancy_from == ValueSource::kVehicle) {
+    if (set_b && p.hydrostatics.buoyancy_N != weight_of(vehicle)) {
+      fail(path + ".hydrostatics.buoyancy_N",
+           "= " + fmt_num(p.hydrostatics.buoyancy_N) + " differs from the weight " +
+               fmt_num(weight_of(vehicle)) + " N while buoyancy_from = vehicle; valid: the weight, "
+               "or buoyancy_from = explicit");
+    }
+    p.hydrostatics.buoyancy_N = weight_of(vehicle);
+  }
+  validate_plant(p, path);
+  return p;
+}
+
+Json to_json(const PlantConfig& p) {
+  PlantConfig copy = p;
+  return write(copy);
+}
+
 std::vector<ScheduleRow> schedule_from_json(const Json& j, const std::string& path) {
   // The rows visitor expects an object holding the list; wrap it so the path reads naturally.
   std::vector<ScheduleRow> rows;

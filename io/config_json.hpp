@@ -33,6 +33,12 @@ AdaptiveGains adaptive_gains_from_json(const Json& j, const AdaptiveGains& base,
                                        const std::string& path);
 Json to_json(const PidGains& g);
 Json to_json(const AdaptiveGains& g);
+// The plant block (PLANT.md) on top of `base`, all or nothing: the live PUT /api/plant. Lists
+// (pulses, waves, thrusters) are replaced whole. buoyancy_N given without buoyancy_from becomes
+// explicit; buoyancy_from = vehicle takes the vehicle's weight. Cross-field checks included.
+PlantConfig plant_from_json(const Json& j, const PlantConfig& base, const VehicleConfig& vehicle,
+                            const std::string& path);
+Json to_json(const PlantConfig& p);
 
 // A schedule (list of rows) and its smoothing, read with the same schema and checks as the
 // scenario's (`path` prefixes the field names in errors).
@@ -55,6 +61,8 @@ Json allocation_json(const std::vector<Thruster>& thrusters);
 
 // Cross-field checks that no single field can make (schedule order, rates, start inside tank).
 void validate(const Config& c);
+// The plant's own: unit thruster directions, min_N < max_N, pulses that end after they start.
+void validate_plant(const PlantConfig& p, const std::string& path = "plant");
 
 // Deep-merges `patch` into `base`. Every key of the patch must already exist in base (the
 // defaults are the schema); arrays and scalars are replaced. `origin` names the source in errors.

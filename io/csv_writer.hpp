@@ -15,8 +15,9 @@ namespace auvtune::io {
 
 class CsvWriter {
  public:
-  // Throws std::runtime_error if the file cannot be opened.
-  explicit CsvWriter(const std::string& path);
+  // Throws std::runtime_error if the file cannot be opened. The columns are MODEL.md's and those
+  // of the plant's parts that are on (sample_columns(plant)).
+  explicit CsvWriter(const std::string& path, const PlantConfig& plant = {});
   ~CsvWriter();
   CsvWriter(const CsvWriter&) = delete;
   CsvWriter& operator=(const CsvWriter&) = delete;
@@ -28,6 +29,7 @@ class CsvWriter {
  private:
   std::FILE* file_ = nullptr;
   bool ok_ = true;
+  std::vector<SampleColumn> columns_;  // the in_csv ones, in order
 };
 
 }  // namespace auvtune::io

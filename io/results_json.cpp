@@ -62,6 +62,30 @@ Json to_json(const RunMetrics& m) {
                            {"contact_share", m.contact_share},
                            {"max_error_deg", m.max_error_deg},
                            {"samples", m.samples}});
+  // Only when the plant has pulses or thrusters: a run of MODEL.md's plant writes what it did.
+  if (!m.plant.pulses.empty() || m.plant.thrusters) j["plant"] = to_json(m.plant);
+  return j;
+}
+
+Json to_json(const PlantMetrics& m) {
+  Json pulses = Json::array();
+  for (const PulseMetrics& p : m.pulses) {
+    pulses.push_back({{"index", p.index},
+                      {"t_start_s", p.t_start_s},
+                      {"t_end_s", p.t_end_s},
+                      {"torque_Nm", vec(p.torque_Nm)},
+                      {"error_at_start_deg", p.error_at_start_deg},
+                      {"peak_deviation_deg", p.peak_deviation_deg},
+                      {"recovery_s", opt(p.recovery_s)},
+                      {"recovery_band_deg", PlantMetrics::kRecoveryBand_deg},
+                      {"iae_deg_s", p.iae_deg_s},
+                      {"complete", p.complete}});
+  }
+  Json j = {{"pulses", pulses}};
+  if (m.thrusters) {
+    j["thruster_limit_share"] = m.thruster_limit_share;
+    j["any_thruster_limit_share"] = m.any_thruster_limit_share;
+  }
   return j;
 }
 
@@ -80,6 +104,8 @@ Json engine_report(const RunResult& r, double wall_s, const Config& cfg) {
   j["bullet_queries"] = r.bullet_queries;
   j["theta_hat_final"] = Json::array();
   for (int i = 0; i < 6; ++i) j["theta_hat_final"].push_back(r.theta_hat_final[i]);
+  if (cfg.controller == ControllerKind::kAdaptive && cfg.controllers.adaptive.restoring_term)
+    j["restoring_hat_final_Nm"] = r.restoring_hat_final_Nm;
   return j;
 }
 

@@ -12,6 +12,8 @@ namespace auvtune::io {
 Json to_json(const AxisMetrics& m);
 Json to_json(const SegmentMetrics& m);
 Json to_json(const RunMetrics& m);
+// Per pulse: peak deviation, recovery into 0.5 deg, IAE; per thruster: share of time at a limit.
+Json to_json(const PlantMetrics& m);
 // The `engine` report of a run (`auvtune run --json`, experiments): steps, wall time of the
 // simulation loop, divergence, contacts, final Theta-hat.
 Json engine_report(const RunResult& r, double wall_s, const Config& cfg);

@@ -16,11 +16,11 @@ std::shared_ptr<const std::string> batch_text(const StateBatch& b, int n) {
   Json j;
   j["type"] = "state";
   j["seq"] = b.seq;
-  for (const auto& c : io::sample_columns()) {
+  for (const auto& c : b.columns ? *b.columns : io::sample_columns()) {
     if (!c.in_batch) continue;
     Json col = Json::array();
     for (size_t i : keep) {
-      const double v = c.value(b.samples[i]);
+      const double v = c.read(b.samples[i]);
       col.push_back(c.integer ? Json(static_cast<long>(v)) : Json(v));
     }
     j[c.name] = std::move(col);
@@ -40,9 +40,9 @@ std::shared_ptr<const std::string> batch_text(const StateBatch& b, int n) {
   return std::make_shared<const std::string>(dump(j));
 }
 
-Json batch_columns_json() {
+Json batch_columns_json(const std::vector<io::SampleColumn>& columns) {
   Json cols = Json::array();
-  for (const auto& c : io::sample_columns())
+  for (const auto& c : columns)
     if (c.in_batch) cols.push_back({{"name", c.name}, {"unit", c.unit}});
   return cols;
 }

@@ -4,6 +4,7 @@
 #include <memory>
 #include <string>
 
+#include "io/sample_columns.hpp"
 #include "live_sim.hpp"
 
 namespace auvtune::server {
@@ -11,7 +12,8 @@ namespace auvtune::server {
 // Keeps every n-th sample (n = the client's decimation) by its place on the run's time grid.
 std::shared_ptr<const std::string> batch_text(const StateBatch& b, int n);
 
-// [{"name", "unit"}, ...]: the batch's columns, in hello, so the dashboard reads the same table.
-Json batch_columns_json();
+// [{"name", "unit"}, ...]: the batch's columns, in hello and the plant event, so the dashboard
+// reads the same table. They follow the live plant (io::sample_columns(plant)).
+Json batch_columns_json(const std::vector<io::SampleColumn>& columns);
 
 }  // namespace auvtune::server

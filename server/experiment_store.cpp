@@ -370,7 +370,7 @@ void ExperimentStore::run_one(Entry e, const Job& job) {
     // says next.
     emit(e.id, ExperimentStatus::kRunning);
     write_status();  // running
-    io::CsvWriter csv(part.string());
+    io::CsvWriter csv(part.string(), job.cfg.plant);
     long n = 0, rows = 0;
     engine::Simulation sim(job.cfg);
     const auto t0 = std::chrono::steady_clock::now();

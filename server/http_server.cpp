@@ -120,7 +120,7 @@ Json Server::Impl::hello(const std::string& session) const {
           {"gains", {{"pid", cfg["controllers"]["pid"]}, {"adaptive", cfg["controllers"]["adaptive"]}}},
           {"schedule", cfg["live"]},
           {"stream_rate_hz", live->streamed_rate_hz()},
-          {"columns", batch_columns_json()},
+          {"columns", batch_columns_json(*live->columns())},
           {"scenarios", live->scenario_names()},
           {"state", live->state_json()},
           {"status", status_json(live->status())}};

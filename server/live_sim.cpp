@@ -9,6 +9,7 @@
 #include <numbers>
 
 #include "io/results_json.hpp"
+#include "batch_json.hpp"
 #include "io/sample_columns.hpp"
 
 namespace auvtune::server {
@@ -58,10 +59,10 @@ engine::ControllerKind controller_from(const Json& body, const char* key) {
 
 }  // namespace
 
-Json sample_json(const engine::ControlSample& s) {
+Json sample_json(const engine::ControlSample& s, const std::vector<io::SampleColumn>& columns) {
   Json j = Json::object();
-  for (const auto& c : io::sample_columns()) {
-    const double v = c.value(s);
+  for (const auto& c : columns) {
+    const double v = c.read(s);
     j[c.name] = c.integer ? Json(static_cast<long>(v)) : Json(v);
   }
   return j;
@@ -119,7 +120,13 @@ void LiveSim::rebuild(engine::Config cfg) {
   schedule_rows_ = cfg.scenario.schedule;
   anchor_clock();
   std::lock_guard lock(mutex_);
+  columns_ = std::make_shared<const std::vector<io::SampleColumn>>(io::sample_columns(cfg.plant));
   update_snapshots_locked(true);
+}
+
+std::shared_ptr<const std::vector<io::SampleColumn>> LiveSim::columns() const {
+  std::lock_guard lock(mutex_);
+  return columns_;
 }
 
 void LiveSim::anchor_clock() {
@@ -187,7 +194,7 @@ void LiveSim::publish(bool force) {
   {
     std::lock_guard lock(mutex_);
     if (!pending_->samples.empty()) {
-      Json st = sample_json(pending_->samples.back());
+      Json st = sample_json(pending_->samples.back(), *pending_->columns);
       if (pending_->adaptive) {
         Json th = Json::array();
         for (int i = 0; i < 6; ++i) th.push_back(pending_->theta_hat.back()[i]);
@@ -301,6 +308,10 @@ void LiveSim::step_once() {
   ++raw_since_publish_;
   const long control_index = s->step / sim_->config().control_ratio();
   if (control_index % (decimation_ * thinning_) == 0) {
+    if (!pending_->columns) {
+      std::lock_guard lock(mutex_);
+      pending_->columns = columns_;
+    }
     pending_->samples.push_back(*s);
     pending_->theta_hat.push_back(sim_->controller().telemetry().theta_hat);
   }
@@ -327,6 +338,7 @@ const std::map<std::string, LiveSim::CommandHandler>& LiveSim::command_handlers(
   static const std::map<std::string, CommandHandler> handlers = {
       {"set_controller", &LiveSim::on_set_controller},
       {"set_gains", &LiveSim::on_set_gains},
+      {"set_plant", &LiveSim::on_set_plant},
       {"set_setpoint", &LiveSim::on_set_setpoint},
       {"set_schedule", &LiveSim::on_set_schedule},
       {"pause", &LiveSim::on_pause},
@@ -372,6 +384,29 @@ void LiveSim::on_set_gains(const Command& c, CommandResult& r) {
     }
     r.body["gains"] = gains;
     event(c, "gains", {{"controller", engine::to_string(kind)}, {"gains", gains}});
+}
+
+void LiveSim::on_set_plant(const Command& c, CommandResult& r) {
+  const Json& b = c.body;
+  check_keys(b, {"plant"});
+  if (!b.contains("plant") || !b["plant"].is_object())
+    fail(422, "invalid", "plant is missing; valid: an object of plant parts (hydrostatics, added_mass, "
+                         "current, disturbance, sensors, actuators), each optional", "plant");
+  const engine::PlantConfig p =
+      io::plant_from_json(b["plant"], sim_->config().plant, sim_->config().vehicle, "plant");
+  // The samples gathered so far go out with the columns they were made with.
+  publish(false);
+  sim_->set_plant(p);
+  base_cfg_.plant = p;
+  {
+    std::lock_guard lock(mutex_);
+    columns_ = std::make_shared<const std::vector<io::SampleColumn>>(io::sample_columns(p));
+  }
+  const Json plant = io::to_json(p);
+  const Json cols = batch_columns_json(io::sample_columns(p));
+  r.body["plant"] = plant;
+  r.body["columns"] = cols;
+  event(c, "plant", {{"plant", plant}, {"columns", cols}});
 }
 
 void LiveSim::on_set_setpoint(const Command& c, CommandResult& r) {

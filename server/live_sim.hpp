@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "io/config_json.hpp"
+#include "io/sample_columns.hpp"
 #include "metrics.hpp"
 #include "simulation.hpp"
 
@@ -36,6 +37,8 @@ struct StateBatch {
   long stride_steps = 1;  // physics steps between the samples kept (on the run's time grid)
   double stride_s = 0.001;
   Json metrics;  // live metrics of the running segment
+  // The columns of these samples: MODEL.md's and those of the plant's parts on when they ran.
+  std::shared_ptr<const std::vector<io::SampleColumn>> columns;
 };
 
 // A refusal: HTTP status, machine code, message, and the field at fault (may be empty).
@@ -99,6 +102,8 @@ class LiveSim {
 
   // Names of the scenarios under config_dir/scenarios (the only ones `reset` accepts).
   std::vector<std::string> scenario_names() const;
+  // The state batch's columns now (they change with the plant: PUT /api/plant). Any thread.
+  std::shared_ptr<const std::vector<io::SampleColumn>> columns() const;
 
   static constexpr size_t kDefaultMaxScheduleRows = 1000;
   static constexpr double kBatchPeriod_s = 0.02;  // about 50 batches a second
@@ -117,6 +122,7 @@ class LiveSim {
   static const std::map<std::string, CommandHandler>& command_handlers();
   void on_set_controller(const Command& c, CommandResult& r);
   void on_set_gains(const Command& c, CommandResult& r);
+  void on_set_plant(const Command& c, CommandResult& r);
   void on_set_setpoint(const Command& c, CommandResult& r);
   void on_set_schedule(const Command& c, CommandResult& r);
   void on_pause(const Command& c, CommandResult& r);
@@ -175,10 +181,11 @@ class LiveSim {
   bool stopping_ = false;
   Json config_snapshot_;
   Json state_snapshot_;
+  std::shared_ptr<const std::vector<io::SampleColumn>> columns_;
   LiveStatus status_snapshot_;
   std::thread thread_;
 };
 
-Json sample_json(const engine::ControlSample& s);
+Json sample_json(const engine::ControlSample& s, const std::vector<io::SampleColumn>& columns);
 
 }  // namespace auvtune::server

@@ -55,6 +55,19 @@ void Server::Impl::add_live_routes() {
     body["controller"] = c;
     command(s, req, "set_gains", body);
   });
+  router.add(http::verb::get, "/api/plant", [this](S s, const Request& req, P&) {
+    ok(s, req, live->config_json()["plant"]);
+  });
+  router.add(http::verb::put, "/api/plant", [this](S s, const Request& req, P&) {
+    auto b = body_of(s, req);
+    if (!b) return;
+    if (!b->is_object())
+      return err(s, req, http::status::bad_request, "malformed",
+                 "the body must be an object: the plant parts to change, or {\"plant\": {...}}");
+    // The plant object itself, or {"plant": {...}} as the WebSocket command has it.
+    Json body = b->contains("plant") ? *b : Json{{"plant", *b}};
+    command(s, req, "set_plant", body);
+  });
   router.add(http::verb::put, "/api/setpoint", [this](S s, const Request& req, P&) {
     auto b = body_of(s, req);
     if (!b) return;

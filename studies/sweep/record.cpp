@@ -135,7 +135,7 @@ RunRecord run_one(const SweepSpec& spec, uint64_t index,
       std::optional<io::CsvWriter> csv;
       if (spec.timeseries_every > 0) {
         remove_part.emplace(part);
-        csv.emplace(part.string());
+        csv.emplace(part.string(), cfg.plant);
       }
       long n = 0;
       const long every = spec.timeseries_every;
