@@ -12,7 +12,7 @@ function(auvtune_gtest layer name)
 endfunction()
 
 # engine/: closed forms, the paper's figures, contacts, metrics on signals with known answers.
-foreach(name IN ITEMS test_so3 test_dynamics test_controllers test_metrics test_reference_figures test_tank)
+foreach(name IN ITEMS test_so3 test_dynamics test_controllers test_metrics test_reference_figures test_tank test_plant)
   auvtune_gtest(engine ${name} auvtune_io)
 endforeach()
 
