@@ -18,8 +18,13 @@ int compare(const Flags& f) {
   const TimedRun pid = timed_run(pid_cfg, {});
   const TimedRun ad = timed_run(ad_cfg, {});
   const io::Comparison c = io::compare_tables(pid.result.metrics, ad.result.metrics);
-  std::printf("# %s: intrinsic PID vs vehicle-fixed adaptive\n\n%s", base.scenario.name.c_str(),
-              c.table_md.c_str());
+  std::printf("# %s: intrinsic PID vs vehicle-fixed adaptive\n\n", base.scenario.name.c_str());
+  const std::string plant = io::plant_summary_md(base.plant);
+  if (!plant.empty()) std::printf("plant beyond the paper (PLANT.md):\n%s\n", plant.c_str());
+  std::fputs(c.table_md.c_str(), stdout);
+  const std::string plant_metrics =
+      io::plant_metrics_md({"pid", "adaptive"}, {&pid.result.metrics, &ad.result.metrics});
+  if (!plant_metrics.empty()) std::printf("\n%s", plant_metrics.c_str());
   std::printf("\nVerdict: %s.\n", c.verdict.c_str());
   bool diverged = false;
   for (const auto* t : {&pid, &ad}) {

@@ -48,7 +48,12 @@ int run(const Flags& f) {
   std::printf("# %s, %s controller: %ld steps in %.3f s wall (%.0fx real time)\n\n",
               cfg.scenario.name.c_str(), engine::to_string(cfg.controller), r.steps, t.wall_s,
               t.wall_s > 0 ? r.steps * cfg.physics.dt_s / t.wall_s : 0.0);
+  const std::string plant = io::plant_summary_md(cfg.plant);
+  if (!plant.empty()) std::printf("plant beyond the paper (PLANT.md):\n%s\n", plant.c_str());
   std::fputs(io::run_table_md(r.metrics).c_str(), stdout);
+  const std::string plant_metrics =
+      io::plant_metrics_md({engine::to_string(cfg.controller)}, {&r.metrics});
+  if (!plant_metrics.empty()) std::printf("\n%s", plant_metrics.c_str());
   if (r.contact_steps > 0) {
     std::printf("\ncontact in %ld steps, max penetration %.2f mm\n", r.contact_steps,
                 1e3 * r.max_penetration_m);

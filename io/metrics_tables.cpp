@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <optional>
 
+#include "plant.hpp"
+
 namespace auvtune::io {
 namespace {
 
@@ -109,6 +111,93 @@ Comparison compare_tables(const RunMetrics& pid, const RunMetrics& adaptive) {
     c.verdict = "a tie: " + tally + means;
   }
   return c;
+}
+
+std::string plant_summary_md(const PlantConfig& p) {
+  std::string out;
+  const auto v3 = [](const Vec3& v) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "(%g, %g, %g)", v.x(), v.y(), v.z());
+    return std::string(buf);
+  };
+  if (p.hydrostatics.enabled)
+    append(out, "- hydrostatics: buoyancy %.2f N, centre of buoyancy %s m\n", p.hydrostatics.buoyancy_N,
+           v3(p.hydrostatics.r_B_m).c_str());
+  if (p.added_mass.enabled)
+    append(out, "- added mass: A1 %s kg, A2 %s kg m^2\n", v3(p.added_mass.A1_kg).c_str(),
+           v3(p.added_mass.A2_kgm2).c_str());
+  if (p.current.enabled)
+    append(out, "- current: %s m/s NED%s\n", v3(p.current.velocity_ned_mps).c_str(),
+           p.current.gauss_markov.sigma > 0 ? ", Gauss-Markov" : "");
+  if (p.disturbance.any())
+    append(out, "- disturbance torque: bias %s N m, %zu pulses, %zu waves%s\n",
+           v3(p.disturbance.bias_Nm).c_str(), p.disturbance.pulses.size(), p.disturbance.wave.size(),
+           p.disturbance.random.sigma > 0 ? ", random" : "");
+  if (p.sensors.enabled)
+    append(out, "- sensors: gyro %g rad/s, bias walk %g rad/s/sqrt(s), attitude %g rad, delay %d samples\n",
+           p.sensors.gyro_sigma_radps, p.sensors.gyro_bias_walk_radps_sqrt_s,
+           p.sensors.attitude_sigma_rad, p.sensors.delay_samples);
+  if (p.thrusters()) {
+    const AllocationReport r = allocation_report(p.actuators.thrusters);
+    append(out, "- thrusters: %d, configuration matrix rank %d of 6", r.thrusters, r.rank);
+    if (!r.unreachable.empty()) {
+      out += "; unreachable wrench directions [X, Y, Z, K, M, N]:";
+      for (const Wrench6& u : r.unreachable) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf, " (%.3g, %.3g, %.3g, %.3g, %.3g, %.3g)", u[0], u[1], u[2],
+                      u[3], u[4], u[5]);
+        out += buf;
+      }
+    }
+    out += "\n";
+  } else if (p.actuators.torque_limit_Nm != 50.0) {
+    append(out, "- torque box: +-%g N m per axis\n", p.actuators.torque_limit_Nm);
+  }
+  return out;
+}
+
+std::string plant_metrics_md(const std::vector<std::string>& labels,
+                             const std::vector<const RunMetrics*>& runs) {
+  std::string out;
+  if (runs.empty()) return out;
+  const PlantMetrics& first = runs.front()->plant;
+  if (!first.pulses.empty()) {
+    out += "| pulse | t (s) | torque (N m) |";
+    for (const auto& l : labels) append(out, " %s peak (deg) | %s recovery (s) | %s IAE (deg s) |", l.c_str(), l.c_str(), l.c_str());
+    out += "\n|---|---|---|";
+    for (size_t i = 0; i < labels.size(); ++i) out += "---|---|---|";
+    out += "\n";
+    for (size_t k = 0; k < first.pulses.size(); ++k) {
+      const PulseMetrics& p = first.pulses[k];
+      append(out, "| %d | %g to %g | (%g, %g, %g) |", p.index, p.t_start_s, p.t_end_s, p.torque_Nm.x(),
+             p.torque_Nm.y(), p.torque_Nm.z());
+      for (const RunMetrics* r : runs) {
+        if (k >= r->plant.pulses.size()) {
+          out += " - | - | - |";
+          continue;
+        }
+        const PulseMetrics& q = r->plant.pulses[k];
+        append(out, " %s | %s | %s |", fmt(q.peak_deviation_deg).c_str(),
+               q.recovery_s ? fmt(*q.recovery_s).c_str() : "not recovered", fmt(q.iae_deg_s).c_str());
+      }
+      out += "\n";
+    }
+    append(out, "\nRecovery: from the pulse's start until the geodesic error stays inside %.1f deg "
+                "until the next pulse (or the run's end).\n", PlantMetrics::kRecoveryBand_deg);
+  }
+  if (first.thrusters) {
+    if (!out.empty()) out += "\n";
+    out += "Share of time at a thrust limit:";
+    for (size_t i = 0; i < runs.size(); ++i) {
+      const PlantMetrics& m = runs[i]->plant;
+      append(out, "%s %s: any %.1f %% (", i ? ";" : "", labels[i].c_str(), 100.0 * m.any_thruster_limit_share);
+      for (size_t k = 0; k < m.thruster_limit_share.size(); ++k)
+        append(out, "%sf%zu %.1f", k ? ", " : "", k + 1, 100.0 * m.thruster_limit_share[k]);
+      out += ")";
+    }
+    out += "\n";
+  }
+  return out;
 }
 
 }  // namespace auvtune::io

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "metrics.hpp"
 
@@ -20,5 +21,13 @@ struct Comparison {
 // More steps settled to 2 % wins; on a tie, the lower mean 2 % settling time over the steps both
 // settled.
 Comparison compare_tables(const RunMetrics& pid, const RunMetrics& adaptive);
+
+// The plant's parts that are on, one line each ("" when all are off, MODEL.md's plant), with the
+// thruster layout's reach (rank, unreachable wrench directions).
+std::string plant_summary_md(const PlantConfig& plant);
+// Per disturbance pulse: peak deviation, recovery into 0.5 deg, IAE; per thruster: share of time
+// at a limit. One column group per run given (labels name them). "" when there is nothing.
+std::string plant_metrics_md(const std::vector<std::string>& labels,
+                             const std::vector<const RunMetrics*>& runs);
 
 }  // namespace auvtune::io
