@@ -107,8 +107,8 @@ AllocationReport allocation_report(const std::vector<Thruster>& t) {
     Eigen::Index k;
     u.cwiseAbs().maxCoeff(&k);
     if (u[k] < 0) u = -u;
-    for (Eigen::Index j = 0; j < 6; ++j)
-      if (std::abs(u[j]) < 1e-12) u[j] = 0.0;
+    // Rounded to 1e-12 (a report, read by people: 1, not 0.9999999999999996).
+    for (Eigen::Index j = 0; j < 6; ++j) u[j] = std::round(u[j] * 1e12) / 1e12;
     r.unreachable.push_back(u);
   }
   return r;

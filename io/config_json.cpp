@@ -246,8 +246,15 @@ class Reader {
   template <class T>
   void list(const char* key, std::vector<T>& items, size_t min, size_t max, const char* noun,
             const char* shape);
+  // A derived value may come back as written (a resolved config read again), never changed.
   template <class F>
-  void derived(const char* key, F&&) { take(key); }
+  void derived(const char* key, F&& make) {
+    const Json* v = take(key);
+    if (v && *v != make()) {
+      fail(join(path_, key), "= " + show(*v) + " is computed from the other fields, not set; valid: "
+                             "leave it out (it is " + show(make()) + " here)");
+    }
+  }
 
   // Rejects every key the schema did not visit, suggesting the nearest valid one.
   void finish(const std::string& origin = "") const {
