@@ -82,13 +82,19 @@ std::string check_metric_name(const std::string& name, const Config& base) {
   probe.metrics.segments.resize(base.scenario.schedule.size());
   for (size_t k = 0; k < probe.metrics.segments.size(); ++k)
     probe.metrics.segments[k].index = static_cast<int>(k);
+  // The plant's metrics have the shape the base config gives them (its pulses, its thrusters).
+  probe.metrics.plant = PlantMetricsRecorder(base.plant, base.scenario.duration_s,
+                                             base.control_period_s()).finish();
   const Json doc = metric_document(probe, base);
   const Json* v = find_path(doc, name);
   const std::string valid =
       "; valid: run.<key>, segments[K].<key> (K < " +
       std::to_string(base.scenario.schedule.size()) +
       "), segments[K].axes.<roll|pitch|yaw>.<key>, engine.<key>, steps.<settled_2pct|settled_5pct|"
-      "count>, steps.<settling_2pct_s|settling_5pct_s>.<max|mean>, steps.overshoot_pct.max";
+      "count>, steps.<settling_2pct_s|settling_5pct_s>.<max|mean>, steps.overshoot_pct.max" +
+      std::string(base.plant.disturbance.pulses.empty() ? "" : ", plant.pulses[K].<key>") +
+      std::string(base.plant.thrusters() ? ", plant.any_thruster_limit_share, "
+                                           "plant.thruster_limit_share[K]" : "");
   if (!v) return "is not a metric" + valid;
   if (v->is_array()) return "is a list; name one element, e.g. " + name + "[0]";
   if (v->is_object()) return "is a group of metrics; name one of them" + valid;

@@ -36,6 +36,7 @@ REST_BY = re.compile(r"^rest:127\.0\.0\.1:\d+$")
 ROUTES = [
     ("get", "/api/health"), ("get", "/api/config"), ("get", "/api/state"),
     ("get", "/api/openapi.json"), ("put", "/api/controller"), ("put", "/api/gains/{controller}"),
+    ("get", "/api/plant"), ("put", "/api/plant"),
     ("put", "/api/setpoint"), ("put", "/api/schedule"), ("post", "/api/sim/pause"),
     ("post", "/api/sim/resume"), ("post", "/api/sim/step"), ("post", "/api/sim/reset"),
     ("put", "/api/sim/speed"), ("post", "/api/experiments"), ("get", "/api/experiments"),
@@ -973,6 +974,86 @@ class WebSocketTests(ServerTestCase):
         bad = [round(d, 6) for d in t_steps(batches) if abs(d - 0.001) > 1e-7]
         self.assertEqual(bad, [], "the t column is not continuous across pause, step and resume")
         self.assertEqual(seq_gaps(batches), 0)
+
+
+class PlantTests(ServerTestCase):
+    """Issue 12: the plant of PLANT.md over REST and the WebSocket, applied between two steps."""
+
+    def test_get_plant_and_config_agree(self):
+        p = self.assertOk(self.s.get("/api/plant"))
+        self.assertEqual(p, self.config()["plant"])
+        self.assertFalse(p["hydrostatics"]["enabled"])
+        self.assertEqual(p["actuators"]["model"], "torque_box")
+        self.assertEqual(p["actuators"]["allocation"]["rank"], 5)
+        self.assertEqual(p["hydrostatics"]["buoyancy_from"], "vehicle")
+        self.assertAlmostEqual(p["hydrostatics"]["buoyancy_N"], 16 * 9.81)
+
+    def test_put_plant_switches_parts_and_columns_live(self):
+        c = self.ws()
+        h = hello_of(c)
+        self.assertNotIn("f1", [col["name"] for col in h["columns"]])
+        c.recv_until(lambda m: m["type"] == "state")
+        r = self.s.put("/api/plant", {"actuators": {"model": "thrusters"},
+                                      "sensors": {"enabled": True, "gyro_sigma_radps": 0.002}})
+        j = self.assertOk(r)
+        t_apply = j["t"]
+        self.assertEqual(j["plant"]["actuators"]["model"], "thrusters")
+        self.assertEqual(j["plant"]["sensors"]["gyro_sigma_radps"], 0.002)
+        self.assertFalse(j["plant"]["hydrostatics"]["enabled"], "parts left out keep their value")
+        names = [col["name"] for col in j["columns"]]
+        for n in ("f1", "f6", "tau_dem_x", "tau_ach_x", "phi_m", "q_m"):
+            self.assertIn(n, names)
+        ev, before = c.recv_until(lambda m: m["type"] == "event" and m["event"] == "plant", timeout=3)
+        self.assertEqual([col["name"] for col in ev["columns"]], names)
+        self.assertRegex(ev["by"], REST_BY)
+        self.assertAlmostEqual(ev["t"], t_apply, places=9)
+        # Batches made before the change carry the old columns; the next ones the new.
+        for m in before:
+            if m["type"] == "state":
+                self.assertNotIn("f1", m)
+        nxt = c.recv_until(lambda m: m["type"] == "state" and m["t"][0] > t_apply)[0]
+        per_sample = {k for k, v in nxt.items() if isinstance(v, list) and k != "theta_hat"}
+        self.assertEqual(per_sample, set(names))
+        # Thrust inside its range; the default layout gives no roll torque.
+        self.assertTrue(all(-40 <= f <= 50 for f in nxt["f5"]), nxt["f5"])
+        self.assertTrue(all(abs(x) < 1e-9 for x in nxt["tau_ach_x"]), nxt["tau_ach_x"][:5])
+        self.assertEqual(self.config()["plant"]["actuators"]["model"], "thrusters")
+        self.assertEqual([col["name"] for col in hello_of(self.ws())["columns"]], names)
+        # Over the WebSocket, as a command with an ack; back to the paper's plant.
+        c.send_json({"type": "set_plant", "id": 7, "plant": {"actuators": {"model": "torque_box"},
+                                                             "sensors": {"enabled": False}}})
+        ack = c.recv_until(lambda m: m["type"] == "ack" and m.get("id") == 7)[0]
+        self.assertNotIn("f1", [col["name"] for col in ack["columns"]])
+
+    def test_put_plant_bad_changes_nothing(self):
+        before = self.config()["plant"]
+        cases = [
+            ({"sensors": {"seed": 1.5}}, 422, "invalid", "plant.sensors.seed"),
+            ({"hydrostatics": {"enabld": True}}, 422, "invalid", "plant.hydrostatics.enabld"),
+            ({"actuators": {"thrusters": [{"direction": [1, 1, 0]}]}}, 422, "invalid",
+             "plant.actuators.thrusters[0].direction"),
+            ({"actuators": {"thrusters": [{"min_N": 10, "max_N": 5}]}}, 422, "invalid",
+             "plant.actuators.thrusters[0].min_N"),
+            ({"current": {"velocity_ned_mps": [0, "NaN", 0]}}, 422, "invalid",
+             "plant.current.velocity_ned_mps[1]"),
+            ({"disturbance": {"pulses": [{"t_start": 3, "t_end": 2}]}}, 422, "invalid",
+             "plant.disturbance.pulses[0].t_end"),
+            # a valid part with a bad one: all or nothing
+            ({"added_mass": {"enabled": True}, "sensors": {"delay_samples": -1}}, 422, "invalid",
+             "plant.sensors.delay_samples"),
+            ({"plant": {"sensors": {}}, "x": 1}, 422, "invalid", "x"),
+            ({"plant": 5}, 422, "invalid", "plant"),
+            ([1, 2], 400, "malformed", Ellipsis),
+        ]
+        for body, status, code, field in cases:
+            with self.subTest(body=body):
+                e = self.assertErrorShape(self.s.put("/api/plant", body), status, code, field)
+                if status == 422 and field not in ("x", "plant", "plant.hydrostatics.enabld"):
+                    self.assertIn("valid", e["message"])
+                if field == "plant.hydrostatics.enabld":
+                    self.assertIn("did you mean plant.hydrostatics.enabled", e["message"])
+        self.assertEqual(self.config()["plant"], before)
+        self.assertIsNone(self.assertOk(self.s.get("/api/state"))["status"]["fault"])
 
 
 class InvalidFrameTests(ServerTestCase):
