@@ -46,6 +46,21 @@ void BM_TankBump_PidContacts(benchmark::State& s) {
   run_bench(s, scenario("tank-bump", ControllerKind::kPid, true));
 }
 
+// Issue 12: every part of PLANT.md on (pool-realistic: hydrostatics, added mass, current, sensor
+// noise and delay, the six thrusters) plus a random disturbance torque and a wave, so that each
+// model's cost is in the figure. Compare with BM_PaperRun_PidContacts in the same run.
+void BM_PoolRealistic(benchmark::State& s) {
+  Config c = scenario("pool-realistic", ControllerKind::kPid, true);
+  c.plant.disturbance.random.sigma = 0.2;
+  c.plant.disturbance.wave.push_back({1, 0.5, 0.2, 0.0});
+  run_bench(s, c);
+}
+void BM_PoolRealistic_Adaptive(benchmark::State& s) {
+  Config c = scenario("pool-realistic", ControllerKind::kAdaptive, true);
+  c.controllers.adaptive.restoring_term = true;
+  run_bench(s, c);
+}
+
 void BM_BareRk4Loop(benchmark::State& state) {
   const Config cfg = scenario("paper-table4", ControllerKind::kPid, false);
   const double dt = cfg.physics.dt_s;
@@ -68,6 +83,8 @@ BENCHMARK(BM_PaperRun_PidContacts)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PaperRun_PidNoContacts)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PaperRun_AdaptiveContacts)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_TankBump_PidContacts)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PoolRealistic)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PoolRealistic_Adaptive)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BareRk4Loop)->Unit(benchmark::kMillisecond);
 }  // namespace
 

@@ -62,7 +62,8 @@ Packed derivative(const VehicleConfig& veh, const Vec3& inv_I, const Packed& s,
 // off computes exactly what it did before they existed.
 Packed derivative_plant(const VehicleConfig& veh, const Vec3& inv_I, const Packed& s,
                         const BodyWrench& actuator, const ContactSet* contacts,
-                        const ContactConfig& cp, const PlantStep& ps, double t_s) {
+                        const ContactConfig& cp, const PlantStep& ps, const Vec3& tau_wave_B,
+                        const Vec3& inv_mass, const Vec3& inv_inertia) {
   const PlantConfig& pc = *ps.plant;
   const Vec3 v = s.segment<3>(3);
   const Vec3 w = s.segment<3>(10);
@@ -73,13 +74,11 @@ Packed derivative_plant(const VehicleConfig& veh, const Vec3& inv_I, const Packe
   const Vec3 vc_B = pc.current.enabled ? rotate_unnormalised(qw, -qv, ps.v_c_N_mps) : Vec3::Zero();
   const Vec3 v_r = v - vc_B;
   Vec3 force = actuator.f_B_N + drag_force_B(veh, v_r);
-  Vec3 torque = actuator.tau_B_Nm + disturbance_torque_B(veh, w) + ps.tau_held_B_Nm;
-  if (!pc.disturbance.wave.empty()) torque += wave_torque_B_Nm(pc.disturbance.wave, t_s);
+  Vec3 torque = actuator.tau_B_Nm + disturbance_torque_B(veh, w) + ps.tau_held_B_Nm + tau_wave_B;
   if (pc.hydrostatics.enabled) {
-    const BodyWrench h = hydrostatic_wrench_B(ps.weight_N, pc.hydrostatics.buoyancy_N,
-                                              pc.hydrostatics.r_B_m, Quat(qw, qv.x(), qv.y(), qv.z()));
-    force += h.f_B_N;
-    torque += h.tau_B_Nm;
+    const Vec3 down_B = down_axis_B(qw, qv);
+    force += (ps.weight_N - pc.hydrostatics.buoyancy_N) * down_B;
+    torque += pc.hydrostatics.r_B_m.cross(-pc.hydrostatics.buoyancy_N * down_B);
   }
   if (contacts && contacts->count > 0) {
     RigidBodyState x;
@@ -103,10 +102,10 @@ Packed derivative_plant(const VehicleConfig& veh, const Vec3& inv_I, const Packe
     const Vec3& A2 = pc.added_mass.A2_kgm2;
     d.segment<3>(3) = (force - M * w.cross(v) - w.cross(A1.cwiseProduct(v_r)) -
                        A1.cwiseProduct(w.cross(vc_B)))
-                          .cwiseQuotient(A1 + Vec3::Constant(M));
+                          .cwiseProduct(inv_mass);
     d.segment<3>(10) = (torque - w.cross(I.cwiseProduct(w)) - w.cross(A2.cwiseProduct(w)) -
                         munk_term_B(A1, v_r))
-                           .cwiseQuotient(I + A2);
+                           .cwiseProduct(inv_inertia);
   } else {
     d.segment<3>(3) = force * (1.0 / M) - w.cross(v);
     d.segment<3>(10) = (torque - w.cross(I.cwiseProduct(w))).cwiseProduct(inv_I);
@@ -117,6 +116,14 @@ Packed derivative_plant(const VehicleConfig& veh, const Vec3& inv_I, const Packe
 }
 
 }  // namespace
+
+PlantStep make_plant_step(const VehicleConfig& veh, const PlantConfig* p) {
+  PlantStep ps;
+  if (!p || !p->physics_on()) return ps;
+  ps.plant = p;
+  ps.weight_N = weight_of(veh);
+  return ps;
+}
 
 Vec3 disturbance_torque_B(const VehicleConfig& v, const Vec3& w) {
   return -(v.damping_quadratic_Nms2.cwiseProduct(w.cwiseAbs().cwiseProduct(w)) +
@@ -159,22 +166,41 @@ BodyWrench contact_wrench_B(const ContactSet& contacts, const ContactConfig& cp,
 
 RigidBodyState rk4_step(const VehicleConfig& veh, const RigidBodyState& x,
                         const BodyWrench& actuator, const ContactSet* contacts,
-                        const ContactConfig& cp, double h, const PlantStep* plant) {
+                        const ContactConfig& cp, double h, const PlantStep& ps) {
   const Vec3 inv_I = veh.inertia_kgm2.cwiseInverse();
   const Packed s0 = pack(x);
-  if (plant && plant->plant) {
-    const PlantStep& ps = *plant;
-    const double t0 = ps.t0_s;
-    const Packed k1 = derivative_plant(veh, inv_I, s0, actuator, contacts, cp, ps, t0);
-    const Packed k2 =
-        derivative_plant(veh, inv_I, s0 + 0.5 * h * k1, actuator, contacts, cp, ps, t0 + 0.5 * h);
-    const Packed k3 =
-        derivative_plant(veh, inv_I, s0 + 0.5 * h * k2, actuator, contacts, cp, ps, t0 + 0.5 * h);
-    const Packed k4 = derivative_plant(veh, inv_I, s0 + h * k3, actuator, contacts, cp, ps, t0 + h);
+  {
+    // The wave at the three distinct stage times t_k, t_k + h/2, t_k + h (PLANT.md 4).
+    Vec3 wave[3] = {Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
+    if (!ps.plant->disturbance.wave.empty()) {
+      for (int i = 0; i < 3; ++i)
+        wave[i] = wave_torque_B_Nm(ps.plant->disturbance.wave, ps.t0_s + 0.5 * h * i);
+    }
+    // 1 / (M + A_1) and 1 / (I + A_2) once per step rather than a division per stage.
+    const bool am = ps.plant->added_mass.enabled;
+    Vec3 inv_m = Vec3::Zero(), inv_j = inv_I;
+    if (am) {
+      inv_m = (ps.plant->added_mass.A1_kg + Vec3::Constant(veh.mass_kg)).cwiseInverse();
+      inv_j = (veh.inertia_kgm2 + ps.plant->added_mass.A2_kgm2).cwiseInverse();
+    }
+    auto f = [&](const Packed& s, const Vec3& wave_B) {
+      return derivative_plant(veh, inv_I, s, actuator, contacts, cp, ps, wave_B, inv_m, inv_j);
+    };
+    const Packed k1 = f(s0, wave[0]);
+    const Packed k2 = f(s0 + 0.5 * h * k1, wave[1]);
+    const Packed k3 = f(s0 + 0.5 * h * k2, wave[1]);
+    const Packed k4 = f(s0 + h * k3, wave[2]);
     RigidBodyState out = unpack(s0 + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4));
     out.q_NB.normalize();
     return out;
   }
+}
+
+RigidBodyState rk4_step(const VehicleConfig& veh, const RigidBodyState& x,
+                        const BodyWrench& actuator, const ContactSet* contacts,
+                        const ContactConfig& cp, double h) {
+  const Vec3 inv_I = veh.inertia_kgm2.cwiseInverse();
+  const Packed s0 = pack(x);
   const Packed k1 = derivative(veh, inv_I, s0, actuator, contacts, cp);
   const Packed k2 = derivative(veh, inv_I, s0 + 0.5 * h * k1, actuator, contacts, cp);
   const Packed k3 = derivative(veh, inv_I, s0 + 0.5 * h * k2, actuator, contacts, cp);

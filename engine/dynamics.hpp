@@ -58,14 +58,21 @@ struct PlantStep {
   double t0_s = 0.0;                      // t_k, for the wave evaluated at each stage
 };
 
+// The step's constant part for a plant config (null when no physical part is on).
+PlantStep make_plant_step(const VehicleConfig& vehicle, const PlantConfig* plant);
+
 // One RK4 step of length dt with the actuator wrench held (zero-order hold). The disturbance,
 // drag and contact forces are re-evaluated at each stage. `contacts` may be null. With `plant`
 // (PLANT.md 1-4 on), drag acts on the velocity relative to the water, hydrostatics and the wave
 // are evaluated at each stage, and added mass enters both equations of motion.
 RigidBodyState rk4_step(const VehicleConfig& vehicle, const RigidBodyState& x,
                         const BodyWrench& actuator, const ContactSet* contacts,
-                        const ContactConfig& contact_params, double dt_s,
-                        const PlantStep* plant = nullptr);
+                        const ContactConfig& contact_params, double dt_s);
+// The same with the plant's terms (plant.plant must be set). A separate function so that
+// MODEL.md's step above stays exactly what it was.
+RigidBodyState rk4_step(const VehicleConfig& vehicle, const RigidBodyState& x,
+                        const BodyWrench& actuator, const ContactSet* contacts,
+                        const ContactConfig& contact_params, double dt_s, const PlantStep& plant);
 
 double kinetic_energy_J(const VehicleConfig& vehicle, const RigidBodyState& x);
 

@@ -30,18 +30,16 @@ Vec3 IntrinsicPid::update(const RigidBodyState& x, const AttitudeSetpoint& sp, d
   Vec3 tau_unsat = I_hat.cwiseProduct(T_u);             // tau_2 = I-hat T^u
   // Restoring feed-forward: minus the moment r_B-hat x f_B-hat of PLANT.md 1, from the
   // controller's own estimates (f_B-hat = R^T [0, 0, -B-hat]).
-  Vec3 tau_restoring = Vec3::Zero();
   if (gains_.restoring_feedforward) {
     const Vec3 f_B_hat = -gains_.buoyancy_estimate_N * (x.q_NB.conjugate() * Vec3::UnitZ());
-    tau_restoring = -gains_.r_B_estimate_m.cross(f_B_hat);
-    tau_unsat += tau_restoring;
+    telemetry_.tau_restoring_B_Nm = -gains_.r_B_estimate_m.cross(f_B_hat);
+    tau_unsat += telemetry_.tau_restoring_B_Nm;
   }
   const Vec3 tau = saturate(tau_unsat, torque_limit_Nm_);
 
   telemetry_.attitude_error_B = eta_E;
   telemetry_.rate_error_B = omega_e;
   telemetry_.integrator_B = omega_i_B_;
-  telemetry_.tau_restoring_B_Nm = tau_restoring;
   telemetry_.tau_unsat_B_Nm = tau_unsat;
   telemetry_.saturated = tau != tau_unsat;
 

@@ -16,7 +16,10 @@ class IntrinsicPid final : public AttitudeController {
 
   const PidGains& gains() const { return gains_; }
   // Keeps the integrator: a gain change mid-run must not kick the vehicle.
-  void set_gains(const PidGains& gains) { gains_ = gains; }
+  void set_gains(const PidGains& gains) {
+    gains_ = gains;
+    if (!gains_.restoring_feedforward) telemetry_.tau_restoring_B_Nm.setZero();
+  }
 
  private:
   PidGains gains_;

@@ -21,7 +21,7 @@ GaussMarkov3::GaussMarkov3(const GaussMarkovConfig& c, double dt_s)
 
 void GaussMarkov3::advance() {
   if (!on_) return;
-  for (int i = 0; i < 3; ++i) x_[i] = a_ * x_[i] + b_ * rng_.normal();
+  for (int i = 0; i < 3; ++i) x_[i] = a_ * x_[i] + b_ * rng_.next();
 }
 
 DisturbanceModel::DisturbanceModel(const DisturbanceConfig& c, double dt_s)
@@ -51,25 +51,26 @@ Vec3 wave_torque_B_Nm(const std::vector<TorqueWave>& waves, double t_s) {
 SensorModel::SensorModel(const SensorsConfig& c, const RigidBodyState& x0, double dt_control_s)
     : cfg_(c), sqrt_dt_(std::sqrt(dt_control_s)), rng_(c.seed), seen_(x0) {
   // Before delay_samples measurements exist the controller sees the initial state.
-  fifo_.assign(static_cast<size_t>(c.delay_samples), x0);
+  ring_.assign(static_cast<size_t>(c.delay_samples), x0);
 }
 
 const RigidBodyState& SensorModel::sample(const RigidBodyState& x) {
   RigidBodyState m = x;
   Vec3 n_gyro, delta;
-  for (int i = 0; i < 3; ++i) n_gyro[i] = rng_.normal();
-  for (int i = 0; i < 3; ++i) delta[i] = rng_.normal();
+  for (int i = 0; i < 3; ++i) n_gyro[i] = rng_.next();
+  for (int i = 0; i < 3; ++i) delta[i] = rng_.next();
   // The gyro reads with this sample's bias b_k; the walk then moves it to b_k+1.
   m.w_B_radps = x.w_B_radps + bias_ + cfg_.gyro_sigma_radps * n_gyro;
   // q_m = q (x) exp(delta / 2), delta ~ N(0, sigma_a^2) per axis: an error in body axes.
   m.q_NB = (x.q_NB * quat_exp(cfg_.attitude_sigma_rad * delta)).normalized();
-  for (int i = 0; i < 3; ++i) bias_[i] += cfg_.gyro_bias_walk_radps_sqrt_s * sqrt_dt_ * rng_.normal();
-  if (cfg_.delay_samples == 0) {
+  for (int i = 0; i < 3; ++i) bias_[i] += cfg_.gyro_bias_walk_radps_sqrt_s * sqrt_dt_ * rng_.next();
+  if (ring_.empty()) {
     seen_ = m;
   } else {
-    fifo_.push_back(m);
-    seen_ = fifo_.front();
-    fifo_.pop_front();
+    // The oldest leaves, the newest takes its place.
+    seen_ = ring_[next_];
+    ring_[next_] = m;
+    next_ = (next_ + 1) % ring_.size();
   }
   return seen_;
 }
@@ -77,8 +78,8 @@ const RigidBodyState& SensorModel::sample(const RigidBodyState& x) {
 // ---------------------------------------------------------------------------------------------
 // Thrusters (PLANT.md 6)
 
-Eigen::Matrix<double, 6, Eigen::Dynamic> configuration_matrix(const std::vector<Thruster>& t) {
-  Eigen::Matrix<double, 6, Eigen::Dynamic> B(6, static_cast<Eigen::Index>(t.size()));
+ConfigurationMatrix configuration_matrix(const std::vector<Thruster>& t) {
+  ConfigurationMatrix B(6, static_cast<Eigen::Index>(t.size()));
   for (size_t i = 0; i < t.size(); ++i) {
     B.col(static_cast<Eigen::Index>(i)) << t[i].direction, t[i].position_m.cross(t[i].direction);
   }
@@ -94,7 +95,7 @@ constexpr double kRankTolerance = 1e-9;
 AllocationReport allocation_report(const std::vector<Thruster>& t) {
   AllocationReport r;
   r.thrusters = static_cast<int>(t.size());
-  const Eigen::MatrixXd B = configuration_matrix(t);
+  const Eigen::MatrixXd B = configuration_matrix(t);  // (the SVD wants a plain matrix)
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(B, Eigen::ComputeFullU);
   const Eigen::VectorXd& s = svd.singularValues();
   const double cut = kRankTolerance * (s.size() ? s[0] : 0.0);
@@ -135,34 +136,20 @@ ThrusterBank::ThrusterBank(const std::vector<Thruster>& thrusters, double dt_con
     f_max_[i] = t.max_N;
     lag_[i] = t.time_constant_s > 0.0 ? std::exp(-dt_control_s / t.time_constant_s) : 0.0;
   }
-  f_ = Eigen::VectorXd::Zero(n);
-  f_cmd_ = Eigen::VectorXd::Zero(n);
-  at_limit_.assign(static_cast<size_t>(n), false);
+  f_ = ThrustVector::Zero(n);
+  f_cmd_ = ThrustVector::Zero(n);
 }
 
 Wrench6 ThrusterBank::update(const Wrench6& w_demanded) {
-  const Eigen::VectorXd f_alloc = B_pinv_ * w_demanded;
+  const ThrustVector f_alloc = B_pinv_ * w_demanded;
+  at_limit_mask_ = 0;
   for (Eigen::Index i = 0; i < f_alloc.size(); ++i) {
     f_cmd_[i] = std::clamp(f_alloc[i], f_min_[i], f_max_[i]);
-    at_limit_[static_cast<size_t>(i)] = f_cmd_[i] != f_alloc[i];
+    if (f_cmd_[i] != f_alloc[i]) at_limit_mask_ |= 1u << i;
     // The exact first-order lag over one control period: F_k = f + (F_k-1 - f) exp(-T_c / T).
     f_[i] = f_cmd_[i] + (f_[i] - f_cmd_[i]) * lag_[i];
   }
   return B_ * f_;
 }
-
-// ---------------------------------------------------------------------------------------------
-// Hydrostatics and the Munk moment (PLANT.md 1, 2)
-
-BodyWrench hydrostatic_wrench_B(double W, double B, const Vec3& r_B, const Quat& q) {
-  // R^T e_3: the NED down axis seen from the body.
-  const Vec3 down_B = rotate_unnormalised(q.w(), -q.vec(), Vec3::UnitZ());
-  BodyWrench out;
-  out.f_B_N = (W - B) * down_B;            // f_W + f_B
-  out.tau_B_Nm = r_B.cross(-B * down_B);   // r_B x f_B
-  return out;
-}
-
-Vec3 munk_term_B(const Vec3& A1, const Vec3& v_r) { return v_r.cross(A1.cwiseProduct(v_r)); }
 
 }  // namespace auvtune::engine

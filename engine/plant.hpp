@@ -3,7 +3,6 @@
 // one of each that its config switches on. No I/O.
 #pragma once
 
-#include <deque>
 #include <vector>
 
 #include <Eigen/Core>
@@ -27,7 +26,7 @@ class GaussMarkov3 {
   bool on_ = false;
   double a_ = 0.0, b_ = 0.0;
   Vec3 x_ = Vec3::Zero();
-  SplitMix64 rng_{1};
+  GaussianStream rng_{1};
 };
 
 // The body-frame disturbance torque of PLANT.md 4. bias, pulses and random are held over a physics
@@ -52,7 +51,7 @@ Vec3 wave_torque_B_Nm(const std::vector<TorqueWave>& waves, double t_s);
 
 // What the controllers see (PLANT.md 5): gyro with white noise and a random-walk bias, an
 // attitude with a small random rotation, both delay_samples control periods late. Draws per sample
-// from one SplitMix64 in the order gyro x, y, z, attitude x, y, z, then the bias walk x, y, z.
+// from one GaussianStream in the order gyro x, y, z, attitude x, y, z, then the bias walk x, y, z.
 class SensorModel {
  public:
   SensorModel(const SensorsConfig& c, const RigidBodyState& x0, double dt_control_s);
@@ -65,13 +64,19 @@ class SensorModel {
  private:
   SensorsConfig cfg_;
   double sqrt_dt_;
-  SplitMix64 rng_;
+  GaussianStream rng_;
   Vec3 bias_ = Vec3::Zero();
-  std::deque<RigidBodyState> fifo_;
+  // The delay line: delay_samples measurements, oldest at next_ (a ring, allocated once).
+  std::vector<RigidBodyState> ring_;
+  size_t next_ = 0;
   RigidBodyState seen_;
 };
 
 using Wrench6 = Eigen::Matrix<double, 6, 1>;  // [force (N), torque (N m)], body frame
+// Sized at run time, at most kMaxThrusters: on the stack, so the control loop never allocates.
+using ThrustVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxThrusters, 1>;
+using ConfigurationMatrix = Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, kMaxThrusters>;
+using AllocationMatrix = Eigen::Matrix<double, Eigen::Dynamic, 6, 0, kMaxThrusters, 6>;
 
 // The configuration matrix's reach (PLANT.md 6): its rank, and an orthonormal basis of the wrench
 // directions it cannot produce (empty at full rank 6).
@@ -82,7 +87,7 @@ struct AllocationReport {
 };
 
 // B = [d_1 ... d_n; r_1 x d_1 ... r_n x d_n], 6 x n.
-Eigen::Matrix<double, 6, Eigen::Dynamic> configuration_matrix(const std::vector<Thruster>& t);
+ConfigurationMatrix configuration_matrix(const std::vector<Thruster>& t);
 AllocationReport allocation_report(const std::vector<Thruster>& t);
 
 // Pseudo-inverse allocation, clipping and the exact first-order lag of PLANT.md 6, sampled at the
@@ -93,26 +98,43 @@ class ThrusterBank {
   int size() const { return static_cast<int>(f_.size()); }
   // Allocates the demanded wrench for this control sample and returns the achieved one, B F_k.
   Wrench6 update(const Wrench6& w_demanded);
-  const Eigen::VectorXd& thrust_N() const { return f_; }        // F_k
-  const Eigen::VectorXd& command_N() const { return f_cmd_; }   // B^+ w_d clipped
-  // Per thruster: whether B^+ w_d was outside [f_min, f_max] at the last sample.
-  const std::vector<bool>& at_limit() const { return at_limit_; }
-  const Eigen::Matrix<double, Eigen::Dynamic, 6>& pseudo_inverse() const { return B_pinv_; }
+  const ThrustVector& thrust_N() const { return f_; }        // F_k
+  const ThrustVector& command_N() const { return f_cmd_; }   // B^+ w_d clipped
+  // Bit i: thruster i's B^+ w_d was outside [f_min, f_max] at the last sample.
+  unsigned at_limit_mask() const { return at_limit_mask_; }
+  bool at_limit(int i) const { return (at_limit_mask_ >> i) & 1u; }
+  const AllocationMatrix& pseudo_inverse() const { return B_pinv_; }
 
  private:
-  Eigen::Matrix<double, 6, Eigen::Dynamic> B_;
-  Eigen::Matrix<double, Eigen::Dynamic, 6> B_pinv_;
-  Eigen::VectorXd f_min_, f_max_, lag_;  // lag_i = exp(-T_c / T_i), 0 when T_i = 0
-  Eigen::VectorXd f_, f_cmd_;
-  std::vector<bool> at_limit_;
+  ConfigurationMatrix B_;
+  AllocationMatrix B_pinv_;
+  ThrustVector f_min_, f_max_, lag_;  // lag_i = exp(-T_c / T_i), 0 when T_i = 0
+  ThrustVector f_, f_cmd_;
+  unsigned at_limit_mask_ = 0;
 };
 
-// Hydrostatic force and moment of PLANT.md 1 for the body-to-NED rotation q (need not be unit:
-// RK4 stages drift off the sphere by O(dt^5)).
-BodyWrench hydrostatic_wrench_B(double weight_N, double buoyancy_N, const Vec3& r_B_m,
-                                const Quat& q_NB);
+// R^T e_3, the NED down axis in the body frame, for q = (qw, u) not necessarily unit (RK4 stages):
+// the third row of R(q / |q|), [2(xz - wy), 2(yz + wx), w^2 - x^2 - y^2 + z^2] / |q|^2.
+inline Vec3 down_axis_B(double qw, const Vec3& u) {
+  const double k = 1.0 / (qw * qw + u.squaredNorm());
+  return k * Vec3(2.0 * (u.x() * u.z() - qw * u.y()), 2.0 * (u.y() * u.z() + qw * u.x()),
+                  qw * qw - u.x() * u.x() - u.y() * u.y() + u.z() * u.z());
+}
+
+// Hydrostatic force and moment of PLANT.md 1 for the body-to-NED rotation q (need not be unit):
+// f = (W - B) R^T e_3, moment r_B x (-B R^T e_3). Inline: it runs in every RK4 stage.
+inline BodyWrench hydrostatic_wrench_B(double weight_N, double buoyancy_N, const Vec3& r_B_m,
+                                       const Quat& q_NB) {
+  const Vec3 down_B = down_axis_B(q_NB.w(), q_NB.vec());
+  BodyWrench out;
+  out.f_B_N = (weight_N - buoyancy_N) * down_B;
+  out.tau_B_Nm = r_B_m.cross(-buoyancy_N * down_B);
+  return out;
+}
 // The Munk moment term v_r x (A_1 v_r) of PLANT.md 2 (it enters the rotational equation with a
 // minus sign).
-Vec3 munk_term_B(const Vec3& A1_kg, const Vec3& v_r_B_mps);
+inline Vec3 munk_term_B(const Vec3& A1_kg, const Vec3& v_r_B_mps) {
+  return v_r_B_mps.cross(A1_kg.cwiseProduct(v_r_B_mps));
+}
 
 }  // namespace auvtune::engine

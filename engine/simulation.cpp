@@ -40,11 +40,11 @@ Simulation::Simulation(const Config& cfg)
 void Simulation::build_plant(const RigidBodyState& x_seen_before) {
   const PlantConfig& p = cfg_.plant;
   const double dt = cfg_.physics.dt_s;
-  plant_step_ = PlantStep{};
-  if (p.physics_on()) {
-    plant_step_.plant = &cfg_.plant;
-    plant_step_.weight_N = weight_of(cfg_.vehicle);
-  }
+  plant_step_ = make_plant_step(cfg_.vehicle, &cfg_.plant);
+  // The box clips only when it is tighter than the controller's own saturation.
+  plant_telemetry_ = p.physics_on() || p.sensors.enabled || p.thrusters() ||
+                     p.actuators.torque_limit_Nm < cfg_.controllers.torque_limit_Nm;
+  sample_.plant = PlantTelemetry{};
   current_ = p.current.enabled ? GaussMarkov3(p.current.gauss_markov, dt) : GaussMarkov3();
   disturbance_ = DisturbanceModel(p.disturbance, dt);
   sensors_.reset();
@@ -101,39 +101,38 @@ const ControlSample* Simulation::step() {
     const RigidBodyState& seen = sensors_ ? sensors_->sample(x_) : x_;
     const Vec3 tau_ctrl = controller_->update(seen, sample_.setpoint.attitude, dt_control);
     const Vec3 f_surge = surge_force_B(cfg_.vehicle, sample_.setpoint.u_d_mps, seen.v_B_mps.x());
-    PlantTelemetry& pt = sample_.plant;
-    if (thrusters_) {
-      // PLANT.md 6: the demanded wrench is the surge force and the torque before any clipping.
-      pt.tau_demanded_B_Nm = controller_->telemetry().tau_unsat_B_Nm;
-      Wrench6 w_d;
-      w_d << f_surge, pt.tau_demanded_B_Nm;
-      const Wrench6 w = thrusters_->update(w_d);
-      actuator_.f_B_N = w.head<3>();
-      actuator_.tau_B_Nm = w.tail<3>();
-      const Eigen::VectorXd& f = thrusters_->thrust_N();
-      pt.at_limit_mask = 0;
-      for (int i = 0; i < thrusters_->size(); ++i) {
-        pt.thrust_N[i] = f[i];
-        if (thrusters_->at_limit()[i]) pt.at_limit_mask |= 1u << i;
-      }
-    } else {
-      // The torque box: the controller's torque clipped per axis (a no-op at the paper's 50 N m,
-      // which the controller already applied).
-      pt.tau_demanded_B_Nm = tau_ctrl;
-      actuator_.tau_B_Nm = saturate(tau_ctrl, cfg_.plant.actuators.torque_limit_Nm);
+    if (!plant_telemetry_) {
+      // MODEL.md's plant: the torque box at the controller's own limit, nothing to record.
+      actuator_.tau_B_Nm = tau_ctrl;
       actuator_.f_B_N = f_surge;
-    }
-    pt.tau_achieved_B_Nm = actuator_.tau_B_Nm;
-    pt.f_achieved_B_N = actuator_.f_B_N;
-    if (sensors_) {
-      pt.measured = seen;
-      pt.euler_measured_rad = euler_zyx_from_quat(seen.q_NB);
-    }
-    if (plant_step_.plant) {
-      pt.tau_disturbance_B_Nm = disturbance_.held_B_Nm(t);
-      if (!cfg_.plant.disturbance.wave.empty())
-        pt.tau_disturbance_B_Nm += wave_torque_B_Nm(cfg_.plant.disturbance.wave, t);
-      pt.v_current_N_mps = cfg_.plant.current.velocity_ned_mps + current_.value();
+    } else {
+      PlantTelemetry& pt = sample_.plant;
+      if (thrusters_) {
+        // PLANT.md 6: the demanded wrench is the surge force and the torque before any clipping.
+        pt.tau_demanded_B_Nm = controller_->telemetry().tau_unsat_B_Nm;
+        Wrench6 w_d;
+        w_d << f_surge, pt.tau_demanded_B_Nm;
+        const Wrench6 w = thrusters_->update(w_d);
+        actuator_.f_B_N = w.head<3>();
+        actuator_.tau_B_Nm = w.tail<3>();
+        const ThrustVector& f = thrusters_->thrust_N();
+        for (int i = 0; i < thrusters_->size(); ++i) pt.thrust_N[i] = f[i];
+        pt.at_limit_mask = thrusters_->at_limit_mask();
+      } else {
+        // The torque box: the controller's torque clipped per axis.
+        pt.tau_demanded_B_Nm = tau_ctrl;
+        actuator_.tau_B_Nm = saturate(tau_ctrl, cfg_.plant.actuators.torque_limit_Nm);
+        actuator_.f_B_N = f_surge;
+      }
+      pt.tau_achieved_B_Nm = actuator_.tau_B_Nm;
+      pt.f_achieved_B_N = actuator_.f_B_N;
+      if (sensors_) pt.measured = seen;  // (its Euler angles only where a column is written)
+      if (plant_step_.plant) {
+        pt.tau_disturbance_B_Nm = disturbance_.held_B_Nm(t);
+        if (!cfg_.plant.disturbance.wave.empty())
+          pt.tau_disturbance_B_Nm += wave_torque_B_Nm(cfg_.plant.disturbance.wave, t);
+        pt.v_current_N_mps = cfg_.plant.current.velocity_ned_mps + current_.value();
+      }
     }
     sample_.step = step_;
     sample_.t_s = t;
@@ -154,7 +153,7 @@ const ControlSample* Simulation::step() {
     plant_step_.v_c_N_mps = cfg_.plant.current.velocity_ned_mps + current_.value();
     plant_step_.tau_held_B_Nm = disturbance_.held_B_Nm(t);
     x_ = rk4_step(cfg_.vehicle, x_, actuator_, tank_ ? &contact_set_ : nullptr,
-                  cfg_.tank.contact, dt, &plant_step_);
+                  cfg_.tank.contact, dt, plant_step_);
     current_.advance();
     disturbance_.advance();
   } else {

@@ -18,7 +18,6 @@ namespace auvtune::engine {
 // The plant's side of a control sample (PLANT.md): what the parts that are on did.
 struct PlantTelemetry {
   RigidBodyState measured;              // what the controller saw (sensors on: noisy, delayed)
-  Vec3 euler_measured_rad = Vec3::Zero();
   Vec3 tau_demanded_B_Nm = Vec3::Zero();  // the torque asked of the actuators
   Vec3 tau_achieved_B_Nm = Vec3::Zero();  // the torque they produce (box: clipped; thrusters: B F)
   Vec3 f_achieved_B_N = Vec3::Zero();
@@ -99,6 +98,7 @@ class Simulation {
   // PLANT.md's parts, built by build_plant from cfg_.plant; each null or off when switched off.
   void build_plant(const RigidBodyState& x_seen_before);
   PlantStep plant_step_;
+  bool plant_telemetry_ = false;  // some part beyond MODEL.md's plant is on
   GaussMarkov3 current_;
   DisturbanceModel disturbance_;
   std::unique_ptr<SensorModel> sensors_;

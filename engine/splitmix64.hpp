@@ -52,4 +52,31 @@ class SplitMix64 {
   uint64_t state_;
 };
 
+// Standard normals for the plant's noise (PLANT.md 3-5), where draws are many (a few per physics
+// step) and each stream has one consumer: Box-Muller keeping both outputs, the cosine one first
+// and the sine one at the next call. Half the libm work of SplitMix64::normal per draw; the
+// sequence is fixed by the seed and the number of draws, as PLANT.md asks.
+class GaussianStream {
+ public:
+  explicit GaussianStream(uint64_t seed) : rng_(seed) {}
+  double next() {
+    if (has_spare_) {
+      has_spare_ = false;
+      return spare_;
+    }
+    const double u1 = 1.0 - rng_.uniform01();
+    const double u2 = rng_.uniform01();
+    const double r = std::sqrt(-2.0 * std::log(u1));
+    const double a = 2.0 * M_PI * u2;
+    spare_ = r * std::sin(a);
+    has_spare_ = true;
+    return r * std::cos(a);
+  }
+
+ private:
+  SplitMix64 rng_;
+  double spare_ = 0.0;
+  bool has_spare_ = false;
+};
+
 }  // namespace auvtune::engine

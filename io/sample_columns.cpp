@@ -49,9 +49,10 @@ std::vector<SampleColumn> sample_columns(const PlantConfig& p) {
     cols.push_back({std::move(name), unit, value, false, true, true, arg});
   };
   if (p.sensors.enabled) {  // what the controller saw, next to the true phi ... r
-    add("phi_m", "deg", [](const S& s, int) { return s.plant.euler_measured_rad.x() * kDeg; });
-    add("theta_m", "deg", [](const S& s, int) { return s.plant.euler_measured_rad.y() * kDeg; });
-    add("psi_m", "deg", [](const S& s, int) { return s.plant.euler_measured_rad.z() * kDeg; });
+    // Euler angles of the measured attitude, computed here (the loop does not need them).
+    add("phi_m", "deg", [](const S& s, int k) { return euler_zyx_from_quat(s.plant.measured.q_NB)[k] * kDeg; }, 0);
+    add("theta_m", "deg", [](const S& s, int k) { return euler_zyx_from_quat(s.plant.measured.q_NB)[k] * kDeg; }, 1);
+    add("psi_m", "deg", [](const S& s, int k) { return euler_zyx_from_quat(s.plant.measured.q_NB)[k] * kDeg; }, 2);
     add("p_m", "rad/s", [](const S& s, int) { return s.plant.measured.w_B_radps.x(); });
     add("q_m", "rad/s", [](const S& s, int) { return s.plant.measured.w_B_radps.y(); });
     add("r_m", "rad/s", [](const S& s, int) { return s.plant.measured.w_B_radps.z(); });

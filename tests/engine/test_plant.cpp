@@ -94,7 +94,6 @@ bool SameSample(const ControlSample& a, const ControlSample& b) {
               a.saturated == b.saturated && a.contact == b.contact;
   const PlantTelemetry &p = a.plant, &q = b.plant;
   same = same && SameBits(p.measured, q.measured) &&
-         SameBits(p.euler_measured_rad, q.euler_measured_rad) &&
          SameBits(p.tau_demanded_B_Nm, q.tau_demanded_B_Nm) &&
          SameBits(p.tau_achieved_B_Nm, q.tau_achieved_B_Nm) &&
          SameBits(p.f_achieved_B_N, q.f_achieved_B_N) &&
@@ -442,7 +441,7 @@ TEST(PlantAddedMass, MunkMomentTurnsTheHullThroughRk4) {
   for (const Vec3& v : {Vec3(1.0, 0.5, 0.0), Vec3(-0.8, 0.5, 0.0)}) {
     RigidBodyState x;
     x.v_B_mps = v;
-    const RigidBodyState x1 = rk4_step(veh, x, BodyWrench{}, nullptr, ContactConfig{}, h, &ps);
+    const RigidBodyState x1 = rk4_step(veh, x, BodyWrench{}, nullptr, ContactConfig{}, h, ps);
     const Vec3 alpha = x1.w_B_radps / h;
     const double expected = -(kA1.y() - kA1.x()) * v.x() * v.y() / (kInertia.z() + kA2.z());
     EXPECT_NEAR(alpha.z() / expected, 1.0, 1e-6) << v.transpose();
@@ -454,7 +453,7 @@ TEST(PlantAddedMass, MunkMomentTurnsTheHullThroughRk4) {
   pc.added_mass.enabled = false;
   RigidBodyState x;
   x.v_B_mps = Vec3(1.0, 0.5, 0.0);
-  EXPECT_EQ(rk4_step(veh, x, BodyWrench{}, nullptr, ContactConfig{}, h, &ps).w_B_radps,
+  EXPECT_EQ(rk4_step(veh, x, BodyWrench{}, nullptr, ContactConfig{}, h, ps).w_B_radps,
             Vec3::Zero());
 }
 
@@ -471,7 +470,7 @@ TEST(PlantAddedMass, AddedMassJoinsTheInertia) {
   BodyWrench u;
   u.f_B_N = Vec3(10.0, -20.0, 30.0);
   u.tau_B_Nm = Vec3(1.0, 2.0, -3.0);
-  const RigidBodyState x1 = rk4_step(veh, RigidBodyState{}, u, nullptr, ContactConfig{}, h, &ps);
+  const RigidBodyState x1 = rk4_step(veh, RigidBodyState{}, u, nullptr, ContactConfig{}, h, ps);
   for (int i = 0; i < 3; ++i) {
     EXPECT_NEAR(x1.v_B_mps[i] / h / (u.f_B_N[i] / (kMass_kg + kA1[i])), 1.0, 1e-6) << i;
     EXPECT_NEAR(x1.w_B_radps[i] / h / (u.tau_B_Nm[i] / (kInertia[i] + kA2[i])), 1.0, 1e-6) << i;
@@ -627,10 +626,10 @@ TEST(PlantSensors, FirstSampleUsesTheDrawOrderAndBodyAxes) {
   sc.seed = 77;
   const RigidBodyState x = GenericState();
   SensorModel sensor(sc, x, kDt_s);
-  SplitMix64 rng(77);
+  GaussianStream rng(77);
   Vec3 n_g, n_a;
-  for (int i = 0; i < 3; ++i) n_g[i] = rng.normal();
-  for (int i = 0; i < 3; ++i) n_a[i] = rng.normal();
+  for (int i = 0; i < 3; ++i) n_g[i] = rng.next();
+  for (int i = 0; i < 3; ++i) n_a[i] = rng.next();
   const RigidBodyState m = sensor.sample(x);
   EXPECT_LT((m.w_B_radps - (x.w_B_radps + 0.01 * n_g)).norm(), 1e-15);
   const Vec3 delta = QuatLog(x.q_NB.conjugate() * m.q_NB);
@@ -876,7 +875,7 @@ TEST(PlantThrusters, CommandsAreClippedToTheirRange) {
     const double expect = std::clamp(f[i], -40.0, 50.0);
     EXPECT_NEAR(bank.command_N()[i], expect, 1e-12) << i;
     EXPECT_NEAR(bank.thrust_N()[i], expect, 1e-12) << i;  // T = 0: instant
-    EXPECT_EQ(bank.at_limit()[static_cast<size_t>(i)], expect != f[i]) << i;
+    EXPECT_EQ(bank.at_limit(static_cast<int>(i)), expect != f[i]) << i;
     clipped += expect != f[i];
   }
   EXPECT_GT(clipped, 0);
