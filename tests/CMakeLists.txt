@@ -61,5 +61,5 @@ set_tests_properties(app_plant_cli PROPERTIES TIMEOUT 300)
 add_test(NAME web_unit COMMAND npm --prefix ${PROJECT_SOURCE_DIR}/web test)
 add_test(NAME web_e2e COMMAND node ${PROJECT_SOURCE_DIR}/tests/web/e2e.mjs $<TARGET_FILE:auvtune>)
 set_tests_properties(web_unit PROPERTIES TIMEOUT 120)
-set_tests_properties(web_e2e PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE
+set_tests_properties(web_e2e PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
   ENVIRONMENT "AUVTUNE_WEB_ARTIFACTS=${PROJECT_BINARY_DIR}/web-artifacts")

@@ -17,6 +17,8 @@ export default defineConfig({
     assetsInlineLimit: 0,
   },
   server: {
+    // The vehicle mesh comes from ../assets (the same file the snapshots' renderer reads).
+    fs: { allow: [".", "../assets"] },
     proxy: {
       "/api": { target: backend, changeOrigin: false },
       "/ws": { target: backend.replace(/^http/, "ws"), ws: true },

@@ -73,7 +73,10 @@ try {
     const a = await ui(page, () => window.auvtune.plots());
     await sleep(1000);
     const b = await ui(page, () => window.auvtune.plots());
+    // The thrust plot means nothing with the paper's torque box: hidden until the thrusters are on.
+    assert(b.find((p) => p.key === "thrust")?.shown === false, "the thrust plot shows with the torque box");
     for (let i = 0; i < a.length; i++) {
+      if (!b[i].shown) continue;
       assert(b[i].points > 100, `${b[i].key}: ${b[i].points} points`);
       assert(b[i].xMax - a[i].xMax > 0.5, `${b[i].key}: time went from ${a[i].xMax} to ${b[i].xMax}`);
     }
@@ -384,6 +387,151 @@ try {
     await page.selectOption("#scenario", "paper-table4");
     await page.click("#reset");
     assert(await until(async () => (await config()).scenario.name === "paper-table4", 3000), "not back on paper-table4");
+  });
+
+  // --- the plant beyond the paper (shared/PLANT.md): the Plant panel, measured against true
+  // attitude, the thrust plot and the thrusters in 3D ------------------------------------------
+  const plant = async () => (await rest(base, "GET", "/api/plant")).json;
+  const plantBefore = await plant();
+
+  await check("the Plant panel shows the server's plant; the 3D view draws the vehicle mesh", async () => {
+    await page.locator("#plant-panel").scrollIntoViewIfNeeded();
+    assert(!(await page.isChecked("#plant-sensors-enabled")), "sensors shown on");
+    assert(await page.textContent("#plant-sensors-state") === "off", "sensors state");
+    assert(await page.inputValue("#plant-actuators-model") === "torque_box", "model");
+    assert(await page.inputValue("#plant-hydrostatics-r_B_m-2") === "-0.02", `r_B z ${await page.inputValue("#plant-hydrostatics-r_B_m-2")}`);
+    assert(await page.locator("#plant-thrusters tbody tr").count() === plantBefore.actuators.thrusters.length, "layout rows");
+    assert(/rank 5 of 6 .*cannot produce: roll moment K/.test(await page.textContent("#plant-allocation")), await page.textContent("#plant-allocation"));
+    const st = await ui(page, () => window.auvtune.view.stats);
+    assert(st && st.meshTriangles === 4616 && !st.meshError, `3D view: ${JSON.stringify(st)}`);
+  });
+
+  await check("sensors switched on in the Plant panel: the plots show measured φ θ ψ (and p q r) against the true ones", async () => {
+    await page.fill("#plant-sensors-gyro_sigma_radps", "0.01");
+    await page.fill("#plant-sensors-attitude_sigma_rad", "0.005");
+    await page.check("#plant-sensors-enabled"); // applies the part as shown
+    const on = await until(async () => { const s = (await plant()).sensors; return s.enabled && s.gyro_sigma_radps === 0.01 && s.attitude_sigma_rad === 0.005; }, 3000);
+    assert(on, `GET /api/plant sensors: ${JSON.stringify((await plant()).sensors)}`);
+    await page.waitForFunction(() => document.getElementById("plant-status-sensors").textContent.includes("applied"), null, { timeout: 2000 });
+    assert(await page.textContent("#plant-sensors-state") === "on", "the part is not shown on");
+    await page.locator('section[data-plot="attitude"]').scrollIntoViewIfNeeded();
+    const drawn = await until(() => ui(page, () => window.auvtune.seriesLast("attitude", "θm") !== null && window.auvtune.seriesLast("rates", "qm") !== null), 3000);
+    assert(drawn, `measured series: ${JSON.stringify(await ui(page, () => window.auvtune.plots().map((p) => [p.key, p.labels])))}`);
+    await sleep(1200);
+    // What is drawn is the measurement: θm - θ has the AHRS error's σ (0.005 rad = 0.29°).
+    const d = await ui(page, () => {
+      const { ring } = window.auvtune.tm;
+      const tm = window.auvtune.tm;
+      const a = tm.col("theta"), m = tm.col("theta_m");
+      const xs = [];
+      for (let i = ring.length - 1000; i < ring.length; i++) xs.push(ring.valueAt(m, i) - ring.valueAt(a, i));
+      const mean = xs.reduce((s, x) => s + x, 0) / xs.length;
+      return { n: xs.filter(Number.isFinite).length, sd: Math.sqrt(xs.reduce((s, x) => s + (x - mean) ** 2, 0) / xs.length) };
+    });
+    assert(d.n === 1000 && d.sd > 0.15 && d.sd < 0.5, `θm − θ over the last 1000 samples: ${JSON.stringify(d)}`);
+    console.log(`    θm − θ: σ ${d.sd.toFixed(3)}° (σ_a 0.005 rad = 0.286°)`);
+    await page.locator('section[data-plot="attitude"]').screenshot({ path: join(shots, "11-sensors-attitude.png") });
+  });
+
+  await check("thrusters switched on in the Plant panel: the thrust plot with its min/max lines, the arrows in 3D, the other page follows", async () => {
+    const st0 = await ui(page, () => window.auvtune.view.stats);
+    assert(st0.thrusters === 0, `thrusters drawn with the torque box: ${st0.thrusters}`);
+    await page.locator("#plant-panel").scrollIntoViewIfNeeded();
+    await page.selectOption("#plant-actuators-model", "thrusters"); // applies at once
+    assert(await until(async () => (await plant()).actuators.model === "thrusters", 3000), "GET /api/plant: still the torque box");
+    await page.waitForSelector('section[data-plot="thrust"]:not(.hidden)', { timeout: 3000 });
+    await page.locator('section[data-plot="thrust"]').scrollIntoViewIfNeeded(); // plots off screen are not drawn
+    const thrust = await until(async () => {
+      const p = (await ui(page, () => window.auvtune.plots())).find((q) => q.key === "thrust");
+      return p.shown && (await ui(page, () => window.auvtune.seriesLast("thrust", "f1"))) !== null ? p : null;
+    }, 3000);
+    assert(thrust, "no thrust plot");
+    assert(thrust.labels.join() === "f1,f2,f3,f4,f5,f6", `thrust series ${thrust.labels}`);
+    const g = thrust.guides.map((x) => `${x.y}:${x.label}`).join(" | ");
+    assert(g === "50:max 50 N | -40:min -40 N", `guides ${g}`);
+    const torque = (await ui(page, () => window.auvtune.plots())).find((q) => q.key === "torque");
+    assert(torque.labels.includes("τach y"), `torque series ${torque.labels}`);
+    // A yaw step makes the horizontal thrusters work: arrows as long as the thrust says. The
+    // simulation runs at 0.25x and is paused at a moment of large thrust, for the picture.
+    await page.evaluate(() => window.scrollTo(0, 0));
+    await page.selectOption("#speed", "0.25");
+    const psiD = await latest(page, "psi_d");
+    await page.fill("#sp-psi_deg", String(psiD > 0 ? Math.round(psiD) - 90 : Math.round(psiD) + 90)); // a 90° turn saturates
+    await page.press("#sp-psi_deg", "Enter");
+    const big = await until(() => ui(page, () => window.auvtune.view.stats?.arrows.some((a) => a.length > 0.1)), 4000, 20);
+    await rest(base, "POST", "/api/sim/pause");
+    assert(big, `no long arrow: ${JSON.stringify(await ui(page, () => window.auvtune.view.stats))}`);
+    await sleep(400);
+    const arrows = await ui(page, () => window.auvtune.view.stats);
+    const k = arrows.arrowMPerN;
+    assert(arrows.thrusters === 6 && Math.abs(k - 0.8 / 50) < 1e-9, `thrusters ${arrows.thrusters}, ${k} m/N`);
+    const last = await ui(page, () => { const tm = window.auvtune.tm; return [0, 1, 2, 3, 4, 5].map((i) => tm.ring.valueAt(tm.col(`f${i + 1}`), tm.ring.length - 1)); });
+    arrows.arrows.forEach((a, i) => {
+      assert(Math.abs(a.thrust - last[i]) < 1e-3, `arrow ${i + 1} shows ${a.thrust} N, the stream ${last[i]} N`);
+      const want = Math.abs(a.thrust) * k;
+      assert(a.length === 0 ? want < 0.0041 : Math.abs(a.length - want) < 1e-6, `arrow ${i + 1}: ${a.length} m for ${a.thrust} N`);
+    });
+    assert(arrows.meshTriangles === 4616, "the mesh went");
+    await page.locator(".view3d").screenshot({ path: join(shots, "12-thrusters-3d.png") });
+    await page.locator('section[data-plot="thrust"]').scrollIntoViewIfNeeded();
+    await sleep(300);
+    await page.locator('section[data-plot="thrust"]').screenshot({ path: join(shots, "12-thrust-plot.png") });
+    await page.locator('section[data-plot="torque"]').screenshot({ path: join(shots, "12-torque-achieved.png") });
+    await page.selectOption("#speed", "1");
+    await rest(base, "POST", "/api/sim/resume");
+    console.log(`    arrows ${arrows.arrows.map((a) => `${a.thrust.toFixed(1)} N → ${(a.length * 100).toFixed(1)} cm`).join(", ")}`);
+    // An experiment "with the live plant" carries it (the scenario's own plant otherwise).
+    const known = new Set((await rest(base, "GET", "/api/experiments")).json.experiments.map((e) => e.id));
+    await page.fill("#exp-overrides", "");
+    await page.check("#exp-live-plant");
+    await page.click("#exp-launch");
+    const id = await until(async () => (await rest(base, "GET", "/api/experiments")).json.experiments.map((e) => e.id).find((x) => !known.has(x)), 3000);
+    assert(id, "no experiment");
+    const req = (await rest(base, "GET", `/api/experiments/${id}`)).json.request;
+    assert(req.overrides["plant.actuators"]?.model === "thrusters" && req.overrides["plant.sensors"]?.enabled === true, `overrides ${JSON.stringify(req.overrides).slice(0, 300)}`);
+    await rest(base, "DELETE", `/api/experiments/${id}`);
+    await page.uncheck("#exp-live-plant");
+    // The plant event reached the other page: its panel and plots follow.
+    await page2.waitForFunction(() => document.getElementById("plant-actuators-model").value === "thrusters", null, { timeout: 3000 });
+    assert(/changed by s-/.test(await page2.textContent("#plant-changed")), `page 2: ${await page2.textContent("#plant-changed")}`);
+    await page.bringToFront();
+  });
+
+  await check("a bad plant value shows its message at the field and changes nothing (the page's check and the server's)", async () => {
+    const before = await plant();
+    await page.locator("#plant-panel").scrollIntoViewIfNeeded();
+    await page.fill("#plant-sensors-gyro_sigma_radps", "-1");
+    await page.press("#plant-sensors-gyro_sigma_radps", "Enter");
+    const msg = await page.textContent("#plant-sensors-gyro_sigma_radps-error");
+    assert(msg === "plant.sensors.gyro_sigma_radps = -1 is out of range; valid: [0, 10] rad/s", `message: ${msg}`);
+    assert(await page.locator("#plant-sensors-gyro_sigma_radps.invalid").count() === 1, "the field is not marked");
+    await page.fill("#plant-sensors-delay_samples", "abc");
+    await page.click("#plant-apply-sensors");
+    const delay = await page.textContent("#plant-sensors-delay_samples-error");
+    assert(/delay_samples = "abc" is not a number/.test(delay), `message: ${delay}`);
+    // One only the server checks: a pulse that ends before it starts.
+    await page.click("#plant-pulse-add");
+    const row = page.locator("#plant-pulses tbody tr").last();
+    const start = Number(await row.locator('[data-key="t_start"]').inputValue());
+    await row.locator('[data-key="t_end"]').fill(String(start - 1));
+    await page.click("#plant-apply-disturbance");
+    const err = page.locator("#plant-disturbance .error-line.shown");
+    await err.waitFor({ timeout: 3000 });
+    const text = await err.textContent();
+    assert(/^refused: plant\.disturbance\.pulses\[0\]\.t_end = [\d.]+ is not after t_start/.test(text), `server's message: ${text}`);
+    assert(await row.locator('[data-key="t_end"].invalid').count() === 1, "the cell is not marked");
+    assert(await page.textContent("#plant-status-disturbance") === "refused by the server; nothing changed", "status");
+    await page.locator("#plant-panel").screenshot({ path: join(shots, "13-plant-errors.png") });
+    const after = await plant();
+    assert(JSON.stringify(after) === JSON.stringify(before), `the plant changed: ${JSON.stringify(after.sensors)} ${JSON.stringify(after.disturbance)}`);
+    await page.click("#plant-revert-sensors");
+    await page.click("#plant-revert-disturbance");
+    assert(await page.locator("#plant-pulses tbody tr").count() === 0, "the pulse row stayed after Revert");
+    // Back to the paper's plant for what follows.
+    await page.selectOption("#scenario", "paper-table4");
+    await page.click("#reset");
+    assert(await until(async () => JSON.stringify(await plant()) === JSON.stringify(plantBefore), 3000), "reset did not restore the plant");
+    await page.waitForFunction(() => document.getElementById("plant-actuators-model").value === "torque_box", null, { timeout: 3000 });
   });
 
   await check("a running sweep's progress shows in the header (done/total, runs/s, ETA), then its end", async () => {

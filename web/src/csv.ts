@@ -2,18 +2,20 @@
 
 import type { ColumnRing } from "./ring";
 
-/** Samples [i0, i1) as CSV with a header of t and every column; integers stay integers. */
+/** Samples [i0, i1) as CSV with a header of t and every column (lazy ones only once they hold
+ * a number: the plant's columns appear when their part is on); integers stay integers. */
 export function ringToCsv(ring: ColumnRing, i0: number, i1: number): string {
   const a = Math.max(0, i0);
   const b = Math.min(ring.length, i1);
-  const lines: string[] = ["t," + ring.names.join(",")];
-  const cells: string[] = new Array(ring.cols.length + 1);
+  const used = ring.names.map((_, c) => c).filter((c) => ring.allocated(c));
+  const lines: string[] = ["t," + used.map((c) => ring.names[c]).join(",")];
+  const cells: string[] = new Array(used.length + 1);
   for (let i = a; i < b; i++) {
     const p = ring.slot(i);
     cells[0] = ring.t[p].toFixed(6);
-    for (let c = 0; c < ring.cols.length; c++) {
-      const v = ring.cols[c][p];
-      cells[c + 1] = Number.isNaN(v) ? "" : Number.isInteger(v) ? String(v) : Number(v.toPrecision(7)).toString();
+    for (let k = 0; k < used.length; k++) {
+      const v = ring.cols[used[k]][p];
+      cells[k + 1] = Number.isNaN(v) ? "" : Number.isInteger(v) ? String(v) : Number(v.toPrecision(7)).toString();
     }
     lines.push(cells.join(","));
   }

@@ -13,6 +13,8 @@ export interface NumFieldOptions {
   /** Called on Enter in the number field, and on slider release unless sliderCommits is false. */
   onCommit: (value: number, field: NumField) => void;
   sliderCommits?: boolean;
+  /** false: no slider (a seed, a count); its place in the row stays empty. */
+  slider?: boolean;
 }
 
 export class NumField {
@@ -34,6 +36,7 @@ export class NumField {
     this.ack = h("span", { class: "ack", title: "value the server acknowledged" });
     this.err = h("span", { class: "field-error", role: "alert", id: `${o.id}-error` });
     this.root = h("div", { class: "field", title: o.title ?? "" }, h("label", { for: o.id }, o.label), this.slider, this.input, this.ack, this.err);
+    if (o.slider === false) this.slider.classList.add("invisible");
 
     this.slider.addEventListener("pointerdown", () => (this.dragging = true));
     this.slider.addEventListener("input", () => {
@@ -96,6 +99,13 @@ export class NumField {
   markDirty(d: boolean): void {
     this.dirty = d;
     this.refreshClasses();
+  }
+
+  /** A field that cannot be edited now (it follows another value). */
+  setDisabled(disabled: boolean): void {
+    this.input.disabled = disabled;
+    this.slider.disabled = disabled;
+    this.root.classList.toggle("disabled", disabled);
   }
 
   /** A message under the field (null clears it). */

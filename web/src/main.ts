@@ -8,12 +8,14 @@ import { byId, h, setText } from "./dom";
 import { GainsPanel } from "./gains_panel";
 import { EventLog, ExperimentsPanel, MetricsPanel, RunsPanel, SchedulePanel, SetpointPanel, SimPanel } from "./panels";
 import { PlotBoard, PLOT_DEFS } from "./plots";
+import { PlantPanel } from "./plant_panel";
+import { disturbanceOn, type Plant } from "./plant";
 import { SnapshotPanel } from "./snapshot_panel";
 import { sweepFromEvent, SweepTracker } from "./sweeps";
 import { ringToCsv } from "./csv";
 import { Telemetry } from "./telemetry";
 import { View3D } from "./view3d";
-import type { Config, EventMsg, Hello, LiveSchedule, Status } from "./protocol";
+import type { ColumnInfo, Config, EventMsg, Hello, LiveSchedule, Status } from "./protocol";
 import type { Gains, ScheduleRow } from "./validate";
 
 const tm = new Telemetry(1000);
@@ -55,6 +57,7 @@ follow.addEventListener("change", () => {
 viewBar.append(
   h("label", { for: "view-follow" }, follow, " follow the vehicle"),
   h("span", { class: "dim" }, "solid: vehicle · wireframe: desired attitude · blue: trail · red: contact"),
+  h("span", { class: "dim hidden", id: "view-thrust-legend" }, " · arrows: thrust per thruster (force on the vehicle; faint line: its range)"),
 );
 side.append(viewBar);
 const simPanel = new SimPanel(send);
@@ -68,6 +71,8 @@ const gainPanels = {
   pid: new GainsPanel("pid", (g) => send("set_gains", { controller: "pid", gains: g }), () => conn.session),
   adaptive: new GainsPanel("adaptive", (g) => send("set_gains", { controller: "adaptive", gains: g }), () => conn.session),
 };
+const plantPanel = new PlantPanel((plant) => send("set_plant", { plant }), () => conn.session, () => (tm.ring.length ? tm.ring.lastT : status.t));
+plantPanel.onPlant = (p) => applyPlant(p);
 const schedule = new SchedulePanel();
 const board = new PlotBoard(byId("plots"), tm, () => config);
 const runs = new RunsPanel(tm, exportCsv);
@@ -75,9 +80,9 @@ runs.onOverlayChange = (r) => {
   board.setOverlays(r);
   requestFrame();
 };
-const experiments = new ExperimentsPanel(tm, () => gains);
+const experiments = new ExperimentsPanel(tm, () => gains, () => config?.plant ?? null);
 const log = new EventLog();
-bench.append(gainPanels.pid.root, gainPanels.adaptive.root, schedule.root, runs.root, experiments.root, log.root);
+bench.append(gainPanels.pid.root, gainPanels.adaptive.root, plantPanel.root, schedule.root, runs.root, experiments.root, log.root);
 
 simPanel.onStreamRate = (hz) => {
   wantedRate = hz;
@@ -145,6 +150,17 @@ const plotToggles = h("span", { class: "plot-toggles" },
     });
     return h("label", { for: `show-${d.key}`, title: d.title }, cb, ` ${d.key.replace("_", " ")}`);
   }));
+// A plot that means nothing with this plant (thrust with the torque box) is off, its toggle too.
+board.onAvailability = () => {
+  for (const p of board.plots) {
+    const cb = document.getElementById(`show-${p.def.key}`) as HTMLInputElement | null;
+    if (!cb) continue;
+    cb.disabled = !p.available;
+    cb.parentElement!.classList.toggle("unavailable", !p.available);
+    cb.parentElement!.title = p.available ? p.def.title : `${p.def.title}: ${p.def.note ?? "not available"}`;
+  }
+};
+board.onAvailability();
 toolbar.append(h("label", { for: "window" }, "window "), windowSel, freezeBtn, zoomOut, csvBtn, frozenNote, plotToggles);
 
 function exportCsv(): void {
@@ -166,8 +182,23 @@ function onConnState(s: ConnState, detail: string): void {
   if (s !== "open") log.add(`connection ${detail}`, "warn");
 }
 
+/** A new resolved plant (an ack here, a plant event from anyone): the plots and the 3D view follow. */
+function applyPlant(p: Plant, columns?: ColumnInfo[]): void {
+  if (config) config.plant = p;
+  if (columns) tm.setServerColumns(columns.map((c) => c.name));
+  if (config) view.setConfig(config);
+  board.configChanged();
+  byId("view-thrust-legend").classList.toggle("hidden", p.actuators.model !== "thrusters");
+  requestFrame();
+}
+
 function onHello(m: Hello): void {
   config = m.config;
+  if (m.config.plant) {
+    plantPanel.weightN = (m.config.vehicle.mass ?? NaN) * 9.81;
+    plantPanel.setServer(m.config.plant);
+    byId("view-thrust-legend").classList.toggle("hidden", m.config.plant.actuators.model !== "thrusters");
+  }
   controller = m.controller;
   gains = { pid: m.gains.pid, adaptive: m.gains.adaptive };
   liveSchedule = m.schedule;
@@ -192,7 +223,7 @@ function onHello(m: Hello): void {
     // Said once per page, not at every reconnection.
     if (unknown.length && conn.connects <= 1) log.add(`the server also streams (not plotted here): ${unknown.join(", ")}`);
   }
-  board.invalidate();
+  board.configChanged();
   log.add(`hello: session ${m.session}, ${m.controller}, stream ${m.stream_rate_hz} Hz${conn.connects > 1 ? " (reconnected, resynchronised)" : ""}`);
   // The running/paused state and speed are not in hello; ask. So for sweeps' progress.
   void refreshStatus();
@@ -218,11 +249,16 @@ async function refreshConfig(): Promise<void> {
     const c = await api<Config>("GET", "/api/config");
     config = c;
     view.setConfig(c);
+    if (c.plant) {
+      plantPanel.weightN = (c.vehicle.mass ?? NaN) * 9.81;
+      plantPanel.setServer(c.plant);
+      byId("view-thrust-legend").classList.toggle("hidden", c.plant.actuators.model !== "thrusters");
+    }
     if (c.live) {
       liveSchedule = c.live;
       schedule.setLive(c.live);
     }
-    board.invalidate();
+    board.configChanged();
   } catch {
     /* keep the old one */
   }
@@ -286,6 +322,16 @@ function onEvent(m: EventMsg): void {
       void refreshConfig();
       log.add(`reset (${m.scenario}) by ${who(m)}`);
       break;
+    case "plant": {
+      const p = m.plant as Plant;
+      plantPanel.setServer(p);
+      plantPanel.changedBy(String(m.by), t);
+      applyPlant(p, m.columns as ColumnInfo[] | undefined);
+      const on = [p.hydrostatics.enabled && "hydrostatics", p.added_mass.enabled && "added mass", p.current.enabled && "current",
+        disturbanceOn(p.disturbance) && "disturbance", p.sensors.enabled && "sensors", p.actuators.model === "thrusters" && "thrusters"].filter(Boolean);
+      log.add(`plant set by ${who(m)}${at}: ${on.length ? on.join(", ") : "the paper's"}${on.length ? " on" : ""}`);
+      break;
+    }
     case "paused":
     case "resumed":
       status.running = m.event === "resumed";
@@ -415,14 +461,20 @@ window.auvtune = {
   plots: () =>
     board.plots.map((p) => {
       const x = (p.u?.data[0] ?? []) as number[];
-      return { key: p.def.key, points: x.length, xMin: x[0] ?? null, xMax: x[x.length - 1] ?? null, series: p.u?.series.length ?? 0 };
+      return {
+        key: p.def.key, points: x.length, xMin: x[0] ?? null, xMax: x[x.length - 1] ?? null, series: p.u?.series.length ?? 0,
+        labels: p.series.map((s) => s.label), shown: p.visible && p.available,
+        guides: (p.def.guides?.(config) ?? []).map((g) => ({ y: g.y, label: g.label ?? "" })),
+      };
     }),
+  plant: () => config?.plant ?? null,
+  plantPanel,
   seriesLast: (plot: string, label: string) => {
     const p = board.plots.find((q) => q.def.key === plot);
     const i = p?.u?.series.findIndex((s) => s.label === label) ?? -1;
     if (!p?.u || i < 0) return null;
-    const y = p.u.data[i] as (number | null)[];
-    return y.length ? y[y.length - 1] : null;
+    const y = p.u.data[i] as (number | null)[] | undefined; // undefined until a rebuilt plot is drawn
+    return y?.length ? y[y.length - 1] : null;
   },
   onFrame: (cb: (now: number) => void) => frameListeners.add(cb),
   offFrame: (cb: (now: number) => void) => frameListeners.delete(cb),

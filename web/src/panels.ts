@@ -9,6 +9,7 @@ import { NumField } from "./fields";
 import { parseCsv } from "./csv";
 import { reportPath } from "./pictures";
 import type { Ack, LiveSchedule, SegmentMetrics } from "./protocol";
+import { livePlantOverrides, type Plant } from "./plant";
 import type { Column, KeptRun, Telemetry } from "./telemetry";
 import {
   fmtNum, parseNumber, ROW_KEYS, SETPOINT_SPECS, TABLE4, validateSchedule, validateSetpoint,
@@ -445,16 +446,23 @@ export class ExperimentsPanel {
   private readonly scenario: HTMLSelectElement;
   private readonly controller: HTMLSelectElement;
   private readonly useGains: HTMLInputElement;
+  private readonly usePlant: HTMLInputElement;
   private readonly overrides: HTMLTextAreaElement;
   private readonly list: HTMLElement;
   private readonly errors = new ErrorLine();
   private readonly mine = new Map<string, ExperimentInfo>();
 
-  constructor(private readonly tm: Telemetry, private readonly liveGains: () => Record<string, Gains> | null) {
+  constructor(
+    private readonly tm: Telemetry,
+    private readonly liveGains: () => Record<string, Gains> | null,
+    private readonly livePlant: () => Plant | null = () => null,
+  ) {
     this.scenario = h("select", { id: "exp-scenario", "aria-label": "scenario" });
     this.controller = h("select", { id: "exp-controller", "aria-label": "controller" }, h("option", { value: "pid" }, "pid"), h("option", { value: "adaptive" }, "adaptive"));
     this.useGains = h("input", { type: "checkbox", id: "exp-live-gains" });
     this.useGains.checked = true;
+    // Off by default: a scenario's plant is part of what it is (pool-realistic).
+    this.usePlant = h("input", { type: "checkbox", id: "exp-live-plant" });
     this.overrides = h("textarea", { id: "exp-overrides", rows: 2, spellcheck: "false", placeholder: '{"controllers.pid.kp": [80, 80, 60]}', "aria-label": "overrides" });
     const launch = h("button", { type: "button", class: "primary", id: "exp-launch" }, "Launch");
     launch.addEventListener("click", () => void this.launch());
@@ -463,7 +471,8 @@ export class ExperimentsPanel {
       "section", { class: "panel experiments-panel", id: "experiments-panel" },
       h("h2", {}, "Experiments"),
       h("p", { class: "hint" }, "Runs the whole scenario at full speed apart from the live simulation."),
-      h("div", { class: "row" }, this.scenario, this.controller, h("label", { for: "exp-live-gains" }, this.useGains, " with the live gains")),
+      h("div", { class: "row" }, this.scenario, this.controller, h("label", { for: "exp-live-gains" }, this.useGains, " with the live gains"),
+        h("label", { for: "exp-live-plant", title: "the live plant (the Plant panel) in place of the scenario's" }, this.usePlant, " and plant")),
       h("label", { for: "exp-overrides", class: "lbl" }, "overrides (JSON, path: value)"),
       this.overrides,
       h("div", { class: "actions" }, launch),
@@ -499,6 +508,8 @@ export class ExperimentsPanel {
     if (this.useGains.checked && g) {
       for (const [k, v] of Object.entries(g[controller] ?? {})) overrides[`controllers.${controller}.${k}`] = v;
     }
+    const p = this.livePlant();
+    if (this.usePlant.checked && p) Object.assign(overrides, livePlantOverrides(p));
     Object.assign(overrides, extra);
     try {
       const res = await api<{ id: string; status: string }>("POST", "/api/experiments", {

@@ -7,20 +7,28 @@
 // of that window while the simulation runs on; dragging zooms (and freezes), double-click
 // zooms back out. All plots share the x range and the cursor. Redrawn at most once per
 // animation frame, and only when something changed.
+//
+// The plant's parts (shared/PLANT.md) add series while they are on: the measured attitude and
+// rates (sensors) as thin dotted lines over the true ones, the achieved torque (thrusters) and
+// the disturbance torque beside the control moments, and a plot of the thrust per thruster with
+// its limits, shown only with the thruster model. A plant change rebuilds the plots it affects.
 
 import uPlot from "uplot";
 import "uplot/dist/uPlot.min.css";
 import { h, setText } from "./dom";
 import { decimate, resample, type PlotData } from "./decimate";
 import type { ColumnRing } from "./ring";
-import type { Column, KeptRun, Telemetry } from "./telemetry";
+import { thrustColumn, type Column, type KeptRun, type Telemetry } from "./telemetry";
 import type { Config } from "./protocol";
+import { plantShape, THRUSTER_COLORS, thrustLimits } from "./plant";
 
 export interface SeriesDef {
   label: string;
   col: Column;
   color: string;
   dash?: number[];
+  width?: number;
+  alpha?: number; // the stroke's opacity (measured series are drawn lighter)
   overlay?: boolean; // kept runs of this column are drawn too
 }
 
@@ -36,10 +44,18 @@ export interface PlotDef {
   unit: string;
   digits: number;
   series: SeriesDef[];
+  /** Series that depend on the plant (drawn after `series`). */
+  extra?: (cfg: Config | null) => SeriesDef[];
+  /** Whether the plot means anything with this config (else it is hidden). */
+  available?: (cfg: Config | null) => boolean;
   guides?: (cfg: Config | null) => Guide[];
   yRange?: (min: number, max: number, cfg: Config | null) => [number, number];
   note?: string;
 }
+
+/** The measured attitude or rates (sensors on), drawn thin and dotted over the true ones. */
+const measured = (defs: [string, Column, string][]) => (cfg: Config | null): SeriesDef[] =>
+  plantShape(cfg?.plant).sensors ? defs.map(([label, col, color]) => ({ label, col, color, dash: [2, 2], width: 1, alpha: 0.75 })) : [];
 
 const RED = "#d1495b";
 const GREEN = "#2e8b57";
@@ -58,6 +74,7 @@ export const PLOT_DEFS: PlotDef[] = [
       { label: "θd", col: "theta_d", color: GREEN, dash: [6, 4] },
       { label: "ψd", col: "psi_d", color: BLUE, dash: [6, 4] },
     ],
+    extra: measured([["φm", "phi_m", RED], ["θm", "theta_m", GREEN], ["ψm", "psi_m", BLUE]]),
   },
   {
     key: "error", title: "Geodesic attitude error 2 acos|w̃|", unit: "deg", digits: 3,
@@ -71,16 +88,69 @@ export const PLOT_DEFS: PlotDef[] = [
       { label: "τy", col: "tau_y", color: GREEN, overlay: true },
       { label: "τz", col: "tau_z", color: BLUE, overlay: true },
     ],
+    extra: (cfg) => {
+      const shape = plantShape(cfg?.plant);
+      const out: SeriesDef[] = [];
+      if (shape.thrusters) {
+        out.push(
+          { label: "τach x", col: "tau_ach_x", color: RED, dash: [8, 3], width: 1.5, alpha: 0.7 },
+          { label: "τach y", col: "tau_ach_y", color: GREEN, dash: [8, 3], width: 1.5, alpha: 0.7 },
+          { label: "τach z", col: "tau_ach_z", color: BLUE, dash: [8, 3], width: 1.5, alpha: 0.7 },
+        );
+      }
+      if (shape.disturbance) {
+        out.push(
+          { label: "τdist x", col: "tau_dist_x", color: "#a0522d", dash: [2, 2] },
+          { label: "τdist y", col: "tau_dist_y", color: "#708090", dash: [2, 2] },
+          { label: "τdist z", col: "tau_dist_z", color: "#9acd32", dash: [2, 2] },
+        );
+      }
+      return out;
+    },
     guides: (cfg) => {
       const lim = cfg?.controllers.torque_limit ?? 50;
-      return [
+      const out = [
         { y: lim, color: "#b00020", label: `+${lim} N m limit` },
         { y: -lim, color: "#b00020", label: `−${lim} N m limit` },
       ];
+      // The plant's torque box clips again, at its own limit.
+      const box = cfg?.plant?.actuators;
+      if (box && box.model === "torque_box" && box.torque_limit_Nm !== lim) {
+        const b = box.torque_limit_Nm;
+        out.push({ y: b, color: "#e07000", label: `+${b} N m box` }, { y: -b, color: "#e07000", label: `−${b} N m box` });
+      }
+      return out;
     },
     yRange: (min, max, cfg) => {
       const lim = (cfg?.controllers.torque_limit ?? 50) * 1.12;
       return [Math.min(min, -lim), Math.max(max, lim)];
+    },
+  },
+  {
+    key: "thrust", title: "Thrust per thruster f_i with its limits", unit: "N", digits: 2,
+    note: "thruster model only",
+    series: [],
+    extra: (cfg) => {
+      const th = cfg?.plant?.actuators.thrusters ?? [];
+      return plantShape(cfg?.plant).thrusters ? th.map((_, i) => ({ label: `f${i + 1}`, col: thrustColumn(i), color: THRUSTER_COLORS[i % THRUSTER_COLORS.length] })) : [];
+    },
+    available: (cfg) => plantShape(cfg?.plant).thrusters > 0,
+    guides: (cfg) => {
+      if (!plantShape(cfg?.plant).thrusters) return [];
+      const lims = thrustLimits(cfg!.plant!.actuators.thrusters);
+      const n = cfg!.plant!.actuators.thrusters.length;
+      return lims.map((g) => ({
+        y: g.y, color: g.kind === "max" ? "#b00020" : "#5a3fb0",
+        label: `${g.kind} ${g.y} N${g.which.length === n ? "" : ` (f${g.which.join(", f")})`}`,
+      }));
+    },
+    yRange: (min, max, cfg) => {
+      const lims = thrustLimits(cfg?.plant?.actuators.thrusters ?? []).map((g) => g.y);
+      if (!lims.length) return [min, max];
+      const lo = Math.min(...lims);
+      const hi = Math.max(...lims);
+      const pad = (hi - lo) * 0.08;
+      return [Math.min(min, lo - pad), Math.max(max, hi + pad)];
     },
   },
   {
@@ -90,6 +160,7 @@ export const PLOT_DEFS: PlotDef[] = [
       { label: "q", col: "q", color: GREEN, overlay: true },
       { label: "r", col: "r", color: BLUE, overlay: true },
     ],
+    extra: measured([["pm", "p_m", RED], ["qm", "q_m", GREEN], ["rm", "r_m", BLUE]]),
   },
   {
     key: "rates_ned", title: "NED angular velocity ω_N = R ω_B (Fig. 6)", unit: "rad/s", digits: 4,
@@ -127,9 +198,11 @@ class Plot {
   readonly chartHost: HTMLElement;
   u: uPlot | null = null;
   visible = true; // switched on by the user
+  available = true; // means something with the config (the thrust plot: thrusters on)
   onScreen = true; // inside the viewport (plots scrolled away are not drawn)
   stale = false; // data changed while it was not drawn
-  hidden = new Set<number>(); // series numbers the user switched off
+  hidden = new Set<string>(); // labels of the series the user switched off
+  series: SeriesDef[] = []; // def.series and the plant's extra ones, as built
   private overlays: { run: KeptRun; def: SeriesDef }[] = [];
   private cols: number[] = [];
   private buf: PlotData = { x: [], ys: [] };
@@ -154,17 +227,20 @@ class Plot {
     const d = this.def;
     this.overlays = [];
     for (const run of runs) for (const s of d.series) if (s.overlay) this.overlays.push({ run, def: s });
-    this.cols = d.series.map((s) => this.board.tm.col(s.col));
+    this.series = [...d.series, ...(d.extra?.(this.board.config()) ?? [])];
+    this.cols = this.series.map((s) => this.board.tm.col(s.col));
     const series: uPlot.Series[] = [{ label: "t" }];
-    d.series.forEach((s, i) => {
-      series.push({ label: s.label, stroke: s.color, width: 1, dash: s.dash, show: !this.hidden.has(i + 1), points: { show: false } });
+    this.series.forEach((s) => {
+      const stroke = s.alpha !== undefined ? withAlpha(s.color, s.alpha) : s.color;
+      series.push({ label: s.label, stroke, width: s.width ?? 1, dash: s.dash, show: !this.hidden.has(s.label), points: { show: false } });
     });
-    this.overlays.forEach((o, k) => {
+    this.overlays.forEach((o) => {
       const runIndex = runs.indexOf(o.run);
+      const label = `${o.def.label} #${o.run.id}`;
       series.push({
-        label: `${o.def.label} #${o.run.id}`, stroke: withAlpha(o.def.color, 0.55), width: 1.25,
+        label, stroke: withAlpha(o.def.color, 0.55), width: 1.25,
         dash: OVERLAY_DASH[runIndex % OVERLAY_DASH.length], points: { show: false },
-        show: !this.hidden.has(d.series.length + k + 1),
+        show: !this.hidden.has(label),
       });
     });
     const board = this.board;
@@ -235,13 +311,14 @@ class Plot {
       if (i === 0) return;
       const sw = h("span", { class: "swatch" });
       sw.style.borderTopColor = String(s.stroke);
-      if (s.dash) sw.classList.add("dashed");
-      const chip = h("button", { type: "button", class: "chip", title: "show or hide" }, sw, String(s.label));
-      chip.classList.toggle("off", this.hidden.has(i));
+      if (s.dash) sw.classList.add(s.dash[0] <= 2 ? "dotted" : "dashed");
+      const label = String(s.label);
+      const chip = h("button", { type: "button", class: "chip", title: "show or hide", "data-series": label }, sw, label);
+      chip.classList.toggle("off", this.hidden.has(label));
       chip.addEventListener("click", () => {
-        const show = this.hidden.has(i);
-        if (show) this.hidden.delete(i);
-        else this.hidden.add(i);
+        const show = this.hidden.has(label);
+        if (show) this.hidden.delete(label);
+        else this.hidden.add(label);
         chip.classList.toggle("off", !show);
         this.u?.setSeries(i, { show });
       });
@@ -279,7 +356,7 @@ class Plot {
   /** New data for the range [board.xMin, board.xMax] of `ring`. */
   render(ring: ColumnRing, i0: number, i1: number, offset: number): void {
     const u = this.u;
-    if (!u || !this.visible) return;
+    if (!u || !this.visible || !this.available) return;
     if (!this.onScreen) {
       this.stale = true;
       return;
@@ -312,7 +389,7 @@ class Plot {
     const i = ring.nearest(t);
     if (i < 0) return;
     const parts = [`${left >= 0 ? "cursor" : "latest"} t = ${ring.tAt(i).toFixed(3)} s`];
-    this.def.series.forEach((s, k) => {
+    this.series.forEach((s, k) => {
       const v = ring.valueAt(this.cols[k], i);
       parts.push(`${s.label} ${Number.isNaN(v) ? "–" : v.toFixed(this.def.digits)}`);
     });
@@ -369,8 +446,31 @@ export class PlotBoard {
   }
 
   rebuild(): void {
-    for (const p of this.plots) p.build(this.width(), this.plotHeight, this.overlayRuns);
+    this.shapeKey = this.shapeOf();
+    for (const p of this.plots) {
+      p.available = p.def.available?.(this.config()) ?? true;
+      p.root.classList.toggle("hidden", !(p.visible && p.available));
+      p.build(this.width(), this.plotHeight, this.overlayRuns);
+    }
     this.dirty = true;
+    this.onAvailability();
+  }
+
+  private shapeKey = "";
+  /** Called after a rebuild: which plots mean something may have changed (the toolbar's toggles). */
+  onAvailability: () => void = () => {};
+
+  /** What the plots' series depend on in the config: the plant's parts and the layout's size and limits. */
+  private shapeOf(): string {
+    const cfg = this.config();
+    const th = cfg?.plant?.actuators.thrusters ?? [];
+    return `${plantShape(cfg?.plant).key}|${th.map((t) => `${t.min_N},${t.max_N}`).join(";")}|${cfg?.plant?.actuators.torque_limit_Nm}`;
+  }
+
+  /** The config changed (hello, a plant change, a reset): rebuild the plots if their series did. */
+  configChanged(): void {
+    if (this.shapeOf() !== this.shapeKey) this.rebuild();
+    else this.dirty = true;
   }
 
   private resize(): void {
@@ -387,7 +487,7 @@ export class PlotBoard {
     const p = this.plots.find((x) => x.def.key === key);
     if (!p) return;
     p.visible = on;
-    p.root.classList.toggle("hidden", !on);
+    p.root.classList.toggle("hidden", !(on && p.available));
     this.dirty = true;
   }
 

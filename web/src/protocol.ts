@@ -1,5 +1,6 @@
 // Message shapes of server/PROTOCOL.md (version 1), as far as the dashboard reads them.
 
+import type { Plant } from "./plant";
 import type { Gains, ScheduleRow, Smoothing } from "./validate";
 
 export interface ServerError {
@@ -50,11 +51,18 @@ export interface LiveSchedule {
 
 export interface Config {
   controller: string;
-  vehicle: { size: number[]; inertia: number[]; damping_quadratic: number[]; damping_linear: number[] };
+  vehicle: { size: number[]; mass?: number; inertia: number[]; damping_quadratic: number[]; damping_linear: number[] };
   controllers: { torque_limit: number; rate_hz: number; pid: Gains; adaptive: Gains };
   tank: { size: number[]; center: number[]; wall_thickness: number };
   scenario: { name: string; duration: number; schedule: ScheduleRow[]; smoothing?: Smoothing };
   live?: LiveSchedule;
+  /** shared/PLANT.md; absent from a server that predates it. */
+  plant?: Plant;
+}
+
+export interface ColumnInfo {
+  name: string;
+  unit: string;
 }
 
 export interface Hello {
@@ -68,7 +76,7 @@ export interface Hello {
   schedule: LiveSchedule;
   stream_rate_hz: number;
   /** The state batch's columns, from the server's one table of sample columns. */
-  columns?: { name: string; unit: string }[];
+  columns?: ColumnInfo[];
   scenarios?: string[];
   state: { sample?: Record<string, number>; metrics?: SegmentMetrics; status?: Status };
 }

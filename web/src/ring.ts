@@ -1,23 +1,37 @@
 // A fixed-capacity ring of samples stored column-wise: one Float64 time column and Float32
 // value columns. Memory is allocated once, so however long the page runs it holds at most
 // `capacity` samples; the oldest fall off as new ones arrive.
+//
+// Lazy columns (those of plant parts that may never be switched on: measured angles, thrust
+// per thruster, ...) share one all-NaN column until their first number arrives; only then do
+// they get storage of their own. Readers see NaN either way.
 
 export class ColumnRing {
   readonly names: readonly string[];
   readonly capacity: number;
   readonly t: Float64Array;
   readonly cols: Float32Array[];
+  readonly lazy: readonly string[];
   private readonly index = new Map<string, number>();
+  private readonly nanCol: Float32Array | null; // shared by every lazy column without storage
   private start = 0; // physical position of logical sample 0
   private len = 0;
 
-  constructor(names: readonly string[], capacity: number) {
+  constructor(names: readonly string[], capacity: number, lazy: readonly string[] = []) {
     if (!(capacity >= 1)) throw new RangeError(`capacity ${capacity} must be at least 1`);
     this.names = names;
+    this.lazy = lazy;
     this.capacity = Math.floor(capacity);
     this.t = new Float64Array(this.capacity);
-    this.cols = names.map(() => new Float32Array(this.capacity));
+    const isLazy = new Set(lazy);
+    this.nanCol = lazy.length ? new Float32Array(this.capacity).fill(NaN) : null;
+    this.cols = names.map((n) => (isLazy.has(n) ? this.nanCol! : new Float32Array(this.capacity)));
     names.forEach((n, i) => this.index.set(n, i));
+  }
+
+  /** Whether column c has storage (a lazy column gets it with its first number). */
+  allocated(c: number): boolean {
+    return this.cols[c] !== this.nanCol;
   }
 
   get length(): number {
@@ -75,7 +89,15 @@ export class ColumnRing {
       this.start = this.start + 1 === this.capacity ? 0 : this.start + 1;
     }
     this.t[p] = t;
-    for (let c = 0; c < this.cols.length; c++) this.cols[c][p] = values[c];
+    const cols = this.cols;
+    for (let c = 0; c < cols.length; c++) {
+      const v = values[c];
+      if (cols[c] === this.nanCol) {
+        if (Number.isNaN(v)) continue;
+        cols[c] = new Float32Array(this.capacity).fill(NaN);
+      }
+      cols[c][p] = v;
+    }
   }
 
   /** First logical index whose time is >= t (length if none). */
@@ -109,7 +131,7 @@ export class ColumnRing {
   copyRange(i0: number, i1: number): ColumnRing {
     const a = Math.max(0, i0);
     const b = Math.min(this.len, i1);
-    const out = new ColumnRing(this.names, Math.max(1, b - a));
+    const out = new ColumnRing(this.names, Math.max(1, b - a), this.lazy);
     const row = new Float64Array(this.cols.length);
     for (let i = a; i < b; i++) {
       const p = this.slot(i);

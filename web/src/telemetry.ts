@@ -7,6 +7,22 @@ import { mergeBatch, type MergeResult } from "./merge";
 import { rotate, type Quat } from "./quat";
 import type { SegmentMetrics, StateBatch } from "./protocol";
 
+/** The most thrusters a layout has (engine/plant_config.hpp, kMaxThrusters). */
+export const MAX_THRUSTERS = 16;
+
+/**
+ * The columns of the plant's parts (shared/PLANT.md), streamed only while their part is on:
+ * the measured attitude and rates (sensors), the thrust per thruster and the demanded and
+ * achieved torque (thrusters), the disturbance torque, the water current. Stored lazily (no
+ * memory until the first number), read from every batch that has them.
+ */
+export const PLANT_COLUMNS = [
+  "phi_m", "theta_m", "psi_m", "p_m", "q_m", "r_m",
+  "f1", "f2", "f3", "f4", "f5", "f6", "f7", "f8", "f9", "f10", "f11", "f12", "f13", "f14", "f15", "f16",
+  "tau_dem_x", "tau_dem_y", "tau_dem_z", "tau_ach_x", "tau_ach_y", "tau_ach_z",
+  "tau_dist_x", "tau_dist_y", "tau_dist_z", "vc_n", "vc_e", "vc_d",
+] as const;
+
 /** Stored columns besides t, in CSV order. theta_hat_k follows Θ = (Ixx, a_p, Iyy, a_q, Izz, a_r). */
 export const COLUMNS = [
   "phi", "theta", "psi", "phi_d", "theta_d", "psi_d", "err_deg",
@@ -14,8 +30,12 @@ export const COLUMNS = [
   "tau_x", "tau_y", "tau_z",
   "theta_hat_0", "theta_hat_1", "theta_hat_2", "theta_hat_3", "theta_hat_4", "theta_hat_5",
   "u", "x", "y", "z", "qw", "qx", "qy", "qz", "contact", "segment",
+  ...PLANT_COLUMNS,
 ] as const;
 export type Column = (typeof COLUMNS)[number];
+
+/** Thrust column of thruster i (0-based). */
+export const thrustColumn = (i: number): Column => `f${i + 1}` as Column;
 
 /** Straight from the batch (same name) until the server's hello says which columns it sends;
  * the rest are derived in ingest. */
@@ -25,6 +45,7 @@ const DIRECT: readonly Column[] = [
 ];
 
 const isColumn = (name: string): name is Column => (COLUMNS as readonly string[]).includes(name);
+const isPlant = (name: string): boolean => (PLANT_COLUMNS as readonly string[]).includes(name);
 
 export const MAX_WINDOW_S = 300;
 
@@ -58,6 +79,8 @@ export interface Pose {
   q: Quat;
   qd: Quat | null; // desired attitude from the Euler setpoint columns
   contact: boolean;
+  /** Thrust per thruster (N), MAX_THRUSTERS long, NaN where not streamed (torque box). */
+  thrust: Float32Array;
 }
 
 const MAX_UNPINNED = 6;
@@ -90,7 +113,7 @@ export class Telemetry {
   runsVersion = 0;
 
   constructor(rateHz = 1000) {
-    this.ring = new ColumnRing(COLUMNS, capacityFor(rateHz));
+    this.ring = new ColumnRing(COLUMNS, capacityFor(rateHz), PLANT_COLUMNS);
     COLUMNS.forEach((c, i) => (this.colIndex[c] = i));
     this.current = { kind: "connect", controller: "pid", t0: 0, label: "" };
   }
@@ -105,7 +128,7 @@ export class Telemetry {
     if (cap === this.ring.capacity) return;
     const old = this.ring;
     const keep = Math.min(old.length, cap);
-    const next = new ColumnRing(COLUMNS, cap);
+    const next = new ColumnRing(COLUMNS, cap, PLANT_COLUMNS);
     const row = new Float64Array(COLUMNS.length);
     for (let i = old.length - keep; i < old.length; i++) {
       for (let c = 0; c < COLUMNS.length; c++) row[c] = old.valueAt(c, i);
@@ -122,9 +145,11 @@ export class Telemetry {
   }
 
   /** The batch columns the server's hello lists (its one table of sample columns): those the
-   * page stores are read from each batch. Returns the names it does not know (new columns). */
+   * page stores are read from each batch. Returns the names it does not know (new columns).
+   * The plant's columns come and go with their parts (a plant change, a reset to another
+   * scenario): they are read from every batch that carries them, listed or not. */
   setServerColumns(names: readonly string[]): string[] {
-    this.direct = names.filter(isColumn).filter((n) => n !== "segment");
+    this.direct = names.filter(isColumn).filter((n) => n !== "segment" && !isPlant(n));
     return names.filter((n) => !isColumn(n) && n !== "t");
   }
 
@@ -133,6 +158,7 @@ export class Telemetry {
   ingest(b: StateBatch): MergeResult {
     if (this.lastSeq >= 0 && b.seq > this.lastSeq + 1) this.gaps += b.seq - this.lastSeq - 1;
     const cols = this.direct.map((name) => [this.colIndex[name], b[name] as number[] | undefined] as const);
+    for (const name of PLANT_COLUMNS) cols.push([this.colIndex[name], b[name] as number[] | undefined]);
     const th = b.theta_hat;
     const row = this.row;
     const ci = this.colIndex;
@@ -177,12 +203,15 @@ export class Telemetry {
       const k = n - 1;
       read(k, row);
       const t = b.t[k];
+      const thrust = new Float32Array(MAX_THRUSTERS);
+      for (let j = 0; j < MAX_THRUSTERS; j++) thrust[j] = row[ci.f1 + j];
       this.pose = {
         t,
         pos: [row[ci.x], row[ci.y], row[ci.z]],
         q: [row[ci.qw], row[ci.qx], row[ci.qy], row[ci.qz]],
         qd: null,
         contact: row[ci.contact] > 0.5,
+        thrust,
       };
       for (let j = 0; j < n; j++) {
         const tj = b.t[j];

@@ -2,7 +2,8 @@
 // (scene3d.ts) rendered in a worker where the browser can (OffscreenCanvas), else here.
 
 import { h } from "./dom";
-import { DEFAULT_CAMERA, TRAIL_MAX, type CameraPose, type SceneConfig, type ScenePose } from "./scene_shared";
+import { DEFAULT_CAMERA, TRAIL_MAX, type CameraPose, type SceneConfig, type ScenePose, type SceneStats } from "./scene_shared";
+import { THRUSTER_COLORS } from "./plant";
 import type { Scene3D } from "./scene3d";
 import type { Config } from "./protocol";
 import type { Pose } from "./telemetry";
@@ -16,6 +17,8 @@ export class View3D {
   reason = "";
   mode: "worker" | "page" | "none" = "none";
   renders = 0;
+  /** What the scene drew last (mesh, thrust arrows), for the tests. */
+  stats: SceneStats | null = null;
   private worker: Worker | null = null;
   private local: Scene3D | null = null;
   private cam: CameraPose = { ...DEFAULT_CAMERA };
@@ -35,7 +38,10 @@ export class View3D {
         this.worker = new Worker(new URL("./view3d_worker.ts", import.meta.url), { type: "module" });
         this.worker.onmessage = (ev: MessageEvent<FromWorker>) => {
           const m = ev.data;
-          if (m.type === "rendered") this.renders = m.renders;
+          if (m.type === "rendered") {
+            this.renders = m.renders;
+            this.stats = m.stats;
+          }
           if (m.type === "error") this.fallBack(m.message);
         };
         this.worker.onerror = (e) => this.fallBack(e.message);
@@ -97,7 +103,11 @@ export class View3D {
   }
 
   setConfig(cfg: Config): void {
-    const config: SceneConfig = { tankSize: cfg.tank.size as Vec3, tankCenter: cfg.tank.center as Vec3, vehicleSize: cfg.vehicle.size as Vec3 };
+    const act = cfg.plant?.actuators;
+    const thrusters = act?.model === "thrusters"
+      ? act.thrusters.map((t, i) => ({ pos: t.position_m, dir: t.direction, min: t.min_N, max: t.max_N, color: THRUSTER_COLORS[i % THRUSTER_COLORS.length] }))
+      : null;
+    const config: SceneConfig = { tankSize: cfg.tank.size as Vec3, tankCenter: cfg.tank.center as Vec3, vehicleSize: cfg.vehicle.size as Vec3, thrusters };
     this.lastConfig = config;
     if (this.worker) this.send({ type: "config", config });
     this.local?.setConfig(config);
@@ -108,7 +118,8 @@ export class View3D {
     if (!this.available) return;
     const n = Math.min(trail.length, TRAIL_MAX);
     for (let i = 0; i < n; i++) this.trail.set(trail[trail.length - n + i], 3 * i);
-    const p: ScenePose = { pos: pose.pos, q: pose.q, contact: pose.contact, setpointDeg, trail: this.trail.slice(0, 3 * n) };
+    const thrust = this.lastConfig?.thrusters ? pose.thrust : null;
+    const p: ScenePose = { pos: pose.pos, q: pose.q, contact: pose.contact, setpointDeg, trail: this.trail.slice(0, 3 * n), thrust };
     if (this.worker) this.send({ type: "pose", pose: p });
     this.local?.update(p);
     this.label.textContent = `t ${pose.t.toFixed(2)} s   NED (${pose.pos.map((v) => v.toFixed(2)).join(", ")}) m` + (pose.contact ? "   CONTACT" : "");
@@ -161,7 +172,10 @@ export class View3D {
   render(): boolean {
     if (!this.local) return false;
     const drew = this.local.render();
-    if (drew) this.renders = this.local.renders;
+    if (drew) {
+      this.renders = this.local.renders;
+      this.stats = this.local.stats();
+    }
     return drew;
   }
 }

@@ -3,7 +3,7 @@
 // WebGL is emulated in software and reading its frames back for the page costs more than all
 // the plots; here it costs the worker, not the page's frame rate.
 
-import { Scene3D, type CameraPose, type SceneConfig, type ScenePose } from "./scene3d";
+import { Scene3D, type CameraPose, type SceneConfig, type ScenePose, type SceneStats } from "./scene3d";
 
 export type ToWorker =
   | { type: "init"; canvas: OffscreenCanvas; width: number; height: number; pixelRatio: number }
@@ -12,7 +12,7 @@ export type ToWorker =
   | { type: "camera"; camera: CameraPose }
   | { type: "resize"; width: number; height: number };
 
-export type FromWorker = { type: "ready" } | { type: "error"; message: string } | { type: "rendered"; renders: number };
+export type FromWorker = { type: "ready" } | { type: "error"; message: string } | { type: "rendered"; renders: number; stats: SceneStats };
 
 let scene: Scene3D | null = null;
 let scheduled = false;
@@ -23,7 +23,7 @@ function schedule(): void {
   scheduled = true;
   requestAnimationFrame(() => {
     scheduled = false;
-    if (scene?.render()) post({ type: "rendered", renders: scene.renders });
+    if (scene?.render()) post({ type: "rendered", renders: scene.renders, stats: scene.stats() });
   });
 }
 
@@ -32,6 +32,7 @@ self.onmessage = (ev: MessageEvent<ToWorker>) => {
   try {
     if (m.type === "init") {
       scene = new Scene3D(m.canvas, m.width, m.height, m.pixelRatio);
+      scene.onChange = schedule;
       post({ type: "ready" });
     } else if (!scene) {
       return;

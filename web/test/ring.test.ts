@@ -66,4 +66,22 @@ describe("ColumnRing", () => {
   it("rejects a zero capacity", () => {
     expect(() => new ColumnRing(["a"], 0)).toThrow(RangeError);
   });
+
+  it("gives a lazy column memory only with its first number, and reads NaN before", () => {
+    const r = new ColumnRing(["a", "f1", "f2"], 100, ["f1", "f2"]);
+    expect(r.allocated(0)).toBe(true);
+    expect(r.allocated(1)).toBe(false);
+    expect(r.cols[1]).toBe(r.cols[2]); // one shared all-NaN column
+    r.push(0, [1, NaN, NaN]);
+    r.push(0.001, [2, 7, NaN]);
+    expect(r.allocated(1)).toBe(true);
+    expect(r.allocated(2)).toBe(false);
+    expect(r.valueAt(1, 0)).toBeNaN();
+    expect(r.valueAt(1, 1)).toBe(7);
+    expect(r.valueAt(2, 1)).toBeNaN();
+    expect(r.cols[2].every((x) => Number.isNaN(x))).toBe(true); // never written
+    const c = r.copyRange(0, 2);
+    expect(c.allocated(1)).toBe(true);
+    expect(c.allocated(2)).toBe(false);
+  });
 });

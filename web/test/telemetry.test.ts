@@ -1,5 +1,5 @@
 import { describe, expect, it } from "vitest";
-import { capacityFor, COLUMNS, Telemetry } from "../src/telemetry";
+import { capacityFor, COLUMNS, PLANT_COLUMNS, Telemetry } from "../src/telemetry";
 import type { StateBatch } from "../src/protocol";
 import { quatFromEulerDeg, rotate, nedToThree, quatNedToThree } from "../src/quat";
 import { parseCsv, ringToCsv } from "../src/csv";
@@ -110,6 +110,39 @@ describe("Telemetry", () => {
     tm.ingest(batch(1, 0, 20, { index: 0 }));
     tm.ingest(batch(2, 0.02, 20, { index: 1 }));
     expect(tm.finishedSegments.map((m) => m.index)).toEqual([0]);
+  });
+
+  it("reads the plant's columns from any batch that has them, listed in hello or not", () => {
+    const tm = new Telemetry(1000);
+    tm.setServerColumns(["t", "phi", "theta", "psi", "x", "y", "z", "qw", "qx", "qy", "qz"]); // hello: every part off
+    tm.ingest(batch(1, 0, 5));
+    const c = tm.col("f1");
+    expect(tm.ring.allocated(c)).toBe(false);
+    expect(tm.pose!.thrust[0]).toBeNaN();
+    const b = batch(2, 0.005, 5) as Record<string, unknown>;
+    b.f1 = [1, 2, 3, 4, 5];
+    b.f6 = [-1, -1, -1, -1, -40];
+    b.phi_m = [0.5, 0.5, 0.5, 0.5, 0.5];
+    tm.ingest(b as unknown as StateBatch);
+    expect(tm.ring.valueAt(c, tm.ring.length - 1)).toBe(5);
+    expect(tm.ring.valueAt(c, 0)).toBeNaN(); // before the part was on
+    expect(tm.ring.valueAt(tm.col("phi_m"), tm.ring.length - 1)).toBeCloseTo(0.5, 6);
+    expect(Array.from(tm.pose!.thrust.slice(0, 6))).toEqual([5, NaN, NaN, NaN, NaN, -40]);
+    // switched off again: NaN from then on
+    tm.ingest(batch(3, 0.01, 5));
+    expect(tm.ring.valueAt(c, tm.ring.length - 1)).toBeNaN();
+    expect(PLANT_COLUMNS.every((n) => COLUMNS.includes(n))).toBe(true);
+  });
+
+  it("exports only the plant columns that hold numbers", () => {
+    const tm = new Telemetry(1000);
+    const b = batch(1, 0, 3) as Record<string, unknown>;
+    b.tau_dist_y = [0, 5, 5];
+    tm.ingest(b as unknown as StateBatch);
+    const header = ringToCsv(tm.ring, 0, 3).split("\n")[0].split(",");
+    expect(header.at(-1)).toBe("tau_dist_y");
+    expect(header).not.toContain("f1");
+    expect(header).toContain("theta_hat_0"); // the paper's columns are always there
   });
 
   it("exports the samples as CSV and reads them back", () => {
