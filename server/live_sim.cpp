@@ -516,7 +516,10 @@ void LiveSim::on_reset(const Command& c, CommandResult& /*r: an ack with no body
     }
     rebuild(cfg);
     publish(true);
-    event(c, "reset", {{"scenario", name}});
+    // The scenario's plant may differ: the event carries it and the stream's columns from now.
+    event(c, "reset", {{"scenario", name},
+                       {"plant", io::to_json(sim_->config().plant)},
+                       {"columns", batch_columns_json(*columns())}});
 }
 
 void LiveSim::on_set_speed(const Command& c, CommandResult& /*r: an ack with no body of its own*/) {

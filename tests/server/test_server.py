@@ -1024,6 +1024,11 @@ class PlantTests(ServerTestCase):
                                                              "sensors": {"enabled": False}}})
         ack = c.recv_until(lambda m: m["type"] == "ack" and m.get("id") == 7)[0]
         self.assertNotIn("f1", [col["name"] for col in ack["columns"]])
+        # A reset to a scenario with another plant says so in its event.
+        self.assertOk(self.s.post("/api/sim/reset", {"scenario": "pool-realistic"}))
+        ev = c.recv_until(lambda m: m["type"] == "event" and m["event"] == "reset", timeout=3)[0]
+        self.assertEqual(ev["plant"]["actuators"]["model"], "thrusters")
+        self.assertIn("f1", [col["name"] for col in ev["columns"]])
 
     def test_put_plant_bad_changes_nothing(self):
         before = self.config()["plant"]
