@@ -7,6 +7,7 @@ add_library(auvtune_plot STATIC
   raster.cpp
   axis.cpp
   trace.cpp
+  plant_trace.cpp
   figure.cpp
   plot.cpp)
 target_link_libraries(auvtune_plot PUBLIC auvtune_image auvtune_engine PRIVATE PkgConfig::FREETYPE)

@@ -220,6 +220,19 @@ Figure render_figure(const FigureSpec& spec, const PlotStyle& st) {
       fill_rect(img, {x0, r, x1, r + 1}, st.grid_colour);
     }
 
+    // Marked intervals: the columns they cover, at least 3 px (scaled) from their start.
+    std::vector<std::pair<int, int>> span_cols(spec.spans.size(), {0, 0});
+    for (std::size_t i = 0; i < spec.spans.size(); ++i) {
+      const TimeSpan& sp = spec.spans[i];
+      if (!(std::isfinite(sp.t0_s) && std::isfinite(sp.t1_s))) continue;
+      const double a = g.x_of(std::min(sp.t0_s, sp.t1_s)), b = g.x_of(std::max(sp.t0_s, sp.t1_s));
+      const int c0 = std::max(pixel_of(a), x0);
+      const int c1 = std::min(std::max(pixel_of(b), pixel_of(a) + m.px(3)), x1);
+      if (c0 >= c1) continue;
+      span_cols[i] = {c0, c1};
+      fill_rect(img, {c0, g.y0_px, c1, g.y1_px}, st.span_colour);
+    }
+
     mask.set_clip(box);
     for (const auto& c : p.curves) stroke(mask, img, decimate_columns(*c.t_s, c.v, g), c.line, m);
     for (const auto& h : p.hlines) {
@@ -227,6 +240,21 @@ Figure render_figure(const FigureSpec& spec, const PlotStyle& st) {
       stroke(mask, img, {{{double(x0), y}, {double(x1), y}}}, spec.hline_style, m);
       text(h.label, tick_px, x1 + frame + m.px(8), pixel_of(y), HAlign::kLeft, VAlign::kMiddle);
     }
+    // The spans' labels on top of the curves, at the top of the first panel: right of the span,
+    // or left of it where the panel ends.
+    if (k == 0)
+      for (std::size_t i = 0; i < spec.spans.size(); ++i) {
+        const auto [c0, c1] = span_cols[i];
+        if (c0 >= c1 || spec.spans[i].label.empty()) continue;
+        const std::string& l = spec.spans[i].label;
+        const double size = 0.8 * tick_px;
+        const int w = font.measure(l, size).width_px;
+        const int gap = m.px(3);
+        if (c1 + gap + w <= x1)
+          text(l, size, c1 + gap, g.y0_px + m.px(4), HAlign::kLeft, VAlign::kTop);
+        else if (c0 - gap - w >= x0)
+          text(l, size, c0 - gap, g.y0_px + m.px(4), HAlign::kRight, VAlign::kTop);
+      }
 
     // Frame just outside the data area, ticks pointing in.
     fill_rect(img, {x0 - frame, g.y0_px - frame, x1 + frame, g.y0_px}, st.text_colour);

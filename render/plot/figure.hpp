@@ -46,6 +46,10 @@ struct FigureSpec {
   std::vector<PanelSpec> panels;
   std::vector<LegendSpec> legend;
   LineStyle hline_style;
+  // Intervals shaded in PlotStyle::span_colour across every panel, over the grid and under the
+  // curves, each at least 3 px wide (scaled) so that a 0.2 s pulse of a long run stays visible;
+  // the label at the top of the first panel. They do not widen the time axis.
+  std::vector<TimeSpan> spans;
 };
 
 Figure render_figure(const FigureSpec& spec, const PlotStyle& style);

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <stdexcept>
 
 #include "plot/figure.hpp"
@@ -64,6 +65,11 @@ FigureSpec per_axis_figure(const std::vector<RunTrace>& runs, const PlotStyle& s
 }  // namespace
 
 Figure plot_attitude(const std::vector<RunTrace>& runs, const PlotStyle& st) {
+  return plot_attitude_marked(runs, st, {});
+}
+
+Figure plot_attitude_marked(const std::vector<RunTrace>& runs, const PlotStyle& st,
+                            const std::vector<TimeSpan>& marks) {
   check_runs(runs, "plot_attitude");
   // Roll stays near zero in the paper's schedule: 2 deg of range at least keeps its panel from
   // magnifying hundredths of a degree into a full-height scribble.
@@ -91,6 +97,7 @@ Figure plot_attitude(const std::vector<RunTrace>& runs, const PlotStyle& st) {
     spec.legend.push_back({label, ls});
     drawn.push_back(&r);
   }
+  spec.spans = marks;
   return render_figure(spec, st);
 }
 
@@ -126,6 +133,120 @@ Figure plot_moments(const std::vector<RunTrace>& runs, const PlotStyle& st) {
   std::string lim = "±" + format_value(limits[0]);
   for (std::size_t i = 1; i < limits.size(); ++i) lim += ", ±" + format_value(limits[i]);
   spec.legend.push_back({"limit " + lim + " N m", spec.hline_style});
+  return render_figure(spec, st);
+}
+
+namespace {
+
+// Thrusters' colours: Okabe-Ito without the vermilion and black that the torque panels use,
+// then three more; a layout of more than eight repeats them.
+constexpr Rgba kThrusterColours[] = {{0, 114, 178},   {0, 158, 115},  {204, 121, 167},
+                                     {230, 159, 0},   {86, 180, 233}, {140, 86, 75},
+                                     {148, 103, 189}, {23, 190, 207}};
+constexpr Rgba kDemandedColour{213, 94, 0};
+constexpr Rgba kAchievedColour{20, 20, 20};
+
+std::string signed_value(double v, const char* unit) {
+  std::string s = v > 0 ? "+" : "";
+  s += format_value(v);
+  s += unit;
+  return s;
+}
+
+}  // namespace
+
+Figure plot_thrust(const PlantTrace& run, const PlotStyle& st, const std::vector<TimeSpan>& marks) {
+  if (!run.thrusters())
+    throw std::invalid_argument("plot_thrust: PlantTrace \"" + run.label + "\" has no thrusters");
+  validate_plant_trace(run);
+  FigureSpec spec;
+  spec.title = st.title.empty() ? "Thrust and torque, " + run.label : st.title;
+  spec.x_label = kTimeLabel;
+  spec.hline_style = {st.limit_colour, 0.8 * st.line_width_px, 14.0, 6.0};
+  spec.spans = marks;
+  const std::size_t n = run.thrust_N.size();
+  const std::size_t palette = std::size(kThrusterColours);
+  PanelSpec thrust;
+  thrust.y_label = "thrust F (N)";
+  thrust.min_span = 1.0;
+  // Thruster 1 drawn last, on top, as the first run is in the paper figures.
+  for (std::size_t i = n; i-- > 0;)
+    thrust.curves.push_back(
+        {&run.t_s, run.thrust_N[i], {kThrusterColours[i % palette], 0.75 * st.line_width_px}});
+  std::vector<double> limits;
+  for (std::size_t i = 0; i < n; ++i)
+    for (double l : {run.thrust_max_N[i], run.thrust_min_N[i]})
+      if (std::find(limits.begin(), limits.end(), l) == limits.end()) limits.push_back(l);
+  for (double l : limits) thrust.hlines.push_back({l, signed_value(l, " N")});
+  spec.panels.push_back(std::move(thrust));
+  const std::array<std::string, 3> labels = {"τ_x (N m)", "τ_y (N m)", "τ_z (N m)"};
+  const LineStyle achieved{kAchievedColour, st.line_width_px};
+  const LineStyle demanded{kDemandedColour, 0.9 * st.line_width_px, 9.0, 6.0};
+  for (int a = 0; a < 3; ++a) {
+    PanelSpec p;
+    p.y_label = labels[a];
+    p.min_span = 1.0;
+    p.curves.push_back({&run.t_s, component(run.tau_achieved_B_Nm, a, 1.0), achieved});
+    p.curves.push_back({&run.t_s, component(run.tau_demanded_B_Nm, a, 1.0), demanded});
+    spec.panels.push_back(std::move(p));
+  }
+  // The legend names each thruster by its colour while the palette lasts; the limits are
+  // labelled by their lines.
+  // A thruster whose thrust is another's (a symmetric layout's pairs) is hidden under it: the
+  // legend says so.
+  const auto same_as = [&](std::size_t i) -> std::optional<std::size_t> {
+    const auto& a = run.thrust_N[i];
+    for (std::size_t j = 0; j < i; ++j) {
+      const auto& b = run.thrust_N[j];
+      bool same = true;
+      for (std::size_t k = 0; k < a.size() && same; ++k)
+        same = a[k] == b[k] || std::abs(a[k] - b[k]) <= 1e-9 * std::max(1.0, std::abs(a[k]));
+      if (same) return j;
+    }
+    return std::nullopt;
+  };
+  if (n <= palette)
+    for (std::size_t i = 0; i < n; ++i) {
+      std::string name = "f";
+      name += std::to_string(i + 1);
+      if (const auto j = same_as(i)) name += " = f" + std::to_string(*j + 1);
+      spec.legend.push_back({name, {kThrusterColours[i % palette], st.line_width_px}});
+    }
+  else
+    spec.legend.push_back(
+        {"f1 to f" + std::to_string(n) + " (colours repeat after f" + std::to_string(palette) + ")",
+         {kThrusterColours[0], st.line_width_px}});
+  spec.legend.push_back({"τ demanded", demanded});
+  spec.legend.push_back({"τ achieved", achieved});
+  return render_figure(spec, st);
+}
+
+Figure plot_measured(const std::vector<PlantTrace>& runs, const PlotStyle& st,
+                     const std::vector<TimeSpan>& marks) {
+  // Each run keeps its colour of the other figures: run i in run_colours[i].
+  std::vector<std::size_t> with;
+  for (std::size_t i = 0; i < runs.size(); ++i)
+    if (runs[i].sensors()) with.push_back(i);
+  if (with.empty()) throw std::invalid_argument("plot_measured: no run has sensors");
+  for (std::size_t i : with) validate_plant_trace(runs[i]);
+  FigureSpec spec;
+  spec.title = st.title.empty() ? "Measured minus true attitude" : st.title;
+  spec.x_label = kTimeLabel;
+  spec.spans = marks;
+  const std::array<std::string, 3> labels = {"φ_m − φ (deg)", "θ_m − θ (deg)", "ψ_m − ψ (deg)"};
+  for (int a = 0; a < 3; ++a) {
+    PanelSpec p;
+    p.y_label = labels[a];
+    p.min_span = 0.1;
+    for (std::size_t j = with.size(); j-- > 0;) {
+      const PlantTrace& r = runs[with[j]];
+      p.curves.push_back({&r.t_s,
+                          component(r.euler_error_measured_rad, a, kDegPerRad),
+                          {run_line(st, with[j]).colour, 0.6 * st.line_width_px}});
+    }
+    spec.panels.push_back(std::move(p));
+  }
+  for (std::size_t i : with) spec.legend.push_back({runs[i].label, run_line(st, i)});
   return render_figure(spec, st);
 }
 

@@ -9,6 +9,7 @@
 #include "image.hpp"
 #include "plot/axis.hpp"
 #include "plot/font.hpp"
+#include "plot/plant_trace.hpp"
 #include "plot/trace.hpp"
 
 namespace auvtune::render {
@@ -32,6 +33,7 @@ struct PlotStyle {
   Rgba setpoint_colour{30, 30, 30};  // the desired attitude, dashed
   Rgba limit_colour{120, 120, 120};  // +-torque limit, dashed
   Rgba grid_colour{228, 228, 228};
+  Rgba span_colour{255, 222, 173};  // marked intervals (disturbance pulses), shaded
   Rgba text_colour{0, 0, 0};
   Rgba background{255, 255, 255};
   bool rates_deg_per_s = false;  // plot_rates: deg/s instead of the paper's rad/s
@@ -59,9 +61,19 @@ struct Figure {
   PixelBox title_box;
 };
 
+// An interval of the time axis marked on a figure (a disturbance pulse): shaded, labelled.
+struct TimeSpan {
+  double t0_s = 0.0, t1_s = 0.0;
+  std::string label;  // drawn at the top of the first panel; may be empty
+};
+
 // Fig. 5: roll, pitch and yaw (deg) against t (s), each run's actual attitude solid and the
 // desired attitude dashed (drawn once when the runs share it).
 Figure plot_attitude(const std::vector<RunTrace>& runs, const PlotStyle& style = {});
+// Fig. 5 with `marks` shaded (the disturbance pulses); no marks: plot_attitude's figure. (A name
+// of its own: plot_attitude's address stays one function's, for the callers that take it.)
+Figure plot_attitude_marked(const std::vector<RunTrace>& runs, const PlotStyle& style,
+                            const std::vector<TimeSpan>& marks);
 // Fig. 6: body rates p, q, r in rad/s (or deg/s, see PlotStyle); the axis label names the unit.
 Figure plot_rates(const std::vector<RunTrace>& runs, const PlotStyle& style = {});
 // Fig. 7: control moments tau_x, tau_y, tau_z (N m) with the +-torque limit drawn and labelled.
@@ -69,5 +81,20 @@ Figure plot_moments(const std::vector<RunTrace>& runs, const PlotStyle& style = 
 
 // All three throw std::invalid_argument for an empty list, a bad trace (validate_trace) or a
 // bad style field, and FontError when the font cannot be read. Non-finite samples leave gaps.
+
+// The plant's figures (PLANT.md; issue 12), with the same errors (validate_plant_trace).
+//
+// Thrust of one run with thrusters: the thrust per thruster (N) with the thrusters' limits drawn
+// and labelled (legend: f1 ... fn while eight colours last, "f3 = f1" for a thrust equal to an
+// earlier one's, which hides it), then per axis the torque demanded of the thrusters (dashed)
+// against the torque they produce (solid), so that a direction the layout cannot produce (the
+// default layout's roll) shows as a dashed curve over a flat zero. std::invalid_argument if it
+// has no thrusters.
+Figure plot_thrust(const PlantTrace& run, const PlotStyle& style = {},
+                   const std::vector<TimeSpan>& marks = {});
+// Measured minus true attitude (deg) per axis, runs with sensors overlaid (others skipped;
+// std::invalid_argument if none has them).
+Figure plot_measured(const std::vector<PlantTrace>& runs, const PlotStyle& style = {},
+                     const std::vector<TimeSpan>& marks = {});
 
 }  // namespace auvtune::render

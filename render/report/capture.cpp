@@ -104,7 +104,11 @@ CapturedRun capture_run(const engine::Config& cfg, const CaptureOptions& o) {
   out.frames.reserve(wanted.size());
 
   TraceDecimator decimator;
-  decimator.reserve(static_cast<std::size_t>(cfg.scenario.duration_s / cfg.control_period_s()) + 2);
+  const std::size_t expected =
+      static_cast<std::size_t>(cfg.scenario.duration_s / cfg.control_period_s()) + 2;
+  decimator.reserve(expected);
+  PlantTraceDecimator plant(cfg.plant);
+  plant.reserve(expected);
   Trail trail;
   Latest latest;
   engine::Simulation sim(cfg);
@@ -114,6 +118,7 @@ CapturedRun capture_run(const engine::Config& cfg, const CaptureOptions& o) {
     if (index == 0) out.start_s = s.t_s;
     out.end_s = s.t_s;
     decimator.add(s);
+    plant.add(s);
     trail.add(index, s.x.p_N_m);
     latest.index = index;
     latest.sample = s;
@@ -135,6 +140,7 @@ CapturedRun capture_run(const engine::Config& cfg, const CaptureOptions& o) {
     while (out.frames.size() < wanted.size())
       out.frames.push_back({wanted[out.frames.size()], frame_of(latest, trail, trail_points)});
   out.trace = decimator.trace(out.label, cfg.controllers.torque_limit_Nm);
+  if (plant.active() && out.samples > 0) out.plant_trace = plant.trace(out.label);
   out.metrics = r.metrics;
   out.engine_report = io::engine_report(r, wall_s, cfg);
   out.fault = r.fault;

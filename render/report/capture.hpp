@@ -1,9 +1,10 @@
 // A run kept for pictures in bounded memory, whatever its length: the figures' series decimated
-// while the run goes (TraceDecimator: every sample of a run up to 65,536 samples, min and max per
-// bucket past that), the scene at the times asked for before the run, the contact count, and the
-// metrics. A stored experiment is pictured by running its stored config again: the engine is
-// deterministic, so that is the same run at the full control rate (its CSV holds 100 Hz), and
-// the report says so if the metrics differ from the stored ones.
+// while the run goes (TraceDecimator, and PlantTraceDecimator for the plant's figures: every
+// sample of a run up to 65,536 samples, min and max per bucket past that), the scene at the
+// times asked for before the run, the contact count, and the metrics. A stored experiment is
+// pictured by running its stored config again: the engine is deterministic, so that is the same
+// run at the full control rate (its CSV holds 100 Hz), and the report says so if the metrics
+// differ from the stored ones.
 #pragma once
 
 #include <cstddef>
@@ -13,6 +14,7 @@
 #include <vector>
 
 #include "io/config_json.hpp"
+#include "plot/plant_trace.hpp"
 #include "plot/trace.hpp"
 #include "runner.hpp"
 #include "scene/scene_renderer.hpp"
@@ -47,6 +49,9 @@ struct CapturedRun {
   std::string label;  // "PID", "adaptive"
   engine::Config cfg;
   RunTrace trace;     // Figs. 5-7's series, labelled and with the torque limit (TraceDecimator)
+  // The plant's series (PlantTraceDecimator: thrust and torque with thrusters, the measured
+  // attitude with sensors), on the trace's times; none for a plant with neither.
+  std::optional<PlantTrace> plant_trace;
   long samples = 0;   // control samples the run took
   double start_s = 0.0, end_s = 0.0;  // times of its first and last sample
   std::vector<CapturedFrame> frames;  // the frames asked for, by wanted time
@@ -60,8 +65,9 @@ struct CapturedRun {
 std::string controller_label(engine::ControllerKind k);
 
 // Runs `cfg` to its end. Memory is bounded whatever scenario.duration is: the trace holds at most
-// TraceDecimator::max_points() points, the frames' trails at most CaptureOptions::kTrailBudget
-// points, and the frames' contact points are those of the frames' own samples.
+// TraceDecimator::max_points() points, the plant trace as many (of at most 16 + 6 + 3 channels),
+// the frames' trails at most CaptureOptions::kTrailBudget points, and the frames' contact points
+// are those of the frames' own samples.
 CapturedRun capture_run(const engine::Config& cfg, const CaptureOptions& options = {});
 
 // The samples' times, first and last (one control period before the end of a whole run).

@@ -1,11 +1,16 @@
 #include "report.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <cstdarg>
 #include <cstdio>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 
 #include "io/atomic_file.hpp"
 #include "io/metrics_tables.hpp"
+#include "plant.hpp"
 #include "plot/plot.hpp"
 #include "version.hpp"
 
@@ -106,6 +111,130 @@ std::string fmt_s(double t) {
   return buf;
 }
 
+std::string fmt(const char* f, double v) {
+  char buf[48];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+// " <printf of the values> |": one markdown table cell.
+__attribute__((format(printf, 1, 2))) std::string cell(const char* f, ...) {
+  char buf[96];
+  va_list ap;
+  va_start(ap, f);
+  std::vsnprintf(buf, sizeof buf, f, ap);
+  va_end(ap);
+  std::string out = " ";
+  out += buf;
+  out += " |";
+  return out;
+}
+
+std::string file_tag(const CapturedRun& r) {
+  return r.cfg.controller == engine::ControllerKind::kPid ? "pid" : "adaptive";
+}
+
+// The disturbance pulses as marks on the figures: "P1" for the first pulse of the config.
+std::vector<TimeSpan> pulse_marks(const engine::Config& cfg) {
+  std::vector<TimeSpan> marks;
+  const auto& pulses = cfg.plant.disturbance.pulses;
+  for (size_t i = 0; i < pulses.size(); ++i)
+    marks.push_back({pulses[i].t_start_s, pulses[i].t_end_s, "P" + std::to_string(i + 1)});
+  return marks;
+}
+
+// Per pulse (in time order, as RunMetrics::plant has them) one row per run.
+std::string pulse_section_md(const std::vector<CapturedRun>& runs) {
+  char band[32];
+  std::snprintf(band, sizeof band, "%g", engine::PlantMetrics::kRecoveryBand_deg);
+  std::string md =
+      "Each pulse's window runs from its start to the next pulse's start (or the run's end); the "
+      "error is the geodesic angle between the attitude and its setpoint. Recovery: from the "
+      "pulse's start until the error stays inside ";
+  md += band;
+  md +=
+      " deg to the window's end.\n\n| pulse | on (s) | torque (N m) | controller | error at "
+      "start (deg) | peak deviation (deg) | recovery into ";
+  md += band;
+  md += " deg (s) | IAE (deg s) |\n|---|---|---|---|---|---|---|---|\n";
+  size_t most = 0;
+  for (const auto& r : runs) most = std::max(most, r.metrics.plant.pulses.size());
+  for (size_t k = 0; k < most; ++k)
+    for (const auto& r : runs) {
+      if (k >= r.metrics.plant.pulses.size()) continue;
+      const engine::PulseMetrics& p = r.metrics.plant.pulses[k];
+      char row[512];
+      std::string rec = p.recovery_s ? fmt("%.3f", *p.recovery_s) : std::string("not recovered");
+      if (!p.complete) rec += " (window cut short)";
+      std::snprintf(
+          row, sizeof row, "| P%d | %g to %g | (%g, %g, %g) | %s | %.3f | %.3f | %s | %.3f |\n",
+          p.index + 1, p.t_start_s, p.t_end_s, p.torque_Nm.x(), p.torque_Nm.y(), p.torque_Nm.z(),
+          r.label.c_str(), p.error_at_start_deg, p.peak_deviation_deg, rec.c_str(), p.iae_deg_s);
+      md += row;
+    }
+  return md;
+}
+
+// A wrench direction in words when it is one of the six axes.
+std::string direction_text(const engine::Wrench6& w) {
+  static constexpr const char* kNames[6] = {"surge force X", "sway force Y",   "heave force Z",
+                                            "roll torque K", "pitch torque M", "yaw torque N"};
+  for (int k = 0; k < 6; ++k)
+    if (std::abs(std::abs(w[k]) - 1.0) < 1e-9 && std::abs(w.norm() - 1.0) < 1e-9) return kNames[k];
+  std::string s = "(";
+  for (int k = 0; k < 6; ++k) {
+    if (k) s += ", ";
+    s += fmt("%.3g", std::abs(w[k]) < 1e-12 ? 0.0 : w[k]);
+  }
+  return s + ")";
+}
+
+std::string thruster_section_md(const std::vector<CapturedRun>& runs) {
+  const CapturedRun* first = nullptr;
+  for (const auto& r : runs)
+    if (r.metrics.plant.thrusters) {
+      first = &r;
+      break;
+    }
+  const auto& layout = first->cfg.plant.actuators.thrusters;
+  const engine::AllocationReport a = engine::allocation_report(layout);
+  std::string md = "Layout of " + std::to_string(a.thrusters) +
+                   " thrusters; its configuration matrix has rank " + std::to_string(a.rank) +
+                   " of 6";
+  if (a.unreachable.empty()) {
+    md += ": it can produce every wrench direction.\n\n";
+  } else {
+    md += ". It cannot produce ";
+    for (size_t i = 0; i < a.unreachable.size(); ++i) {
+      if (i) md += i + 1 == a.unreachable.size() ? " and " : ", ";
+      md += direction_text(a.unreachable[i]);
+    }
+    md += ": the torque demanded there is not achieved (the thrust figures show both).\n\n";
+  }
+  md +=
+      "Share of the control samples at which a thruster's allocated thrust was clipped to its "
+      "range:\n\n";
+  const size_t n = layout.size();
+  md += "| |";
+  for (size_t i = 0; i < n; ++i) md += " f" + std::to_string(i + 1) + " |";
+  md += " any |\n|---|";
+  for (size_t i = 0; i <= n; ++i) md += "---|";
+  md += "\n| range (N) |";
+  // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on " " + a temporary string.
+  for (const auto& t : layout) md += cell("%g to %g", t.min_N, t.max_N);
+  md += " |\n";
+  for (const auto& r : runs) {
+    const engine::PlantMetrics& m = r.metrics.plant;
+    if (!m.thrusters) continue;
+    md += "| " + r.label + " |";
+    for (double share : m.thruster_limit_share) md += cell("%.1f %%", 100.0 * share);
+    for (size_t i = m.thruster_limit_share.size(); i < n; ++i) md += " |";
+    md += cell("%.1f %%", 100.0 * m.any_thruster_limit_share);
+    md += "\n";
+  }
+  return md;
+}
+
 }  // namespace
 
 Report build_report(const std::vector<CapturedRun>& runs, const ReportOptions& o) {
@@ -125,14 +254,49 @@ Report build_report(const std::vector<CapturedRun>& runs, const ReportOptions& o
   PlotStyle style;
   style.width_px = o.figure_width_px;
   style.height_px = o.figure_height_px;
+  const std::vector<TimeSpan> marks = pulse_marks(runs.front().cfg);
+  const std::string marked =
+      marks.empty() ? ""
+                    : "; shaded: the disturbance pulses P1 to P" + std::to_string(marks.size());
   rep.figures.push_back(figure_image("fig5-attitude.png",
-                                     "Fig. 5: attitude against the setpoints (dashed)",
-                                     plot_attitude(traces, style), o.png_level));
+                                     "Fig. 5: attitude against the setpoints (dashed)" + marked,
+                                     plot_attitude_marked(traces, style, marks), o.png_level));
   rep.figures.push_back(figure_image("fig6-rates.png", "Fig. 6: body angular velocities",
                                      plot_rates(traces, style), o.png_level));
   rep.figures.push_back(figure_image("fig7-moments.png",
                                      "Fig. 7: control moments and the actuator limits",
                                      plot_moments(traces, style), o.png_level));
+
+  // The plant's figures (issue 12): only for the parts that are on.
+  std::vector<PlantTrace> measured;
+  for (const auto& r : runs) {
+    if (!r.plant_trace) continue;
+    if (r.plant_trace->sensors()) measured.push_back(*r.plant_trace);
+    if (!r.plant_trace->thrusters()) continue;
+    char cap[480];
+    std::snprintf(cap, sizeof cap,
+                  "Thrust per thruster against its limits (dashed), and per axis the torque "
+                  "demanded of the thrusters (dashed) against the torque they produce, %s; the "
+                  "allocation was clipped to a thruster's range in %.1f %% of the samples (the "
+                  "thrust drawn is after the thrusters' lag)%s",
+                  r.label.c_str(), 100.0 * r.metrics.plant.any_thruster_limit_share,
+                  marked.c_str());
+    rep.figures.push_back(figure_image("thrust-" + file_tag(r) + ".png", cap,
+                                       plot_thrust(*r.plant_trace, style, marks), o.png_level));
+  }
+  if (!measured.empty()) {
+    const auto& sc = runs.front().cfg.plant.sensors;
+    char cap[480];
+    std::snprintf(cap, sizeof cap,
+                  "Measured minus true attitude, what the controllers saw (attitude noise %g deg, "
+                  "gyro noise %g rad/s, %d sample%s of delay; one seed for every run, so the runs' "
+                  "curves differ only where the delay meets different rates); the metrics use the "
+                  "true attitude%s",
+                  sc.attitude_sigma_rad * 180.0 / std::numbers::pi, sc.gyro_sigma_radps,
+                  sc.delay_samples, sc.delay_samples == 1 ? "" : "s", marked.c_str());
+    rep.figures.push_back(figure_image("measured-attitude.png", cap,
+                                       plot_measured(measured, style, marks), o.png_level));
+  }
 
   // Snapshots: one renderer for all of them (same tank, vehicle and size).
   SceneSetup setup;
@@ -171,6 +335,13 @@ Report build_report(const std::vector<CapturedRun>& runs, const ReportOptions& o
   } else {
     for (const auto& r : runs) rep.metrics_md += "**" + r.label + "**\n\n" + io::run_table_md(r.metrics) + "\n";
   }
+  bool pulses = false, thrusters = false;
+  for (const auto& r : runs) {
+    pulses = pulses || !r.metrics.plant.pulses.empty();
+    thrusters = thrusters || r.metrics.plant.thrusters;
+  }
+  if (pulses) rep.plant_sections.push_back({"Disturbance pulses", pulse_section_md(runs)});
+  if (thrusters) rep.plant_sections.push_back({"Thrusters", thruster_section_md(runs)});
   for (const auto& r : runs) {
     if (r.fault) rep.notes.push_back(r.label + ": the run stopped early: " + *r.fault);
     if (r.contact_samples > 0)
@@ -188,6 +359,9 @@ std::string report_markdown(const Report& r) {
   out << "# " << r.title << "\n\nEngine " << r.engine_version << ".\n\n## Metrics\n\n"
       << r.metrics_md << "\n";
   for (const auto& n : r.notes) out << "- " << n << "\n";
+  for (size_t i = 0; i < r.plant_sections.size(); ++i)
+    out << (i > 0 || !r.notes.empty() ? "\n" : "") << "## " << r.plant_sections[i].title << "\n\n"
+        << r.plant_sections[i].md;
   out << "\n## Figures\n\n";
   for (const auto& f : r.figures) out << "![" << f.caption << "](" << f.file << ")\n\n";
   out << "## Scene at each setpoint change\n\n";
@@ -221,6 +395,8 @@ std::string report_html(const Report& r, bool inline_images) {
     for (const auto& n : r.notes) out << "<li>" << html_escape(n) << "</li>\n";
     out << "</ul>\n";
   }
+  for (const auto& sec : r.plant_sections)
+    out << "<h2>" << html_escape(sec.title) << "</h2>\n" << md_table_to_html(sec.md);
   out << "<h2>Figures</h2>\n";
   for (const auto& f : r.figures)
     out << "<figure><img src=\"" << src(f) << "\" alt=\"" << html_escape(f.caption)

@@ -37,6 +37,13 @@ struct ReportImage {
   std::vector<std::uint8_t> png;
 };
 
+// A section after the metrics, for the plant's parts that are on (PLANT.md; issue 12): a heading,
+// then paragraphs and tables as in metrics_md.
+struct ReportSection {
+  std::string title;
+  std::string md;
+};
+
 struct Report {
   std::string title;
   std::string scenario;
@@ -45,14 +52,23 @@ struct Report {
   std::vector<ReportImage> snapshots;    // per setpoint change, each run in turn
   int snapshot_columns = 1;              // runs side by side
   std::string metrics_md;                // the table, and the verdict for two runs
+  // "Disturbance pulses" when the plant has pulses: per pulse and controller the error at its
+  // start, the peak deviation, the recovery into PlantMetrics::kRecoveryBand_deg and the IAE of
+  // RunMetrics::plant ("%.3f" each; "not recovered" for no recovery time). "Thrusters" with
+  // thrusters: the layout's rank and the directions it cannot produce, and each thruster's share
+  // of samples at a limit ("%.1f %"). None for the paper's plant.
+  std::vector<ReportSection> plant_sections;
   std::string config_json;               // the base config, pretty-printed
   std::string engine_version;
   std::vector<std::string> notes;        // faults, contacts
 };
 
-// Runs must share the scenario (the schedule the snapshots follow). Throws std::invalid_argument
-// for an empty list, RenderError or FontError if a picture cannot be made, std::logic_error if a
-// run lacks the frame of a snapshot time (captured for another snapshot_delay_s).
+// Runs must share the scenario (the schedule the snapshots follow). Figures: Figs. 5, 6, 7, then
+// with thrusters "thrust-<pid|adaptive>.png" per run (plot_thrust), with sensors
+// "measured-attitude.png" (plot_measured); disturbance pulses are shaded on Fig. 5 and on those.
+// Throws std::invalid_argument for an empty list, RenderError or FontError if a picture cannot be
+// made, std::logic_error if a run lacks the frame of a snapshot time (captured for another
+// snapshot_delay_s).
 Report build_report(const std::vector<CapturedRun>& runs, const ReportOptions& options = {});
 
 std::string report_markdown(const Report& r);

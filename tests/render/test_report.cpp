@@ -1,21 +1,27 @@
 // Reports and snapshots (issue 5, "Interfaces"): what build_report gathers, the folder and page
 // it writes, where a snapshot's frame comes from, and the `snapshot` and `report` commands with
-// good and bad input, run as a user would, with DISPLAY unset.
+// good and bad input, run as a user would, with DISPLAY unset; and what the plant beyond the
+// paper adds (issue 12): the thrust figure, the pulse metrics, the measured attitude.
 #include <gtest/gtest.h>
 #include <stdlib.h>
 #include <sys/wait.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <regex>
 #include <set>
 #include <sstream>
 
+#include "camera.hpp"
 #include "io/config_json.hpp"
 #include "io/metrics_tables.hpp"
+#include "plot/plot.hpp"
 #include "report.hpp"
-#include "camera.hpp"
 #include "runner.hpp"
+#include "so3.hpp"
 
 namespace {
 
@@ -300,6 +306,360 @@ TEST(Report, OneControllerGetsTheRunTable) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// The plant's parts in the report (PLANT.md; issue 12): the thrust figure with thrusters, the
+// pulse metrics with disturbance pulses, the measured attitude with sensors; nothing for the paper.
+
+Config Scenario(const std::string& name, ControllerKind k, std::vector<std::string> sets = {}) {
+  Config cfg = auvtune::io::load_config({AUVTUNE_SOURCE_DIR "/config", name, std::move(sets)});
+  cfg.controller = k;
+  return cfg;
+}
+
+// pool-realistic as shipped: thrusters, sensors, current (50 s, about half a second a run).
+const std::vector<r::CapturedRun>& PoolRuns() {
+  static const std::vector<r::CapturedRun> runs = {
+      r::capture_run(Scenario("pool-realistic", ControllerKind::kPid)),
+      r::capture_run(Scenario("pool-realistic", ControllerKind::kAdaptive))};
+  return runs;
+}
+
+// disturbance-pulses as shipped: three 5 N m pulses of 0.2 s on roll, pitch, yaw; the paper's
+// plant.
+const std::vector<r::CapturedRun>& PulseRuns() {
+  static const std::vector<r::CapturedRun> runs = {
+      r::capture_run(Scenario("disturbance-pulses", ControllerKind::kPid)),
+      r::capture_run(Scenario("disturbance-pulses", ControllerKind::kAdaptive))};
+  return runs;
+}
+
+const r::ReportImage* FindImage(const r::Report& rep, const std::string& file) {
+  for (const auto& f : rep.figures)
+    if (f.file == file) return &f;
+  return nullptr;
+}
+
+bool Near(r::Rgba a, r::Rgba b, int tol) {
+  return std::abs(a.r - b.r) <= tol && std::abs(a.g - b.g) <= tol && std::abs(a.b - b.b) <= tol;
+}
+
+long CountColour(const r::Image& img, const r::PixelBox& box, r::Rgba c, int tol = 0) {
+  long n = 0;
+  for (int y = box.y0; y < box.y1; ++y)
+    for (int x = box.x0; x < box.x1; ++x) n += Near(img.at(x, y), c, tol);
+  return n;
+}
+
+// Share of pixels that are not the background: a blank or nearly blank picture fails.
+double InkShare(const r::Image& img) {
+  long n = 0;
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) n += !Near(img.at(x, y), {255, 255, 255}, 8);
+  return static_cast<double>(n) / (static_cast<double>(img.width) * img.height);
+}
+
+// Rows of the pulse table as report_markdown writes them, from RunMetrics::plant.
+std::string PulseRowMd(const r::CapturedRun& run, const auvtune::engine::PulseMetrics& p) {
+  char rec[32];
+  if (p.recovery_s)
+    std::snprintf(rec, sizeof rec, "%.3f", *p.recovery_s);
+  else
+    std::snprintf(rec, sizeof rec, "not recovered");
+  char row[400];
+  std::snprintf(row, sizeof row, "| P%d | %g to %g | (%g, %g, %g) | %s | %.3f | %.3f | %s | %.3f |",
+                p.index + 1, p.t_start_s, p.t_end_s, p.torque_Nm.x(), p.torque_Nm.y(),
+                p.torque_Nm.z(), run.label.c_str(), p.error_at_start_deg, p.peak_deviation_deg, rec,
+                p.iae_deg_s);
+  return row;
+}
+
+TEST(PlantReport, PaperRunHasNoPlantTraceSectionsOrFigures) {
+  for (const auto& run : PaperRuns()) EXPECT_FALSE(run.plant_trace.has_value()) << run.label;
+  const r::Report rep = r::build_report(PaperRuns(), Sizes(64, 36, 400, 300));
+  EXPECT_TRUE(rep.plant_sections.empty());
+  ASSERT_EQ(rep.figures.size(), 3u);
+  EXPECT_EQ(rep.figures[0].caption, "Fig. 5: attitude against the setpoints (dashed)");
+  const std::string md = r::report_markdown(rep), html = r::report_html(rep, false);
+  for (const char* absent : {"Disturbance pulses", "Thrusters", "thrust-", "measured-attitude"}) {
+    EXPECT_EQ(md.find(absent), std::string::npos) << absent;
+    EXPECT_EQ(html.find(absent), std::string::npos) << absent;
+  }
+}
+
+// A run that fits keeps every control sample in the plant trace too, on the trace's times.
+TEST(PlantReport, CaptureKeepsTheThrustTorqueAndMeasurementOfEverySample) {
+  const r::CapturedRun& run = PoolRuns().front();
+  ASSERT_FALSE(run.fault) << *run.fault;
+  ASSERT_TRUE(run.plant_trace.has_value());
+  const r::PlantTrace& pt = *run.plant_trace;
+  std::vector<auvtune::engine::ControlSample> samples;
+  auvtune::engine::run_config(
+      run.cfg, [&](const auvtune::engine::ControlSample& s) { samples.push_back(s); });
+  ASSERT_EQ(samples.size(), static_cast<size_t>(run.samples));
+  ASSERT_EQ(pt.t_s, run.trace.t_s);
+  ASSERT_EQ(pt.t_s.size(), samples.size());
+  const size_t n = run.cfg.plant.actuators.thrusters.size();
+  ASSERT_EQ(n, 6u);
+  ASSERT_EQ(pt.thrust_N.size(), n);
+  for (size_t i = 0; i < n; ++i) {
+    EXPECT_EQ(pt.thrust_min_N[i], run.cfg.plant.actuators.thrusters[i].min_N);
+    EXPECT_EQ(pt.thrust_max_N[i], run.cfg.plant.actuators.thrusters[i].max_N);
+  }
+  ASSERT_TRUE(pt.sensors());
+  double dem_roll = 0.0, ach_roll = 0.0, dem_pitch = 0.0, err = 0.0;
+  for (size_t k = 0; k < samples.size(); k += 97) {
+    const auto& s = samples[k];
+    for (size_t i = 0; i < n; ++i) EXPECT_EQ(pt.thrust_N[i][k], s.plant.thrust_N[i]) << k;
+    EXPECT_EQ(pt.tau_demanded_B_Nm[k], s.plant.tau_demanded_B_Nm) << k;
+    EXPECT_EQ(pt.tau_achieved_B_Nm[k], s.plant.tau_achieved_B_Nm) << k;
+    const Eigen::Vector3d measured = auvtune::engine::euler_zyx_from_quat(s.plant.measured.q_NB);
+    EXPECT_NEAR(pt.euler_error_measured_rad[k].y(), measured.y() - s.euler_rad.y(), 1e-12);
+  }
+  for (size_t k = 0; k < pt.t_s.size(); ++k) {
+    dem_roll = std::max(dem_roll, std::abs(pt.tau_demanded_B_Nm[k].x()));
+    ach_roll = std::max(ach_roll, std::abs(pt.tau_achieved_B_Nm[k].x()));
+    dem_pitch = std::max(dem_pitch, std::abs(pt.tau_demanded_B_Nm[k].y()));
+    err = std::max(err, pt.euler_error_measured_rad[k].cwiseAbs().maxCoeff());
+  }
+  EXPECT_GT(dem_roll, 0.05) << "the controller asks for roll torque";
+  EXPECT_LT(ach_roll, 1e-9) << "the default layout has no roll authority";
+  EXPECT_GT(dem_pitch, 1.0);
+  EXPECT_GT(err, 1e-4) << "sensor noise";
+  EXPECT_LT(err, 0.05) << "0.1 deg noise and one sample of delay, wrapped";
+}
+
+// Whatever the run's length, the plant trace holds a bounded number of points and keeps a
+// one-sample spike of thrust.
+TEST(PlantReport, PlantTraceIsBoundedAndKeepsSpikes) {
+  auvtune::engine::PlantConfig plant;
+  plant.actuators.model = auvtune::engine::ActuatorModel::kThrusters;
+  plant.sensors.enabled = true;
+  r::PlantTraceDecimator d(plant);
+  ASSERT_TRUE(d.active());
+  EXPECT_EQ(d.channels(), 6u + 6u + 3u);
+  auvtune::engine::ControlSample s;
+  const size_t n = 300000, spike = 212345;
+  for (size_t k = 0; k < n; ++k) {
+    s.t_s = 1e-3 * k;
+    for (size_t i = 0; i < 6; ++i) s.plant.thrust_N[i] = 10.0 * std::sin(1e-3 * k + i);
+    if (k == spike) s.plant.thrust_N[3] = 49.5;
+    s.plant.tau_demanded_B_Nm = Eigen::Vector3d(std::cos(1e-4 * k), 0, 0);
+    d.add(s);
+  }
+  ASSERT_TRUE(d.decimator()->decimated());
+  const r::PlantTrace tr = d.trace("long");
+  EXPECT_NO_THROW(r::validate_plant_trace(tr));
+  EXPECT_LE(tr.t_s.size(), d.decimator()->max_points());
+  EXPECT_LE(tr.t_s.size(), 4 * r::SeriesDecimator::kMaxBuckets);
+  const auto it = std::max_element(tr.thrust_N[3].begin(), tr.thrust_N[3].end());
+  EXPECT_EQ(*it, 49.5);
+  EXPECT_LE(std::abs(tr.t_s[it - tr.thrust_N[3].begin()] - 1e-3 * spike),
+            1e-3 * d.decimator()->bucket_samples());
+  EXPECT_FALSE(r::PlantTraceDecimator(auvtune::engine::PlantConfig{}).active())
+      << "the paper's plant keeps nothing";
+}
+
+TEST(PlantReport, ThrustFigureShowsThrustLimitsAndTheMissingRollTorque) {
+  const r::ReportOptions o = Sizes(64, 36, 900, 700);
+  const r::Report rep = r::build_report(PoolRuns(), o);
+  // Figs. 5-7, a thrust figure per run, the measured attitude.
+  ASSERT_EQ(rep.figures.size(), 6u);
+  for (const char* file : {"thrust-pid.png", "thrust-adaptive.png", "measured-attitude.png"}) {
+    const r::ReportImage* f = FindImage(rep, file);
+    ASSERT_NE(f, nullptr) << file;
+    const r::Image img = r::decode_png(f->png);
+    EXPECT_EQ(img.width, 900) << file;
+    EXPECT_EQ(img.height, 700) << file;
+    EXPECT_GT(InkShare(img), 0.02) << file << " is (nearly) blank";
+  }
+  EXPECT_NE(FindImage(rep, "thrust-pid.png")->caption.find("PID"), std::string::npos);
+
+  // The report's picture is plot_thrust's, whose layout says where to look.
+  r::PlotStyle st;
+  st.width_px = o.figure_width_px;
+  st.height_px = o.figure_height_px;
+  const r::PlantTrace& pt = *PoolRuns().front().plant_trace;
+  const r::Figure f = r::plot_thrust(pt, st);
+  const r::Image png = r::decode_png(FindImage(rep, "thrust-pid.png")->png);
+  EXPECT_EQ(png.rgba, f.image.rgba);
+  ASSERT_EQ(f.panels.size(), 4u);
+  const r::PanelGeometry& thrust = f.panels[0];
+  // Each thruster's colour inside the thrust panel (its legend swatch gives the colour).
+  ASSERT_EQ(f.legend.size(), 6u + 2u);
+  // The default layout's horizontal thrusters work in symmetric pairs: a thruster hidden under
+  // an earlier one with the same thrust is named so ("f3 = f1"); every other one shows.
+  size_t shown = 0;
+  for (size_t i = 0; i < 6; ++i) {
+    const std::string name = "f" + std::to_string(i + 1);
+    const std::string& label = f.legend[i].label;
+    if (label == name) {
+      ++shown;
+      EXPECT_GT(CountColour(f.image, thrust.box(), f.legend[i].colour, 10), 20) << name;
+      continue;
+    }
+    ASSERT_EQ(label.rfind(name + " = f", 0), 0u) << label;
+    const size_t j = std::stoul(label.substr(name.size() + 4)) - 1;
+    ASSERT_LT(j, i) << label;
+    for (size_t k = 0; k < pt.t_s.size(); ++k)
+      ASSERT_NEAR(pt.thrust_N[i][k], pt.thrust_N[j][k],
+                  1e-9 * std::max(1.0, std::abs(pt.thrust_N[i][k])))
+          << label << " at " << k;
+  }
+  EXPECT_GE(shown, 4u) << "the vertical pair and at least two horizontal thrusters differ";
+  // The limits: dashed grey lines at +50 and -40 N, labelled in the margin.
+  const r::Rgba limit = st.limit_colour;
+  for (double l : {50.0, -40.0}) {
+    const int y = static_cast<int>(std::floor(thrust.y_of(l)));
+    // Thin and anti-aliased: grey, darker than the grid, in dashes along most of the panel.
+    long on = 0;
+    for (int x = thrust.x0_px; x < thrust.x1_px; ++x) {
+      bool grey = false;
+      for (int yy = y - 1; yy <= y + 1; ++yy) {
+        const r::Rgba c = f.image.at(x, yy);
+        grey = grey || (c.r == c.g && c.g == c.b && c.r <= 210 && c.r >= limit.r - 10);
+      }
+      on += grey;
+    }
+    EXPECT_GT(on, (thrust.x1_px - thrust.x0_px) / 2) << l << " N line";
+  }
+  bool plus50 = false, minus40 = false;
+  for (const auto& t : f.texts) {
+    plus50 = plus50 || t.text == "+50 N";
+    minus40 = minus40 || t.text == "−40 N";
+  }
+  EXPECT_TRUE(plus50);
+  EXPECT_TRUE(minus40);
+  // Roll: achieved torque flat on zero (black), the demanded one (vermilion, dashed) off it.
+  const r::PanelGeometry& roll = f.panels[1];
+  const r::Rgba achieved = f.legend[7].colour, demanded = f.legend[6].colour;
+  EXPECT_EQ(f.legend[6].label, "τ demanded");
+  EXPECT_EQ(f.legend[7].label, "τ achieved");
+  // Inside the frame's tick marks, which are black too.
+  const int inset = 12;
+  const int y0 = static_cast<int>(std::floor(roll.y_of(0.0)));
+  // Pixels of a colour in a panel (inside the tick marks) more than 3 px away from the zero line.
+  auto off_zero = [&](const r::PanelGeometry& p, int y_zero, const r::Rgba& colour) {
+    long n = 0;
+    for (int y = p.y0_px + inset; y < p.y1_px - inset; ++y)
+      if (std::abs(y - y_zero) > 3)
+        n += CountColour(f.image, {p.x0_px + inset, y, p.x1_px - inset, y + 1}, colour, 20);
+    return n;
+  };
+  EXPECT_EQ(off_zero(roll, y0, achieved), 0) << "no roll torque is achieved";
+  EXPECT_GT(CountColour(f.image, {roll.x0_px, y0 - 1, roll.x1_px, y0 + 2}, achieved, 20),
+            (roll.x1_px - roll.x0_px) / 2);
+  long off_zero_demanded = 0;
+  for (int y = roll.y0_px; y < roll.y1_px; ++y)
+    if (std::abs(y - y0) > 3)
+      off_zero_demanded += CountColour(f.image, {roll.x0_px, y, roll.x1_px, y + 1}, demanded, 20);
+  EXPECT_GT(off_zero_demanded, 20) << "roll torque is demanded";
+  // Pitch, which the layout can produce: the achieved curve leaves zero.
+  const r::PanelGeometry& pitch = f.panels[2];
+  const int yp = static_cast<int>(std::floor(pitch.y_of(0.0)));
+  const long pitch_off = off_zero(pitch, yp, achieved);
+  // (mostly under the demanded curve, drawn over it where they agree)
+  EXPECT_GT(pitch_off, 20) << "pitch torque is achieved";
+
+  // The thrusters' section: rank, roll, and every share of RunMetrics::plant.
+  ASSERT_EQ(rep.plant_sections.size(), 1u);
+  EXPECT_EQ(rep.plant_sections[0].title, "Thrusters");
+  const std::string md = r::report_markdown(rep), html = r::report_html(rep, false);
+  EXPECT_NE(md.find("rank 5 of 6"), std::string::npos) << md;
+  EXPECT_NE(md.find("roll torque K"), std::string::npos) << md;
+  for (const auto& run : PoolRuns()) {
+    const auto& m = run.metrics.plant;
+    ASSERT_TRUE(m.thrusters);
+    ASSERT_EQ(m.thruster_limit_share.size(), 6u);
+    std::string row = "| " + run.label + " |";
+    for (double v : m.thruster_limit_share) {
+      char c[32];
+      std::snprintf(c, sizeof c, " %.1f %% |", 100.0 * v);
+      row += c;
+    }
+    char any[32];
+    std::snprintf(any, sizeof any, " %.1f %% |", 100.0 * m.any_thruster_limit_share);
+    row += any;
+    EXPECT_NE(md.find(row), std::string::npos) << row << "\n" << md;
+  }
+  EXPECT_NE(html.find("<h2>Thrusters</h2>"), std::string::npos);
+  EXPECT_NE(html.find("src=\"thrust-pid.png\""), std::string::npos);
+  EXPECT_NE(md.find("(thrust-adaptive.png)"), std::string::npos);
+}
+
+TEST(PlantReport, PulseMetricsAreTabledPerControllerAndPulsesShadedOnFigFive) {
+  const r::ReportOptions o = Sizes(64, 36, 900, 700);
+  const r::Report rep = r::build_report(PulseRuns(), o);
+  ASSERT_EQ(rep.figures.size(), 3u) << "no thrusters, no sensors: the paper's three";
+  ASSERT_EQ(rep.plant_sections.size(), 1u);
+  EXPECT_EQ(rep.plant_sections[0].title, "Disturbance pulses");
+  const std::string md = r::report_markdown(rep), html = r::report_html(rep, false);
+  size_t rows = 0;
+  for (const auto& run : PulseRuns()) {
+    ASSERT_FALSE(run.fault) << *run.fault;
+    const auto& pulses = run.metrics.plant.pulses;
+    ASSERT_EQ(pulses.size(), 3u);
+    for (const auto& p : pulses) {
+      EXPECT_GT(p.peak_deviation_deg, 0.01) << "a 5 N m pulse moves the vehicle";
+      EXPECT_TRUE(p.complete);
+      const std::string row = PulseRowMd(run, p);
+      EXPECT_NE(md.find(row), std::string::npos) << row << "\n" << md;
+      // The same numbers as HTML cells.
+      char cells[256];
+      std::snprintf(cells, sizeof cells, "<td>%s</td><td>%.3f</td><td>%.3f</td>", run.label.c_str(),
+                    p.error_at_start_deg, p.peak_deviation_deg);
+      EXPECT_NE(html.find(cells), std::string::npos) << cells;
+      char iae[64];
+      std::snprintf(iae, sizeof iae, "<td>%.3f</td></tr>", p.iae_deg_s);
+      EXPECT_NE(html.find(iae), std::string::npos) << iae;
+      ++rows;
+    }
+  }
+  EXPECT_EQ(rows, 6u);
+  EXPECT_EQ(std::count(md.begin(), md.end(), '\n') > 0, true);
+  size_t md_rows = 0;
+  for (size_t at = md.find("\n| P"); at != std::string::npos; at = md.find("\n| P", at + 1))
+    ++md_rows;
+  EXPECT_EQ(md_rows, 6u) << "three pulses, two controllers";
+  EXPECT_NE(html.find("<h2>Disturbance pulses</h2>"), std::string::npos);
+
+  // Fig. 5 shades each pulse: plot_attitude with the pulses marked is the report's picture.
+  const r::ReportImage* fig5 = FindImage(rep, "fig5-attitude.png");
+  ASSERT_NE(fig5, nullptr);
+  EXPECT_NE(fig5->caption.find("pulses P1 to P3"), std::string::npos) << fig5->caption;
+  r::PlotStyle st;
+  st.width_px = o.figure_width_px;
+  st.height_px = o.figure_height_px;
+  std::vector<r::TimeSpan> marks;
+  for (const auto& p : PulseRuns().front().cfg.plant.disturbance.pulses)
+    marks.push_back({p.t_start_s, p.t_end_s, "P" + std::to_string(marks.size() + 1)});
+  const r::Figure f =
+      r::plot_attitude_marked({PulseRuns()[0].trace, PulseRuns()[1].trace}, st, marks);
+  EXPECT_EQ(r::decode_png(fig5->png).rgba, f.image.rgba);
+  for (const auto& g : f.panels)
+    for (const auto& m : marks) {
+      // The span's columns are shaded (but where the curves cross them), nothing a second before.
+      const int x0 = static_cast<int>(std::floor(g.x_of(m.t0_s)));
+      const int x1 = static_cast<int>(std::floor(g.x_of(m.t1_s)));
+      ASSERT_GE(x1 - x0, 3);
+      const r::PixelBox span{x0 + 1, g.y0_px, x1, g.y1_px};
+      EXPECT_GT(CountColour(f.image, span, st.span_colour, 0),
+                (span.x1 - span.x0) * (span.y1 - span.y0) / 2)
+          << m.label;
+      const int away = static_cast<int>(std::floor(g.x_of(m.t0_s - 1.0)));
+      EXPECT_EQ(CountColour(f.image, {away, g.y0_px, away + 1, g.y1_px}, st.span_colour, 0), 0);
+    }
+  for (const auto& m : marks) {
+    bool labelled = false;
+    for (const auto& t : f.texts) labelled = labelled || t.text == m.label;
+    EXPECT_TRUE(labelled) << m.label;
+  }
+  // Without marks it is the paper's figure: no shading at all.
+  const r::Figure plain = r::plot_attitude({PulseRuns()[0].trace, PulseRuns()[1].trace}, st);
+  EXPECT_EQ(
+      CountColour(plain.image, {0, 0, plain.image.width, plain.image.height}, st.span_colour, 0),
+      0);
+}
+
+// ---------------------------------------------------------------------------------------------
 // The commands
 
 TEST(SnapshotCommand, WritesThePicturesAskedForWithNoDisplay) {
@@ -381,6 +741,28 @@ TEST(ReportCommand, WritesAReportFolderAndRefusesBadControllers) {
     EXPECT_EQ(o.status, 2) << bad << ": " << o.err;
     EXPECT_FALSE(fs::exists(tmp.path() / "no")) << bad;
   }
+}
+
+TEST(ReportCommand, PlantScenariosGetTheirFiguresAndTables) {
+  TempDir tmp;
+  const fs::path pool = tmp.path() / "pool";
+  Outcome o = RunCli(
+      tmp, "report --scenario pool-realistic --controllers pid --out '" + pool.string() + "'");
+  ASSERT_EQ(o.status, 0) << o.err;
+  EXPECT_NE(o.out.find("5 figures"), std::string::npos) << o.out;
+  for (const char* f : {"thrust-pid.png", "measured-attitude.png"}) {
+    ASSERT_TRUE(fs::exists(pool / f)) << f;
+    EXPECT_GT(InkShare(r::read_png(pool / f)), 0.02) << f;
+  }
+  EXPECT_NE(ReadFile(pool / "report.md").find("## Thrusters"), std::string::npos);
+  const fs::path pulses = tmp.path() / "pulses";
+  o = RunCli(tmp, "report --scenario disturbance-pulses --out '" + pulses.string() + "'");
+  ASSERT_EQ(o.status, 0) << o.err;
+  EXPECT_NE(o.out.find("3 figures, 0 snapshots"), std::string::npos) << o.out;
+  const std::string md = ReadFile(pulses / "report.md");
+  EXPECT_NE(md.find("## Disturbance pulses"), std::string::npos) << md;
+  EXPECT_EQ(md.find("thrust-"), std::string::npos);
+  EXPECT_FALSE(fs::exists(pulses / "thrust-pid.png"));
 }
 
 }  // namespace
