@@ -150,7 +150,7 @@ const std::vector<BadInput> kConfigErrors = {
      {"run", "--set", "scenario.smoothing.enabled=true", "--set", "scenario.smoothing.duration=6"},
      {"scenario.smoothing.duration", "6", "longer than segment 0", "(0, 5] s"}},
     {"UnknownScenario", {"run", "--scenario", "nope"},
-     {"--scenario nope not found", "paper-table4, tank-bump"}},
+     {"--scenario nope not found", "disturbance-pulses, paper-table4, pool-realistic, tank-bump"}},
     {"CompareBadSet", {"compare", "--set", "physics.dt=0"}, {"physics.dt = 0", "[1e-06, 0.01] s"}},
 };
 

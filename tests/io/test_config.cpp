@@ -627,7 +627,7 @@ TEST(ConfigErrors, SetWithoutEqualsOrBadIndex) {
 
 TEST(ConfigErrors, UnknownScenarioListsAvailable) {
   ExpectConfigError([] { io::load_config(Request("paper-table5")); }, "--scenario",
-                    {"--scenario paper-table5 not found", "paper-table4, tank-bump"});
+                    {"--scenario paper-table5 not found", "disturbance-pulses, paper-table4, pool-realistic, tank-bump"});
 }
 
 TEST(ConfigErrors, ValidateRejectsHandBuiltConfig) {
