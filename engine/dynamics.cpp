@@ -25,6 +25,19 @@ RigidBodyState unpack(const Packed& s) {
   return x;
 }
 
+// The contact springs at a stage's state (the packed state, its quaternion normalised).
+void add_contact_wrench(const Packed& s, const ContactSet& contacts, const ContactConfig& cp,
+                        Vec3& force, Vec3& torque) {
+  RigidBodyState x;
+  x.p_N_m = s.segment<3>(0);
+  x.v_B_mps = s.segment<3>(3);
+  x.q_NB = Quat(s[6], s[7], s[8], s[9]).normalized();
+  x.w_B_radps = s.segment<3>(10);
+  const BodyWrench c = contact_wrench_B(contacts, cp, x);
+  force += c.f_B_N;
+  torque += c.tau_B_Nm;
+}
+
 Packed derivative(const VehicleConfig& veh, const Vec3& inv_I, const Packed& s,
                   const BodyWrench& actuator, const ContactSet* contacts,
                   const ContactConfig& cp) {
@@ -35,16 +48,7 @@ Packed derivative(const VehicleConfig& veh, const Vec3& inv_I, const Packed& s,
 
   Vec3 force = actuator.f_B_N + drag_force_B(veh, v);
   Vec3 torque = actuator.tau_B_Nm + disturbance_torque_B(veh, w);
-  if (contacts && contacts->count > 0) {
-    RigidBodyState x;
-    x.p_N_m = s.segment<3>(0);
-    x.v_B_mps = v;
-    x.q_NB = Quat(qw, qv.x(), qv.y(), qv.z()).normalized();
-    x.w_B_radps = w;
-    const BodyWrench c = contact_wrench_B(*contacts, cp, x);
-    force += c.f_B_N;
-    torque += c.tau_B_Nm;
-  }
+  if (contacts && contacts->count > 0) add_contact_wrench(s, *contacts, cp, force, torque);
 
   const Vec3& I = veh.inertia_kgm2;
   Packed d;
@@ -80,16 +84,7 @@ Packed derivative_plant(const VehicleConfig& veh, const Vec3& inv_I, const Packe
     force += (ps.weight_N - pc.hydrostatics.buoyancy_N) * down_B;
     torque += pc.hydrostatics.r_B_m.cross(-pc.hydrostatics.buoyancy_N * down_B);
   }
-  if (contacts && contacts->count > 0) {
-    RigidBodyState x;
-    x.p_N_m = s.segment<3>(0);
-    x.v_B_mps = v;
-    x.q_NB = Quat(qw, qv.x(), qv.y(), qv.z()).normalized();
-    x.w_B_radps = w;
-    const BodyWrench c = contact_wrench_B(*contacts, cp, x);
-    force += c.f_B_N;
-    torque += c.tau_B_Nm;
-  }
+  if (contacts && contacts->count > 0) add_contact_wrench(s, *contacts, cp, force, torque);
 
   const Vec3& I = veh.inertia_kgm2;
   const double M = veh.mass_kg;

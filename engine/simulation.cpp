@@ -93,6 +93,14 @@ const ControlSample* Simulation::step() {
   max_penetration_m_ = std::max(max_penetration_m_, depth);
   if (depth > 0.0) ++contact_steps_;
 
+  if (plant_step_.plant) {
+    // PLANT.md 3, 4: the current and the held part of the disturbance at this step's start, for
+    // the step and for the sample's telemetry.
+    plant_step_.t0_s = t;
+    plant_step_.v_c_N_mps = cfg_.plant.current.velocity_ned_mps + current_.value();
+    plant_step_.tau_held_B_Nm = disturbance_.held_B_Nm(t);
+  }
+
   const ControlSample* produced = nullptr;
   if (step_ % control_ratio_ == 0) {
     const double dt_control = dt * control_ratio_;
@@ -128,10 +136,10 @@ const ControlSample* Simulation::step() {
       pt.f_achieved_B_N = actuator_.f_B_N;
       if (sensors_) pt.measured = seen;  // (its Euler angles only where a column is written)
       if (plant_step_.plant) {
-        pt.tau_disturbance_B_Nm = disturbance_.held_B_Nm(t);
+        pt.tau_disturbance_B_Nm = plant_step_.tau_held_B_Nm;
         if (!cfg_.plant.disturbance.wave.empty())
           pt.tau_disturbance_B_Nm += wave_torque_B_Nm(cfg_.plant.disturbance.wave, t);
-        pt.v_current_N_mps = cfg_.plant.current.velocity_ned_mps + current_.value();
+        pt.v_current_N_mps = plant_step_.v_c_N_mps;
       }
     }
     sample_.step = step_;
@@ -148,10 +156,6 @@ const ControlSample* Simulation::step() {
   }
 
   if (plant_step_.plant) {
-    // PLANT.md 3, 4: the current and the held part of the disturbance at this step's start.
-    plant_step_.t0_s = t;
-    plant_step_.v_c_N_mps = cfg_.plant.current.velocity_ned_mps + current_.value();
-    plant_step_.tau_held_B_Nm = disturbance_.held_B_Nm(t);
     x_ = rk4_step(cfg_.vehicle, x_, actuator_, tank_ ? &contact_set_ : nullptr,
                   cfg_.tank.contact, dt, plant_step_);
     current_.advance();

@@ -10,20 +10,13 @@
 
 #include "dynamics.hpp"
 
+#include "lossless_vehicle.hpp"
+
 namespace auvtune::engine {
 namespace {
 
 constexpr double kDt_s = 1e-3;  // the default physics step (MODEL.md "Actuation and sampling")
 
-// The default vehicle with every dissipative term off: torque-free and force-free motion.
-VehicleConfig LosslessVehicle() {
-  VehicleConfig v;
-  v.damping_quadratic_Nms2.setZero();
-  v.damping_linear_Nms.setZero();
-  v.drag_linear_Nspm.setZero();
-  v.drag_quadratic_Ns2pm2.setZero();
-  return v;
-}
 
 double RotationalEnergy_J(const VehicleConfig& v, const Vec3& w_B_radps) {
   return 0.5 * w_B_radps.dot(v.inertia_kgm2.cwiseProduct(w_B_radps));

@@ -18,6 +18,8 @@
 #include "runner.hpp"
 #include "simulation.hpp"
 
+#include "lossless_vehicle.hpp"
+
 namespace auvtune::engine {
 namespace {
 
@@ -63,14 +65,6 @@ std::vector<ControlSample> Samples(const Config& c) {
   return out;
 }
 
-VehicleConfig LosslessVehicle() {
-  VehicleConfig v;
-  v.damping_quadratic_Nms2.setZero();
-  v.damping_linear_Nms.setZero();
-  v.drag_linear_Nspm.setZero();
-  v.drag_quadratic_Ns2pm2.setZero();
-  return v;
-}
 
 // The 13 numbers of a state, for bitwise comparison (memcmp: -0 vs +0 and NaN count as changes).
 std::array<double, 13> Bits(const RigidBodyState& x) {
@@ -434,9 +428,7 @@ TEST(PlantAddedMass, MunkMomentTurnsTheHullThroughRk4) {
   const VehicleConfig veh = LosslessVehicle();
   PlantConfig pc;
   pc.added_mass.enabled = true;
-  PlantStep ps;
-  ps.plant = &pc;
-  ps.weight_N = kMass_kg * kG;
+  const PlantStep ps = make_plant_step(veh, &pc);
   const double h = 1e-4;
   for (const Vec3& v : {Vec3(1.0, 0.5, 0.0), Vec3(-0.8, 0.5, 0.0)}) {
     RigidBodyState x;
@@ -463,9 +455,7 @@ TEST(PlantAddedMass, AddedMassJoinsTheInertia) {
   const VehicleConfig veh = LosslessVehicle();
   PlantConfig pc;
   pc.added_mass.enabled = true;
-  PlantStep ps;
-  ps.plant = &pc;
-  ps.weight_N = kMass_kg * kG;
+  const PlantStep ps = make_plant_step(veh, &pc);
   const double h = 1e-4;
   BodyWrench u;
   u.f_B_N = Vec3(10.0, -20.0, 30.0);
