@@ -3,6 +3,8 @@
 # script). The thread pools of batch work live here, never in engine/.
 find_package(Threads REQUIRED)
 add_library(auvtune_studies STATIC
+  spec_fields.cpp
+  line_log.cpp
   sweep/spec.cpp
   sweep/record.cpp
   sweep/results.cpp

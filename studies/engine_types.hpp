@@ -4,6 +4,6 @@
 
 #include "config.hpp"
 
-namespace auvtune::studies::sweep {
+namespace auvtune::studies {
 using namespace auvtune::engine;  // NOLINT(google-build-using-namespace): the layer below, whole
-}  // namespace auvtune::studies::sweep
+}  // namespace auvtune::studies

@@ -1,35 +1,21 @@
 #include "results.hpp"
 
-#include <fcntl.h>
-#include <sys/file.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
-#include <fstream>
 #include <sstream>
 #include <stdexcept>
 
 #include "io/atomic_file.hpp"
 #include "io/json_text.hpp"
+#include "studies/line_log.hpp"
 
 namespace auvtune::studies::sweep {
 namespace fs = std::filesystem;
 namespace {
 
-[[noreturn]] void fail_errno(const std::string& what, const fs::path& p) {
-  throw std::runtime_error(what + " " + p.string() + ": " + std::strerror(errno));
-}
 
-std::string read_all(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 std::string csv_cell(const Json& v) {
   if (v.is_null()) return "";
@@ -131,19 +117,9 @@ double percentile(const std::vector<double>& sorted, double p) {
 
 ReadBack read_results(const fs::path& path, const SweepSpec& spec) {
   ReadBack back;
-  if (!fs::exists(path)) return back;
-  const std::string text = read_all(path);
-  size_t start = 0;
+  const LinesRead text = read_lines(path);
   bool completion_last = false, completion_seen = false;
-  while (start < text.size()) {
-    const size_t nl = text.find('\n', start);
-    if (nl == std::string::npos) {  // torn: the write that would have ended it never did
-      ++back.dropped;
-      back.needs_rewrite = true;
-      break;
-    }
-    const std::string line = text.substr(start, nl - start);
-    start = nl + 1;
+  for (const std::string& line : text.lines) {
     completion_last = false;
     if (auto rec = parse_record(spec, line)) {
       if (rec->finished() && !back.records.count(rec->index)) {
@@ -164,6 +140,7 @@ ReadBack read_results(const fs::path& path, const SweepSpec& spec) {
     ++back.dropped;
     back.needs_rewrite = true;
   }
+  if (text.torn) ++back.dropped, back.needs_rewrite = true;
   back.completed = completion_last && !back.needs_rewrite;
   // A completion record that no longer ends the file would be buried by appends.
   if (completion_seen && !back.completed) back.needs_rewrite = true;
@@ -171,73 +148,25 @@ ReadBack read_results(const fs::path& path, const SweepSpec& spec) {
 }
 
 ResultsFile::ResultsFile(fs::path path, const SweepSpec& spec)
-    : path_(std::move(path)), spec_(spec) {
-  std::string lock_name = ".";  // appended: GCC 12 warns falsely (-Wrestrict) on "." + s
-  lock_name.append(path_.filename().string()).append(".lock");
-  const fs::path lock = path_.parent_path() / lock_name;
-  lock_fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (lock_fd_ < 0) fail_errno("cannot open", lock);
-  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
-    const int err = errno;
-    ::close(lock_fd_);
-    if (err == EWOULDBLOCK)
-      throw std::runtime_error(path_.string() + " is being written by another auvtune process");
-    errno = err;
-    fail_errno("cannot lock", lock);
+    : path_(std::move(path)), spec_(spec), log_(path_) {
+  ReadBack back = read_results(path_, spec_);
+  records_ = std::move(back.records);
+  dropped_ = back.dropped;
+  completed_ = back.completed;
+  if (back.needs_rewrite) {
+    std::string text;
+    for (const auto& [i, r] : records_) text += r.line + "\n";
+    log_.rewrite(text);
   }
-  last_sync_ = std::chrono::steady_clock::now();
-  try {
-    ReadBack back = read_results(path_, spec_);
-    records_ = std::move(back.records);
-    dropped_ = back.dropped;
-    completed_ = back.completed;
-    const bool rewrite = back.needs_rewrite;
-    if (rewrite) {
-      std::string text;
-      for (const auto& [i, r] : records_) text += r.line + "\n";
-      io::write_file_atomic(path_, text);
-    }
-    open_for_append();
-  } catch (...) {
-    ::close(lock_fd_);
-    throw;
-  }
-}
-
-ResultsFile::~ResultsFile() {
-  if (fd_ >= 0) {
-    ::fdatasync(fd_);
-    ::close(fd_);
-  }
-  ::close(lock_fd_);  // releases the lock
-}
-
-void ResultsFile::open_for_append() {
-  fd_ = ::open(path_.c_str(), O_WRONLY | O_APPEND | O_CREAT | O_CLOEXEC, 0644);
-  if (fd_ < 0) fail_errno("cannot open", path_);
 }
 
 void ResultsFile::append(const RunRecord& rec) {
-  const std::string line = rec.line + "\n";
+  log_.append(rec.line);
   std::lock_guard lk(mu_);
-  // One write(2) of the whole line: O_APPEND puts it at the end as a unit; a short write (disk
-  // full) leaves a torn line that the next open drops.
-  const ssize_t n = ::write(fd_, line.data(), line.size());
-  if (n != static_cast<ssize_t>(line.size())) {
-    if (n >= 0) errno = ENOSPC;
-    fail_errno("cannot append to", path_);
-  }
   if (rec.finished()) {
     records_.insert_or_assign(rec.index, rec);
   } else {
     if (failed_++ == 0) first_error_ = "run " + std::to_string(rec.index) + ": " + rec.line;
-  }
-  // Durable every second or so: a power cut then costs at most a second of runs, which a rerun
-  // redoes; an fsync per run would cost more than a short run.
-  const auto now = std::chrono::steady_clock::now();
-  if (now - last_sync_ > std::chrono::seconds(1)) {
-    ::fdatasync(fd_);
-    last_sync_ = now;
   }
 }
 
@@ -266,13 +195,8 @@ std::string results_text(const std::map<uint64_t, RunRecord>& records, double wa
 
 void ResultsFile::finalize(double wall_s) {
   std::lock_guard lk(mu_);
-  if (fd_ >= 0) {
-    ::close(fd_);
-    fd_ = -1;
-  }
-  io::write_file_atomic(path_, results_text(records_, wall_s));
+  log_.rewrite(results_text(records_, wall_s));
   completed_ = true;
-  open_for_append();
 }
 
 std::string summary_csv(const SweepSpec& spec, const std::map<uint64_t, RunRecord>& records) {

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "record.hpp"
+#include "studies/line_log.hpp"
 
 #include "studies/engine_types.hpp"
 
@@ -37,7 +38,6 @@ class ResultsFile {
   // with the finished runs only. Throws std::runtime_error if another process holds the lock or
   // on an I/O error.
   ResultsFile(std::filesystem::path path, const SweepSpec& spec);
-  ~ResultsFile();
   ResultsFile(const ResultsFile&) = delete;
   ResultsFile& operator=(const ResultsFile&) = delete;
 
@@ -60,16 +60,14 @@ class ResultsFile {
   void finalize(double wall_s);
 
  private:
-  void open_for_append();
   std::filesystem::path path_;
   const SweepSpec& spec_;
-  int fd_ = -1, lock_fd_ = -1;
+  LineLog log_;
   std::mutex mu_;
   std::map<uint64_t, RunRecord> records_;
   size_t dropped_ = 0, failed_ = 0;
   std::string first_error_;
   bool completed_ = false;
-  std::chrono::steady_clock::time_point last_sync_;
 };
 
 // The completion record's counts of a set of records.
