@@ -10,6 +10,7 @@ add_library(auvtune_app STATIC
   run_command.cpp
   compare_command.cpp
   sweep_command.cpp
+  tune_command.cpp
   picture_options.cpp
   snapshot_command.cpp
   report_command.cpp

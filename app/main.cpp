@@ -28,7 +28,8 @@ int main(int argc, char** argv) {
   app.allow_extras();
   app.footer(usage_text());
   const std::vector<Command> commands = {add_run_command(app),      add_compare_command(app),
-                                         add_sweep_command(app),    add_snapshot_command(app),
+                                         add_sweep_command(app),    add_tune_command(app),
+                                         add_snapshot_command(app),
                                          add_report_command(app),   add_serve_command(app)};
   if (argc < 2 || std::string(argv[1]) == "help") {
     std::fputs(usage_text(), argc < 2 ? stderr : stdout);

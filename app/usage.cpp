@@ -14,6 +14,7 @@ const char* usage_text() {
          "  auvtune sweep merge DIR\n"
          "  auvtune sweep slurm SPEC --shards N --out DIR [--partition P] [--time T] [--cpus-per-task C]\n"
          "                      [--force] [--config-dir DIR]\n"
+         "  auvtune tune SPEC --out DIR [--jobs N] [--config-dir DIR]   (rerun to resume)\n"
          "  auvtune snapshot --scenario NAME|FILE [--controller pid|adaptive] [--t SECONDS]...\n"
          "                   [--camera iso|side|top|chase] [--size WxH] [--set PATH=JSON]... --out DIR\n"
          "  auvtune report --scenario NAME|FILE [--controllers pid,adaptive] [--camera C]\n"

@@ -18,7 +18,7 @@ install_missing() {
   fi
 }
 
-install_missing g++ cmake make pkg-config python3 libeigen3-dev libbullet-dev nlohmann-json3-dev libcli11-dev \
+install_missing g++ cmake make pkg-config python3 libeigen3-dev libbullet-dev nlohmann-json3-dev libcli11-dev libnlopt-dev libnlopt-cxx-dev \
   libgtest-dev libbenchmark-dev libboost1.81-dev libosmesa6-dev libpng-dev libfreetype-dev \
   fonts-dejavu-core
 
