@@ -178,12 +178,13 @@ int tune(const Flags& a) {
   bool reproduced = true;
   for (size_t s = 0; s < spec.scenarios.size(); ++s) {
     const std::string& name = spec.scenarios[s].name;
+    const std::string& load_as = spec.scenarios[s].load_as;
     std::vector<Rerun> runs;
-    if (r.start) runs.push_back(rerun(spec, name, spec.controller + " start", start_set));
-    runs.push_back(rerun(spec, name, spec.controller + " tuned", best_set));
-    runs.push_back(rerun(spec, name, spec.other_controller, other_set));
+    if (r.start) runs.push_back(rerun(spec, load_as, spec.controller + " start", start_set));
+    runs.push_back(rerun(spec, load_as, spec.controller + " tuned", best_set));
+    runs.push_back(rerun(spec, load_as, spec.other_controller, other_set));
     std::printf("\n## %s: re-run with `auvtune run --scenario %s --set ...` (best.json's set)\n\n%s",
-                name.c_str(), name.c_str(), table(spec, runs).c_str());
+                name.c_str(), load_as.c_str(), table(spec, runs).c_str());
     const Rerun& tuned = runs[r.start ? 1 : 0];
     if (!spec.robust) {
       // Without draws the evaluation was this very run: every quantity must be equal, bit for bit.

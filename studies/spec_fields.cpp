@@ -97,15 +97,20 @@ uint64_t checked_mul(uint64_t a, uint64_t b) {
   return a * b;
 }
 
-Json scenario_base_doc(const std::string& scenario_in, const std::string& field,
-                       const std::string& config_dir, const std::string& spec_dir,
-                       bool names_only) {
+std::string resolve_scenario(const std::string& scenario, const std::string& spec_dir,
+                             bool names_only) {
   namespace fs = std::filesystem;
-  std::string scenario = scenario_in;
   const bool is_path =
       scenario.find('/') != std::string::npos || fs::path(scenario).extension() == ".json";
   if (is_path && !names_only && fs::path(scenario).is_relative())
-    scenario = (fs::path(spec_dir) / scenario).string();
+    return (fs::path(spec_dir) / scenario).string();
+  return scenario;
+}
+
+Json scenario_base_doc(const std::string& scenario_in, const std::string& field,
+                       const std::string& config_dir, const std::string& spec_dir,
+                       bool names_only) {
+  const std::string scenario = resolve_scenario(scenario_in, spec_dir, names_only);
   try {
     return io::load_config_json({config_dir, scenario, {}, names_only});
   } catch (const ConfigError& e) {

@@ -33,6 +33,9 @@ std::string read_string(const Json& spec, const char* key, const std::string& df
 bool read_bool(const Json& v, const std::string& field);
 uint64_t checked_mul(uint64_t a, uint64_t b);  // saturates at 2^64 - 1
 
+// A scenario as io::load_config_json takes it: a name, or a path (a relative one from spec_dir).
+std::string resolve_scenario(const std::string& scenario, const std::string& spec_dir,
+                             bool names_only);
 // The resolved config document a spec's runs start from: defaults <- config files <- scenario
 // <- controller. A scenario error names the spec's `field` (not the CLI's --scenario); a
 // relative scenario path is taken from spec_dir.

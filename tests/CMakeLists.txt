@@ -24,6 +24,9 @@ auvtune_gtest(io test_json_text auvtune_io)
 # single-node Slurm cluster brought up by hand, an 8-task array, merged.
 auvtune_gtest(studies test_sweep auvtune_studies)
 add_dependencies(test_sweep auvtune)
+# The tuner: spec validation, aggregates, and real small tunes (reproduction, threads, resume,
+# constraints, common random numbers, a Pareto front).
+auvtune_gtest(studies test_tune auvtune_studies)
 add_test(NAME sweep_slurm COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/studies/slurm/test_slurm.sh $<TARGET_FILE:auvtune>)
 set_tests_properties(sweep_slurm PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 

@@ -204,6 +204,7 @@ std::vector<ScenarioEntry> read_scenarios(const Json& spec, const TuneContext& c
     for (const auto& prev : out)
       if (prev.name == e.name) fail(field, "= " + show(name) + " is listed twice");
     const std::string nf = item.is_object() ? field + ".name" : field;
+    e.load_as = resolve_scenario(e.name, ctx.spec_dir, ctx.names_only);
     e.base_doc = scenario_base_doc(e.name, nf, ctx.config_dir, ctx.spec_dir, ctx.names_only);
     if (spec.contains("set")) {
       const Json& set = spec["set"];

@@ -65,6 +65,7 @@ struct TunedParameter {
 
 struct ScenarioEntry {
   std::string name;
+  std::string load_as;  // what io::LoadRequest::scenario takes: the name, or the resolved path
   double weight = 1.0;
   Json base_doc;                 // resolved config: defaults <- files <- scenario <- controller
   sweep::SweepSpec draws;        // the robust block's draws on this base (one run without one)

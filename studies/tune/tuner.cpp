@@ -518,6 +518,7 @@ Json best_json(const TuneSpec& spec, const TuneResult& r) {
     for (size_t s = 0; s < spec.scenarios.size(); ++s) {
       const auto& sr = rec.e.scenarios[s];
       per.push_back({{"name", spec.scenarios[s].name},
+                     {"scenario", spec.scenarios[s].load_as},
                      {"weight", spec.scenarios[s].weight},
                      {"cost", sr.cost ? Json(*sr.cost) : Json(nullptr)}});
     }
