@@ -274,8 +274,14 @@ class TaskRunner {
     auto* call = static_cast<Call*>(data);
     TaskRunner* self = call->self;
     const std::vector<double> x(xp, xp + n);
-    const Evaluation* e = self->last_ && self->last_->e.x == x ? &self->last_->e : nullptr;
-    if (!e) return 0.0;  // NLopt asks for the constraints where it just evaluated; never else
+    // NLopt asks for the constraints where it has just evaluated the objective; anywhere else
+    // the point is evaluated (at() keeps the last one).
+    const Evaluation* e = self->at(x);
+    if (!e) {
+      self->stopped_ = true;
+      self->opt_->force_stop();
+      return 0.0;
+    }
     const size_t k = call->constraint;
     if (k == self->spec_.constraints.size()) return bound_violation(self->task_.goal, *e);
     // Signed and relative to the limit's size, so that COBYLA sees how far inside it is too.
