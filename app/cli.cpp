@@ -1,5 +1,7 @@
 #include "cli.hpp"
 
+#include <cstdio>
+
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -118,6 +120,18 @@ Flags FlagSet::collect() const {
     if (on) f.switches.insert(flag);
   f.operands = operands_;
   return f;
+}
+
+std::string duration_text(double s) {
+  char buf[32];
+  if (s < 60)
+    std::snprintf(buf, sizeof buf, "%.0fs", s);
+  else if (s < 3600)
+    std::snprintf(buf, sizeof buf, "%dm%02ds", static_cast<int>(s) / 60, static_cast<int>(s) % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%dh%02dm", static_cast<int>(s) / 3600,
+                  static_cast<int>(s) / 60 % 60);
+  return buf;
 }
 
 }  // namespace auvtune::app

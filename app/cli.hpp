@@ -42,6 +42,8 @@ long long whole_number(const std::string& flag, const std::string& text, long lo
 double number(const std::string& flag, const std::string& text, double lo, double hi);
 // "pid" or "adaptive".
 std::string controller_name(const std::string& flag, const std::string& text);
+// "42s", "3m07s", "2h05m": an ETA on a progress line.
+std::string duration_text(double s);
 
 // What a command's flags received: the last value of a single-valued flag, every value of a
 // repeatable one, the switches given, and the operands (words that are not flags).

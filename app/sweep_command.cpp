@@ -51,17 +51,6 @@ uint64_t parse_count(const std::string& flag, const std::string& v, uint64_t lo,
   return n;
 }
 
-std::string duration_text(double s) {
-  char buf[32];
-  if (s < 60)
-    std::snprintf(buf, sizeof buf, "%.0fs", s);
-  else if (s < 3600)
-    std::snprintf(buf, sizeof buf, "%dm%02ds", static_cast<int>(s) / 60, static_cast<int>(s) % 60);
-  else
-    std::snprintf(buf, sizeof buf, "%dh%02dm", static_cast<int>(s) / 3600,
-                  static_cast<int>(s) / 60 % 60);
-  return buf;
-}
 
 sw::ExecuteOptions execute_options(const Flags& a, uint64_t already_done, uint64_t total) {
   sw::ExecuteOptions o;

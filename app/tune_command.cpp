@@ -19,16 +19,6 @@ namespace fs = std::filesystem;
 namespace tn = studies::tune;
 using io::Json;
 
-std::string eta_text(double s) {
-  char buf[32];
-  if (s < 60)
-    std::snprintf(buf, sizeof buf, "%.0fs", s);
-  else if (s < 3600)
-    std::snprintf(buf, sizeof buf, "%dm%02ds", static_cast<int>(s) / 60, static_cast<int>(s) % 60);
-  else
-    std::snprintf(buf, sizeof buf, "%dh%02dm", static_cast<int>(s) / 3600, static_cast<int>(s) / 60 % 60);
-  return buf;
-}
 
 std::string num(const std::optional<double>& v, const char* f = "%.4g") {
   if (!v) return "-";
@@ -138,7 +128,7 @@ int tune(const Flags& a) {
     std::printf("%s%llu/%llu evaluations%s  best %s  ETA %s%s", tty ? "\r" : "",
                 static_cast<unsigned long long>(p.done), static_cast<unsigned long long>(p.total),
                 p.reused ? (" (" + std::to_string(p.reused) + " reused)").c_str() : "",
-                num(p.best).c_str(), rate > 0 ? eta_text(eta).c_str() : "-", tty ? "   " : "\n");
+                num(p.best).c_str(), rate > 0 ? duration_text(eta).c_str() : "-", tty ? "   " : "\n");
     std::fflush(stdout);
   };
   const tn::TuneResult r = tn::run_tune(spec, dir, o);

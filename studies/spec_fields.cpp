@@ -38,6 +38,10 @@ ConfigError prefixed(const ConfigError& e, const std::string& prefix) {
 }
 
 void check_keys(const Json& obj, const std::string& path, std::initializer_list<const char*> keys) {
+  check_keys(obj, path, std::vector<const char*>(keys));
+}
+
+void check_keys(const Json& obj, const std::string& path, const std::vector<const char*>& keys) {
   if (!obj.is_object())
     fail(path.empty() ? "(root)" : path, "= " + show(obj) + " is not an object");
   Json tmpl = Json::object();

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <initializer_list>
 #include <string>
+#include <vector>
 
 #include "io/config_json.hpp"
 
@@ -24,6 +25,7 @@ ConfigError rephrase(const ConfigError& e, const std::string& field, const std::
 ConfigError prefixed(const ConfigError& e, const std::string& prefix);
 // Refuses keys not in `keys`, with the nearest valid key suggested.
 void check_keys(const Json& obj, const std::string& path, std::initializer_list<const char*> keys);
+void check_keys(const Json& obj, const std::string& path, const std::vector<const char*>& keys);
 std::string join_index(const std::string& path, size_t i);
 double read_finite(const Json& v, const std::string& field);
 // A whole number in [lo, hi]; a negative one is named as such.

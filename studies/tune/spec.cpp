@@ -115,19 +115,7 @@ Quantity read_quantity(const Json& j, const std::string& field, const std::vecto
                        std::initializer_list<const char*> extra_keys) {
   std::vector<const char*> keys = {"metric", "reduce", "penalty", "name"};
   keys.insert(keys.end(), extra_keys.begin(), extra_keys.end());
-  if (!j.is_object()) fail(field, "= " + show(j) + " is not an object; valid: {\"metric\": NAME, ...}");
-  {
-    Json tmpl = Json::object();
-    for (const char* k : keys) tmpl[k] = nullptr;
-    try {
-      io::merge_checked(tmpl, j, "the spec", field);
-    } catch (const ConfigError& e) {
-      std::string msg = e.what();
-      const std::string prefix = "config error: ";
-      if (msg.rfind(prefix, 0) == 0) msg = "spec error: " + msg.substr(prefix.size());
-      throw ConfigError(e.field(), msg);
-    }
-  }
+  check_keys(j, field, keys);
   Quantity q;
   if (!j.contains("metric") || !j["metric"].is_string())
     fail(field + ".metric", "= " + show(j.value("metric", Json())) +

@@ -17,7 +17,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "server"))
-from auvtune_testlib import binary_from_argv  # noqa: E402
+from auvtune_testlib import Checks, binary_from_argv  # noqa: E402
 
 BIN, _ = binary_from_argv(sys.argv, "test_plant_cli.py")
 
@@ -31,14 +31,7 @@ PAPER_CSV_SHA256 = {
 MODEL_COLUMNS = ("t,x,y,z,u,v,w,phi,theta,psi,p,q,r,tau_x,tau_y,tau_z,phi_d,theta_d,psi_d,"
                  "err_deg,contact").split(",")
 
-failures = 0
-
-
-def check(name, cond, detail=""):
-    global failures
-    print(("ok - " if cond else "not ok - ") + name + ("" if cond else f": {detail}"))
-    if not cond:
-        failures += 1
+check = Checks()
 
 
 def run(*args):
@@ -125,5 +118,4 @@ with tempfile.TemporaryDirectory() as tmp:
               r.returncode != 0 and field in r.stderr and valid in r.stderr and not os.path.exists(path),
               f"rc {r.returncode}: {r.stderr.strip()}")
 
-print(f"{failures} failed")
-sys.exit(1 if failures else 0)
+check.exit()

@@ -22,20 +22,13 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "server"))
-from auvtune_testlib import binary_from_argv  # noqa: E402
+from auvtune_testlib import Checks, binary_from_argv  # noqa: E402
 
 BIN, _ = binary_from_argv(sys.argv, "test_tune_cli.py")
 HERE = os.path.dirname(os.path.abspath(__file__))
 TUNE_DIR = os.path.join(HERE, "..", "studies", "tune")
 
-failures = 0
-
-
-def check(name, cond, detail=""):
-    global failures
-    print(("ok - " if cond else "not ok - ") + name + ("" if cond else f": {detail}"))
-    if not cond:
-        failures += 1
+check = Checks()
 
 
 def run(*args):
@@ -159,5 +152,4 @@ with tempfile.TemporaryDirectory() as tmp:
     r = run("tune", spec_path, "--out", os.path.join(tmp, "y"), "--jobs", "0")
     check("--jobs 0 refused naming --jobs", r.returncode == 2 and "--jobs" in r.stderr, r.stderr)
 
-print("failures:", failures)
-sys.exit(1 if failures else 0)
+check.exit()

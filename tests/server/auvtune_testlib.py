@@ -667,3 +667,21 @@ def binary_from_argv(argv, script):
         print("usage: %s PATH/TO/auvtune (or set AUVTUNE_BIN); got %r" % (script, binary), file=sys.stderr)
         sys.exit(2)
     return os.path.abspath(binary), args
+
+
+class Checks:
+    """TAP-like checks for the command-line scripts: `ok - name` or `not ok - name: detail`,
+    counted; `exit()` ends the script with 1 when any failed."""
+
+    def __init__(self):
+        self.failures = 0
+
+    def __call__(self, name, cond, detail=""):
+        print(("ok - " if cond else "not ok - ") + name + ("" if cond else f": {detail}"))
+        if not cond:
+            self.failures += 1
+
+    def exit(self):
+        import sys
+        print(f"{self.failures} failed")
+        sys.exit(1 if self.failures else 0)
