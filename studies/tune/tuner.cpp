@@ -464,8 +464,9 @@ TuneResult run_tune(const TuneSpec& spec, const fs::path& dir, const TuneOptions
         t.goal.term = ps.minimise;
         t.goal.bounded = ps.limit;
         t.goal.epsilon = *lo + (*hi - *lo) * static_cast<double>(i) / static_cast<double>(ps.points - 1);
-        // From the anchor that minimised the first term: it meets the loosest limits already.
-        t.x0 = *anchor_x[0];
+        // From the anchor that minimised the bounded term: it meets every limit, so each point
+        // starts feasible (the other anchor breaks them all).
+        t.x0 = *anchor_x[1];
         result.pareto.push_back({t.id, t.goal.epsilon, std::nullopt, false});
         inner.push_back(std::move(t));
       }
@@ -485,8 +486,25 @@ TuneResult run_tune(const TuneSpec& spec, const fs::path& dir, const TuneOptions
     if (spec.pareto && r.task != 0) continue;  // a Pareto run's best is its first anchor's
     if (!result.best || *r.e.objective < *result.records[*result.best].e.objective) result.best = i;
   }
-  for (auto& p : result.pareto)
-    if (p.task < best_x.size() && best_x[p.task]) p.record = find_record(result.records, p.task, *best_x[p.task]);
+  if (spec.pareto) {
+    // Each point of the front is the best evaluation of the whole run for its problem, whichever
+    // task made it: a point's own search can end in a worse local optimum than gains another task
+    // found within its limit, and every evaluation is a valid candidate. The front is then
+    // monotone by construction.
+    const size_t a = spec.pareto->minimise, b = spec.pareto->limit;
+    for (auto& p : result.pareto) {
+      const size_t goal = p.task == 1 ? b : a;  // anchor 1 minimises the bounded term alone
+      for (size_t i = 0; i < result.records.size(); ++i) {
+        const Evaluation& e = result.records[i].e;
+        if (!e.feasible || !e.terms[a] || !e.terms[b]) continue;
+        if (p.epsilon && *e.terms[b] > *p.epsilon) continue;
+        const Evaluation* cur = p.record ? &result.records[*p.record].e : nullptr;
+        if (!cur || *e.terms[goal] < *cur->terms[goal] ||
+            (*e.terms[goal] == *cur->terms[goal] && *e.terms[goal == a ? b : a] < *cur->terms[goal == a ? b : a]))
+          p.record = i;
+      }
+    }
+  }
   if (spec.pareto) {
     const size_t a = spec.pareto->minimise, b = spec.pareto->limit;
     for (auto& p : result.pareto) {

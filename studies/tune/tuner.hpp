@@ -65,7 +65,7 @@ struct TuneOptions {
 struct ParetoPoint {
   uint64_t task = 0;
   std::optional<double> epsilon;  // the limit on the bounded term (none for the two anchors)
-  std::optional<size_t> record;   // the point's best feasible evaluation
+  std::optional<size_t> record;   // the run's best feasible evaluation within the point's limit
   bool dominated = false;
 };
 
