@@ -9,5 +9,6 @@ add_library(auvtune_plot STATIC
   trace.cpp
   plant_trace.cpp
   figure.cpp
-  plot.cpp)
+  plot.cpp
+  chart.cpp)
 target_link_libraries(auvtune_plot PUBLIC auvtune_image auvtune_engine PRIVATE PkgConfig::FREETYPE)

@@ -10,6 +10,7 @@
 #include <random>
 
 #include "io/config_json.hpp"
+#include "plot/chart.hpp"
 #include "plot/plot.hpp"
 #include "runner.hpp"
 
@@ -620,6 +621,66 @@ TEST(Figures, MomentLimitsAreDrawnAtYOfPlusMinusLimit) {
     for (int x = g.x0_px + 10; x < g.x1_px - 10; ++x) cols += is_colour(f.image, x, mid, lim, 10);
     EXPECT_LT(cols, 5);
   }
+}
+
+// The x-y chart of the tuning section: a log axis spaces decades evenly, marks sit where the
+// mapping says, points the axis cannot show are left out, and no two labels overlap.
+TEST(Chart, LogAxisSpacesDecadesEvenlyAndSkipsWhatItCannotShow) {
+  ChartSpec spec;
+  spec.title = "log";
+  spec.x_label = "evaluation";
+  spec.y_label = "objective (s)";
+  spec.log_y = true;
+  const Rgba blue{0, 114, 178}, green{0, 158, 115};
+  ChartSeries points;
+  points.label = "points";
+  points.x = {1, 2, 3, 4, 5};
+  points.y = {0.1, 1, 10, -1, NAN};
+  points.colour = blue;
+  points.marker = Marker::kDisc;
+  points.marker_px = 6.0;
+  spec.series.push_back(points);
+  ChartSeries line;
+  line.label = "best";
+  line.x = {1, 5};
+  line.y = {0.1, 0.1};
+  line.colour = green;
+  line.line = line.steps = true;
+  spec.series.push_back(line);
+  const Chart c = plot_chart(spec);
+  ASSERT_EQ(c.points.size(), 2u);
+  ASSERT_EQ(c.points[0].size(), 3u) << "-1 and NaN have no place on a log axis";
+  EXPECT_NEAR(c.points[0][1].y - c.points[0][0].y, c.points[0][2].y - c.points[0][1].y, 1e-9);
+  EXPECT_LT(c.points[0][2].y, c.points[0][0].y) << "larger values higher up";
+  for (const auto& p : c.points[0]) {
+    EXPECT_TRUE(is_colour(c.figure.image, int(p.x), int(p.y), blue) ||
+                is_colour(c.figure.image, int(p.x), int(p.y), green))
+        << p.x << ", " << p.y;
+  }
+  const PointPx ten = c.pixel_of(3, 10);
+  EXPECT_NEAR(ten.x, c.points[0][2].x, 1e-9);
+  EXPECT_NEAR(ten.y, c.points[0][2].y, 1e-9);
+  EXPECT_TRUE(colour_near(c.figure.image, int(c.pixel_of(3, 0.1).x), int(c.pixel_of(3, 0.1).y), green, 1))
+      << "the line runs along 0.1";
+  for (const char* label : {"0.1", "1", "10"}) {
+    bool found = false;
+    for (const auto& t : c.figure.texts) found = found || t.text == label;
+    EXPECT_TRUE(found) << "decade " << label << " is labelled";
+  }
+  for (size_t i = 0; i < c.figure.texts.size(); ++i)
+    for (size_t j = i + 1; j < c.figure.texts.size(); ++j)
+      EXPECT_FALSE(c.figure.texts[i].box.overlaps(c.figure.texts[j].box))
+          << c.figure.texts[i].text << " / " << c.figure.texts[j].text;
+  spec.series[0].y.pop_back();
+  EXPECT_THROW(plot_chart(spec), std::invalid_argument);
+}
+
+TEST(Chart, DecadeLabelsAreShortAndSigned) {
+  EXPECT_EQ(format_decade(0.01), "0.01");
+  EXPECT_EQ(format_decade(1000), "1000");
+  EXPECT_EQ(format_decade(1e4), "1e4");
+  EXPECT_EQ(format_decade(2e5), "2e5");
+  EXPECT_EQ(format_decade(1e-3), "1e\u22123");
 }
 
 TEST(BadInput, EmptyListNamesIt) {
