@@ -18,7 +18,7 @@ const char* usage_text() {
          "  auvtune snapshot --scenario NAME|FILE [--controller pid|adaptive] [--t SECONDS]...\n"
          "                   [--camera iso|side|top|chase] [--size WxH] [--set PATH=JSON]... --out DIR\n"
          "  auvtune report --scenario NAME|FILE [--controllers pid,adaptive] [--camera C]\n"
-         "                 [--set PATH=JSON]... --out DIR\n"
+         "                 [--set PATH=JSON]... [--tune TUNE_DIR] --out DIR\n"
          "  auvtune serve [--host ADDR] [--port N] [--data DIR] [--scenario NAME|FILE]\n"
          "                [--allow-host NAME]... [--allow-origin ORIGIN]... [--stream-rate HZ]\n"
          "                [--workers N] [--web DIR] [--max-steps N] [--max-rows N]\n"

@@ -364,6 +364,10 @@ std::string report_markdown(const Report& r) {
         << r.plant_sections[i].md;
   out << "\n## Figures\n\n";
   for (const auto& f : r.figures) out << "![" << f.caption << "](" << f.file << ")\n\n";
+  for (const auto& t : r.tuning) {
+    out << "## " << t.title << "\n\n" << t.md << "\n";
+    for (const auto& f : t.figures) out << "![" << f.caption << "](" << f.file << ")\n\n";
+  }
   out << "## Scene at each setpoint change\n\n";
   for (const auto& s : r.snapshots) out << "![" << s.caption << "](" << s.file << ")\n\n";
   out << "## Config\n\nThe config of every run (also `config.json`):\n\n```json\n"
@@ -401,6 +405,12 @@ std::string report_html(const Report& r, bool inline_images) {
   for (const auto& f : r.figures)
     out << "<figure><img src=\"" << src(f) << "\" alt=\"" << html_escape(f.caption)
         << "\"><figcaption>" << html_escape(f.caption) << "</figcaption></figure>\n";
+  for (const auto& t : r.tuning) {
+    out << "<h2>" << html_escape(t.title) << "</h2>\n" << md_table_to_html(t.md);
+    for (const auto& f : t.figures)
+      out << "<figure><img src=\"" << src(f) << "\" alt=\"" << html_escape(f.caption)
+          << "\"><figcaption>" << html_escape(f.caption) << "</figcaption></figure>\n";
+  }
   out << "<h2>Scene at each setpoint change</h2>\n<div class=\"grid\">\n";
   for (const auto& s : r.snapshots)
     out << "<figure><img src=\"" << src(s) << "\" alt=\"" << html_escape(s.caption)
@@ -418,6 +428,8 @@ void write_report_dir(const Report& r, const fs::path& dir) {
   };
   for (const auto* list : {&r.figures, &r.snapshots})
     for (const auto& img : *list) io::write_file_atomic(dir / img.file, bytes(img.png));
+  for (const auto& t : r.tuning)
+    for (const auto& img : t.figures) io::write_file_atomic(dir / img.file, bytes(img.png));
   io::write_file_atomic(dir / "config.json", r.config_json);
   io::write_file_atomic(dir / "report.md", report_markdown(r));
   // Last: a folder with index.html is a whole report.

@@ -44,6 +44,14 @@ struct ReportSection {
   std::string md;
 };
 
+// A tune's section (tune_section.hpp builds it from a tune folder): a heading, paragraphs and
+// tables as in metrics_md, and its figures.
+struct TuneSection {
+  std::string title;
+  std::string md;
+  std::vector<ReportImage> figures;
+};
+
 struct Report {
   std::string title;
   std::string scenario;
@@ -58,6 +66,7 @@ struct Report {
   // thrusters: the layout's rank and the directions it cannot produce, and each thruster's share
   // of samples at a limit ("%.1f %"). None for the paper's plant.
   std::vector<ReportSection> plant_sections;
+  std::vector<TuneSection> tuning;       // after the figures: `auvtune report --tune DIR`
   std::string config_json;               // the base config, pretty-printed
   std::string engine_version;
   std::vector<std::string> notes;        // faults, contacts

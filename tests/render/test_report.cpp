@@ -17,11 +17,13 @@
 
 #include "camera.hpp"
 #include "io/config_json.hpp"
+#include "io/json_text.hpp"
 #include "io/metrics_tables.hpp"
 #include "plot/plot.hpp"
 #include "report.hpp"
 #include "runner.hpp"
 #include "so3.hpp"
+#include "tune_section.hpp"
 
 namespace {
 
@@ -763,6 +765,213 @@ TEST(ReportCommand, PlantScenariosGetTheirFiguresAndTables) {
   EXPECT_NE(md.find("## Disturbance pulses"), std::string::npos) << md;
   EXPECT_EQ(md.find("thrust-"), std::string::npos);
   EXPECT_FALSE(fs::exists(pulses / "thrust-pid.png"));
+}
+
+// ---------------------------------------------------------------------------------------------
+// The tuning section (issue 13): a real small tune made with the binary, then its report.
+
+// A Pareto tune of the PID on one 20-degree step of 3 s: the two anchors and one point between,
+// each of 20 evaluations (seconds in all). The tests below share it.
+const fs::path& SmallParetoTune() {
+  static TempDir dir;
+  static const fs::path tune = [] {
+    const fs::path spec = dir.path() / "small-pareto.json";
+    std::ofstream(spec) << R"J({
+      "name": "small-pareto", "controller": "pid",
+      "set": {"scenario.duration": 3, "scenario.schedule": [{"t": 0}, {"t": 0.5, "theta_deg": 20}]},
+      "parameters": [
+        {"path": "controllers.pid.kp", "min": 1, "max": 2000, "log": true},
+        {"path": "controllers.pid.kd", "min": 1, "max": 500, "log": true}],
+      "scenarios": ["paper-table4"],
+      "objective": [
+        {"metric": "steps.settling_2pct_s", "reduce": "mean", "penalty": 5.0},
+        {"metric": "run.control_energy_N2m2s", "weight": 1e-4}],
+      "pareto": {"minimise": "mean(steps.settling_2pct_s)", "limit": "run.control_energy_N2m2s",
+                 "points": 3},
+      "optimizer": {"budget": 20, "seed": 3}})J";
+    const fs::path out = dir.path() / "tune";
+    const Outcome o = RunCli(dir, "tune '" + spec.string() + "' --jobs 2 --out '" + out.string() + "'");
+    EXPECT_EQ(o.status, 0) << o.err;
+    return out;
+  }();
+  return tune;
+}
+
+// convergence.csv as the tuner wrote it: per evaluation, feasible and the best so far.
+struct ConvergenceRow {
+  bool has_objective = false, feasible = false;
+};
+std::vector<ConvergenceRow> ReadConvergence(const fs::path& dir) {
+  std::istringstream in(ReadFile(dir / "convergence.csv"));
+  std::string line;
+  std::getline(in, line);
+  std::vector<ConvergenceRow> rows;
+  while (std::getline(in, line)) {
+    std::vector<std::string> c;
+    std::stringstream ls(line);
+    for (std::string cell; std::getline(ls, cell, ',');) c.push_back(cell);
+    rows.push_back({c.size() > 3 && !c[3].empty(), c.size() > 4 && c[4] == "1"});
+  }
+  return rows;
+}
+
+// The cells of the markdown row whose first cell is `first`.
+std::optional<std::vector<std::string>> MdRow(const std::string& md, const std::string& first) {
+  std::istringstream in(md);
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("| " + first + " |", 0) != 0) continue;
+    std::vector<std::string> cells;
+    std::stringstream ls(line.substr(1));
+    for (std::string cell; std::getline(ls, cell, '|');) {
+      const size_t a = cell.find_first_not_of(' '), b = cell.find_last_not_of(' ');
+      cells.push_back(a == std::string::npos ? "" : cell.substr(a, b - a + 1));
+    }
+    return cells;
+  }
+  return std::nullopt;
+}
+
+// The table prints 6 significant digits: equal to best.json's number at that precision.
+void ExpectCellIs(const std::optional<std::vector<std::string>>& row, size_t col, double v,
+                  const std::string& what) {
+  ASSERT_TRUE(row && row->size() > col) << what;
+  const double cell = std::stod((*row)[col]);
+  EXPECT_LE(std::abs(cell - v), 5e-6 * std::abs(v) + 1e-300) << what << ": " << (*row)[col] << " vs " << v;
+}
+
+TEST(TuneReport, ReportWithTuneHasTheSectionFiguresAndBestJsonsNumbers) {
+  const fs::path& tune = SmallParetoTune();
+  ASSERT_TRUE(fs::exists(tune / "best.json") && fs::exists(tune / "pareto.csv"));
+  TempDir tmp;
+  const fs::path out = tmp.path() / "rep";
+  const Outcome o = RunCli(
+      tmp, "report --scenario paper-table4 --controllers pid --set scenario.duration=3 "
+           "--set 'scenario.schedule=[{\"t\": 0}, {\"t\": 0.5, \"theta_deg\": 20}]' --tune '" +
+               tune.string() + "' --out '" + out.string() + "'");
+  ASSERT_EQ(o.status, 0) << o.err;
+  EXPECT_NE(o.out.find("2 tuning figures"), std::string::npos) << o.out;
+  for (const char* f : {"tune-convergence.png", "tune-pareto.png"}) {
+    ASSERT_TRUE(fs::exists(out / f)) << f;
+    const r::Image img = r::read_png(out / f);  // throws if it is not a PNG
+    EXPECT_EQ(img.width, 1200) << f;
+    EXPECT_EQ(img.height, 700) << f;
+    EXPECT_GT(InkShare(img), 0.01) << f << " is (nearly) blank";
+  }
+  const std::string md = ReadFile(out / "report.md");
+  EXPECT_NE(md.find("## Tuning: small-pareto"), std::string::npos) << md;
+  EXPECT_NE(md.find("](tune-pareto.png)"), std::string::npos);
+  EXPECT_NE(ReadFile(out / "index.html").find("<h2>Tuning: small-pareto</h2>"), std::string::npos);
+
+  const auto best = auvtune::io::parse_json_file(tune / "best.json");
+  ASSERT_TRUE(best);
+  const auvtune::io::Json& b = *best;
+  const auvtune::io::Json& s = b["start"];
+  ExpectCellIs(MdRow(md, "objective"), 1, s["objective"].get<double>(), "start objective");
+  ExpectCellIs(MdRow(md, "objective"), 2, b["objective"].get<double>(), "best objective");
+  // A gain is three numbers (one per axis) even when tuned as one: a row per component.
+  for (const char* p : {"controllers.pid.kp", "controllers.pid.kd"}) {
+    ASSERT_TRUE(b["parameters"][p].is_array()) << p;
+    for (size_t k = 0; k < b["parameters"][p].size(); ++k) {
+      const std::string row = std::string(p) + "[" + std::to_string(k) + "]";
+      ExpectCellIs(MdRow(md, row), 1, s["parameters"][p][k].get<double>(), "start " + row);
+      ExpectCellIs(MdRow(md, row), 2, b["parameters"][p][k].get<double>(), "best " + row);
+    }
+  }
+  for (auto it = b["terms"].begin(); it != b["terms"].end(); ++it)
+    ExpectCellIs(MdRow(md, "term " + it.key()), 2, it.value().get<double>(), it.key());
+  ExpectCellIs(MdRow(md, "cost on paper-table4 (weight 1)"), 2,
+               b["scenarios"][0]["cost"].get<double>(), "scenario cost");
+  // The front's rows, against pareto.csv's.
+  const r::TuneFolder folder = r::read_tune_folder(tune);
+  ASSERT_EQ(folder.pareto.size(), 3u);
+  for (const auto& row : folder.pareto) {
+    const auto cells = MdRow(md, "P" + std::to_string(row.point));
+    ExpectCellIs(cells, 3, row.minimised, "front minimised");
+    ExpectCellIs(cells, 4, row.limited, "front limited");
+  }
+}
+
+TEST(TuneReport, FiguresPlotEveryEvaluationAndTheFrontWhereTheFilesSay) {
+  const r::TuneFolder t = r::read_tune_folder(SmallParetoTune());
+  const std::vector<ConvergenceRow> conv = ReadConvergence(SmallParetoTune());
+  ASSERT_EQ(t.evaluations.size(), conv.size()) << "every line of evaluations.jsonl, once";
+  // 3 points x 20 evaluations at most (a local polish may stop early on its tolerance).
+  ASSERT_LE(conv.size(), 60u);
+  ASSERT_GT(conv.size(), 40u);
+  r::PlotStyle style;
+  style.width_px = 900;
+  style.height_px = 600;
+  const r::Chart c = r::plot_tune_convergence(t, style);
+  EXPECT_EQ(c.figure.image.width, 900);
+  size_t feasible = 0, infeasible = 0, improvements = 0;
+  std::optional<double> so_far;
+  for (size_t i = 0; i < conv.size(); ++i) {
+    if (!conv[i].has_objective) continue;
+    (conv[i].feasible ? feasible : infeasible)++;
+    const auto& e = t.evaluations[i];
+    if (e.feasible && (!so_far || *e.objective < *so_far)) so_far = e.objective, ++improvements;
+  }
+  ASSERT_FALSE(c.points.empty());
+  // The series: feasible points first, then the infeasible if any, the best so far last.
+  EXPECT_EQ(c.points.front().size(), feasible);
+  if (infeasible > 0) {
+    EXPECT_EQ(c.points[1].size(), infeasible);
+  }
+  const auto& line = c.points.back();
+  EXPECT_EQ(line.size(), improvements + (t.evaluations.back().objective == so_far ? 0 : 1));
+  // Drawn last: every vertex of the best-so-far line is in its colour, at the place the axis maps
+  // the best objective to.
+  for (const auto& p : line)
+    EXPECT_TRUE(c.figure.image.at(int(p.x), int(p.y)) == r::kBestSoFarColour) << p.x << ", " << p.y;
+  const r::PointPx last = c.pixel_of(double(conv.size()), *so_far);
+  EXPECT_NEAR(line.back().x, last.x, 1e-9);
+  EXPECT_NEAR(line.back().y, last.y, 1e-9);
+
+  const r::Chart f = r::plot_tune_pareto(t, style);
+  size_t front = 0;
+  for (const auto& row : t.pareto) front += row.non_dominated;
+  ASSERT_GE(front, 1u);
+  EXPECT_EQ(f.points.front().size(), front);
+  EXPECT_EQ(f.points.size(), front == t.pareto.size() ? 1u : 2u);
+  for (const auto& row : t.pareto) {
+    if (!row.non_dominated) continue;
+    const r::PointPx p = f.pixel_of(row.limited, row.minimised);
+    EXPECT_TRUE(f.figure.image.at(int(p.x), int(p.y)) == r::kFrontColour) << "P" << row.point;
+  }
+}
+
+TEST(TuneReport, UnfinishedTuneStillGetsItsConvergenceAndSaysSo) {
+  TempDir tmp;
+  const fs::path copy = tmp.path() / "tune";
+  fs::create_directories(copy);
+  for (const char* f : {"plan.json", "evaluations.jsonl"}) fs::copy_file(SmallParetoTune() / f, copy / f);
+  const r::TuneSection sec = r::build_tune_section(copy);
+  EXPECT_NE(sec.md.find("unfinished"), std::string::npos) << sec.md;
+  ASSERT_EQ(sec.figures.size(), 1u);
+  EXPECT_EQ(sec.figures[0].file, "tune-convergence.png");
+  EXPECT_EQ(r::decode_png(sec.figures[0].png).height, 700);
+}
+
+TEST(TuneReport, AFolderThatIsNotATuneIsRefusedNamingTune) {
+  TempDir tmp;
+  const fs::path not_tune = tmp.path() / "plain";
+  fs::create_directories(not_tune);
+  const fs::path sweep_like = tmp.path() / "sweep";
+  fs::create_directories(sweep_like);
+  std::ofstream(sweep_like / "plan.json") << R"({"format": "auvtune-sweep/1"})";
+  const fs::path garbage = tmp.path() / "garbage";
+  fs::create_directories(garbage);
+  std::ofstream(garbage / "plan.json") << "{not json";
+  for (const fs::path& dir : {not_tune, sweep_like, garbage, tmp.path() / "missing"}) {
+    const fs::path out = tmp.path() / "never";
+    const Outcome o = RunCli(tmp, "report --scenario paper-table4 --tune '" + dir.string() +
+                                      "' --out '" + out.string() + "'");
+    EXPECT_EQ(o.status, 2) << dir << ": " << o.err;
+    EXPECT_NE(o.err.find("--tune " + dir.string()), std::string::npos) << o.err;
+    EXPECT_NE(o.err.find("auvtune-tune/1"), std::string::npos) << o.err;
+    EXPECT_EQ(std::count(o.err.begin(), o.err.end(), '\n'), 1) << "one line: " << o.err;
+    EXPECT_FALSE(fs::exists(out)) << dir;
+  }
 }
 
 }  // namespace
