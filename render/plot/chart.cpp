@@ -93,8 +93,8 @@ void check(const ChartSpec& spec, const PlotStyle& st) {
       throw std::invalid_argument("PlotStyle: text sizes must be in (0, 1000) px");
   for (size_t k = 0; k < spec.series.size(); ++k) {
     const auto& s = spec.series[k];
-    const std::string name = "chart series " + std::to_string(k) +
-                             (s.label.empty() ? "" : " (" + s.label + ")");
+    const std::string name =
+        "chart series " + std::to_string(k) + (s.label.empty() ? "" : " (" + s.label + ")");
     if (s.x.size() != s.y.size())
       throw std::invalid_argument(name + ": x has " + std::to_string(s.x.size()) +
                                   " values and y " + std::to_string(s.y.size()));
@@ -102,7 +102,8 @@ void check(const ChartSpec& spec, const PlotStyle& st) {
       throw std::invalid_argument(name + ": point_labels has " +
                                   std::to_string(s.point_labels.size()) + " entries for " +
                                   std::to_string(s.x.size()) + " points");
-    if (!(s.marker_px > 0.0 && s.marker_px < 100.0) || !(s.line_width_px > 0.0 && s.line_width_px < 100.0))
+    if (!(s.marker_px > 0.0 && s.marker_px < 100.0) ||
+        !(s.line_width_px > 0.0 && s.line_width_px < 100.0))
       throw std::invalid_argument(name + ": marker_px and line_width_px must be in (0, 100) px");
   }
 }
@@ -198,17 +199,22 @@ Chart plot_chart(const ChartSpec& spec, const PlotStyle& st) {
                                 " leaves no room for the panel");
 
   const Range xr = data_range(spec, true), yr = data_range(spec, false);
-  const AxisTicks yt = spec.log_y ? log_ticks(yr.lo, yr.hi)
-                                  : linear_ticks(yr.lo, yr.hi, std::max(2, static_cast<int>((y1 - y0) / (2.5 * tick_px))));
+  const AxisTicks yt =
+      spec.log_y
+          ? log_ticks(yr.lo, yr.hi)
+          : linear_ticks(yr.lo, yr.hi, std::max(2, static_cast<int>((y1 - y0) / (2.5 * tick_px))));
   int widest_ytick = 0;
-  for (const auto& l : yt.labels) widest_ytick = std::max(widest_ytick, font.measure(l, tick_px).width_px);
+  for (const auto& l : yt.labels)
+    widest_ytick = std::max(widest_ytick, font.measure(l, tick_px).width_px);
   const int x0 = pad + ylabel_e.height_px() + m.px(12) + widest_ytick + gap + frame;
   const int x1 = W - pad - m.px(40) - frame;  // room for the last x tick label and point labels
   if (x1 - x0 < 20)
     throw std::invalid_argument("PlotStyle: width_px " + std::to_string(W) +
                                 " leaves no room for the panel");
-  const AxisTicks xt = spec.log_x ? log_ticks(xr.lo, xr.hi)
-                                  : linear_ticks(xr.lo, xr.hi, std::max(2, static_cast<int>((x1 - x0) / (4.5 * tick_px))));
+  const AxisTicks xt =
+      spec.log_x
+          ? log_ticks(xr.lo, xr.hi)
+          : linear_ticks(xr.lo, xr.hi, std::max(2, static_cast<int>((x1 - x0) / (4.5 * tick_px))));
 
   PanelGeometry g;
   g.x0_px = x0, g.x1_px = x1, g.y0_px = y0, g.y1_px = y1;
@@ -232,16 +238,19 @@ Chart plot_chart(const ChartSpec& spec, const PlotStyle& st) {
     size_t k = 0;
     for (const auto& s : spec.series) {
       if (s.label.empty()) continue;
-      LegendEntry le{s.label, s.colour, {x, legend_mid - m.px(8), x + swatch_w, legend_mid + m.px(8)}, {}};
+      LegendEntry le{
+          s.label, s.colour, {x, legend_mid - m.px(8), x + swatch_w, legend_mid + m.px(8)}, {}};
       mask.set_clip(le.swatch);
       const double mid_y = legend_mid + 0.5;
       if (s.line) {
         const double inset = s.line_width_px * m.s;
         mask.line({x + inset, mid_y}, {x + swatch_w - inset, mid_y}, s.line_width_px * m.s);
       }
-      if (s.marker) mark(mask, {x + swatch_w / 2.0, mid_y}, *s.marker, s.marker_px * m.s, 1.5 * m.s);
+      if (s.marker)
+        mark(mask, {x + swatch_w / 2.0, mid_y}, *s.marker, s.marker_px * m.s, 1.5 * m.s);
       mask.composite(img, s.colour);
-      le.text = text(s.label, legend_px, x + swatch_w + swatch_gap, legend_mid, HAlign::kLeft, VAlign::kMiddle);
+      le.text = text(s.label, legend_px, x + swatch_w + swatch_gap, legend_mid, HAlign::kLeft,
+                     VAlign::kMiddle);
       fig.legend.push_back(le);
       x += swatch_w + swatch_gap + widths[k++] + entry_gap;
     }
@@ -320,8 +329,8 @@ Chart plot_chart(const ChartSpec& spec, const PlotStyle& st) {
   }
   text(spec.x_label, label_px, centre_x, label_top + tick_e.height_px() + m.px(4), HAlign::kCenter,
        VAlign::kTop);
-  const PixelBox yl = font.draw_vertical(img, spec.y_label, label_px, pad + ylabel_e.height_px() / 2,
-                                         (y0 + y1) / 2, st.text_colour);
+  const PixelBox yl = font.draw_vertical(
+      img, spec.y_label, label_px, pad + ylabel_e.height_px() / 2, (y0 + y1) / 2, st.text_colour);
   fig.texts.push_back({spec.y_label, yl});
   return chart;
 }

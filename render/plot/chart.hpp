@@ -14,7 +14,7 @@ namespace auvtune::render {
 enum class Marker { kDisc, kRing, kCross };
 
 struct ChartSeries {
-  std::string label;  // legend entry; empty: none
+  std::string label;         // legend entry; empty: none
   std::vector<double> x, y;  // same length; a non-finite value (or <= 0 on a log axis) is skipped
   Rgba colour;
   std::optional<Marker> marker;  // a mark at each point

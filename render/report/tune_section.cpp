@@ -41,13 +41,18 @@ std::optional<double> opt_number(const Json& j, const char* key) {
 // underscores spaces. The tables keep the exact labels.
 std::string axis_label(const std::string& label) {
   static const std::vector<std::pair<std::string, std::string>> kUnits = {
-      {"_N2m2s", "N\u00b2 m\u00b2 s"}, {"_Nm", "N m"}, {"_deg_s", "deg s"}, {"_deg", "deg"},
-      {"_pct", "%"},                   {"_s", "s"}};
+      {"_N2m2s", "N\u00b2 m\u00b2 s"},
+      {"_Nm", "N m"},
+      {"_deg_s", "deg s"},
+      {"_deg", "deg"},
+      {"_pct", "%"},
+      {"_s", "s"}};
   std::string s = label, unit;
   const bool wrapped = !s.empty() && s.back() == ')';
   std::string body = wrapped ? s.substr(0, s.size() - 1) : s;
   for (const auto& [suffix, u] : kUnits)
-    if (body.size() > suffix.size() && body.compare(body.size() - suffix.size(), suffix.size(), suffix) == 0) {
+    if (body.size() > suffix.size() &&
+        body.compare(body.size() - suffix.size(), suffix.size(), suffix) == 0) {
       body.erase(body.size() - suffix.size());
       unit = u;
       break;
@@ -125,9 +130,8 @@ ChartSeries marks(std::string label, Rgba colour, Marker m, double radius_px) {
 }  // namespace
 
 TuneFolder read_tune_folder(const fs::path& dir, const std::string& field) {
-  const std::string valid =
-      std::string("; valid: a folder written by auvtune tune (") + tune::kPlanFile +
-      " with format " + tune::kPlanFormat + ")";
+  const std::string valid = std::string("; valid: a folder written by auvtune tune (") +
+                            tune::kPlanFile + " with format " + tune::kPlanFormat + ")";
   if (!fs::is_directory(dir))
     throw engine::ConfigError(field, field + " " + dir.string() + " is not a folder" + valid);
   std::optional<Json> plan;
@@ -138,12 +142,14 @@ TuneFolder read_tune_folder(const fs::path& dir, const std::string& field) {
                                          " is not JSON (" + e.what() + ")" + valid);
   }
   if (!plan)
-    throw engine::ConfigError(field, field + " " + dir.string() + " has no " + tune::kPlanFile + valid);
+    throw engine::ConfigError(field,
+                              field + " " + dir.string() + " has no " + tune::kPlanFile + valid);
   if (!plan->is_object() || plan->value("format", "") != tune::kPlanFormat)
     throw engine::ConfigError(field, field + " " + dir.string() + ": " + tune::kPlanFile +
                                          " is not a tune's plan" + valid);
   TuneFolder t;
-  t.name = (*plan)["name"].is_string() ? (*plan)["name"].get<std::string>() : dir.filename().string();
+  t.name =
+      (*plan)["name"].is_string() ? (*plan)["name"].get<std::string>() : dir.filename().string();
 
   // Every evaluation, in the tuner's order; a line the tuner would drop is left out here too.
   std::map<std::pair<uint64_t, uint64_t>, TuneEvaluation> by_order;
@@ -171,8 +177,8 @@ TuneFolder read_tune_folder(const fs::path& dir, const std::string& field) {
                                            " is not JSON (" + e.what() + ")" + valid);
     }
     if (!b || !b->is_object())
-      throw engine::ConfigError(field, field + " " + dir.string() + ": " + tune::kBestFile +
-                                           " does not read" + valid);
+      throw engine::ConfigError(
+          field, field + " " + dir.string() + ": " + tune::kBestFile + " does not read" + valid);
     t.best = *b;
     t.finished = true;
   }
@@ -182,7 +188,8 @@ TuneFolder read_tune_folder(const fs::path& dir, const std::string& field) {
 
 Chart plot_tune_convergence(const TuneFolder& t, const PlotStyle& style) {
   ChartSeries feasible = marks("feasible", kFeasibleColour, Marker::kDisc, 3.5);
-  ChartSeries infeasible = marks("infeasible (a limit not met)", kInfeasibleColour, Marker::kRing, 4.0);
+  ChartSeries infeasible =
+      marks("infeasible (a limit not met)", kInfeasibleColour, Marker::kRing, 4.0);
   ChartSeries none =
       marks("no objective (a run diverged), at the top", kInfeasibleColour, Marker::kCross, 5.0);
   ChartSeries best;
@@ -268,7 +275,8 @@ void object_rows(std::ostringstream& md, const Json& start, const Json& best, co
                  const std::string& prefix) {
   const Json& b = best.contains(key) && best[key].is_object() ? best[key] : Json::object();
   const Json empty = Json::object();
-  const Json& s = start.is_object() && start.contains(key) && start[key].is_object() ? start[key] : empty;
+  const Json& s =
+      start.is_object() && start.contains(key) && start[key].is_object() ? start[key] : empty;
   for (auto it = b.begin(); it != b.end(); ++it) {
     const Json sv = s.contains(it.key()) ? s[it.key()] : Json(nullptr);
     if (it.value().is_array()) {
@@ -295,8 +303,8 @@ std::string gains_md(const TuneFolder& t) {
     md << " No candidate was feasible: there are no best gains.\n";
     return md.str();
   }
-  md << " Best objective " << num(b["objective"]) << " at evaluation "
-     << b.value("position", 0) << ", from " << num(start.is_object() ? start["objective"] : Json(nullptr))
+  md << " Best objective " << num(b["objective"]) << " at evaluation " << b.value("position", 0)
+     << ", from " << num(start.is_object() ? start["objective"] : Json(nullptr))
      << " at the start.\n\n";
   md << "| quantity | start | best |\n|---|---|---|\n";
   md << "| objective | " << num(start.is_object() ? start["objective"] : Json(nullptr)) << " | "
@@ -307,9 +315,10 @@ std::string gains_md(const TuneFolder& t) {
   if (b.contains("scenarios") && b["scenarios"].is_array())
     for (size_t s = 0; s < b["scenarios"].size(); ++s) {
       const Json& sb = b["scenarios"][s];
-      const Json sv = start.is_object() && start.contains("scenarios") && s < start["scenarios"].size()
-                          ? start["scenarios"][s]["cost"]
-                          : Json(nullptr);
+      const Json sv =
+          start.is_object() && start.contains("scenarios") && s < start["scenarios"].size()
+              ? start["scenarios"][s]["cost"]
+              : Json(nullptr);
       md << "| cost on " << sb.value("name", std::string("?")) << " (weight " << num(sb["weight"])
          << ") | " << num(sv) << " | " << num(sb["cost"]) << " |\n";
     }
@@ -358,12 +367,12 @@ TuneSection build_tune_section(const TuneFolder& t, const TuneSectionOptions& o)
   sec.md = md.str();
 
   const Chart conv = plot_tune_convergence(t, style);
-  sec.figures.push_back(
-      {"tune-convergence.png",
-       "Convergence of " + t.name + ": the objective of each evaluation (in the tuner's order: " +
-           "the tasks in lockstep) and the best feasible objective so far" +
-           (conv.log_y ? "; log scale" : ""),
-       encode_png(conv.figure.image, o.png_level)});
+  sec.figures.push_back({"tune-convergence.png",
+                         "Convergence of " + t.name +
+                             ": the objective of each evaluation (in the tuner's order: " +
+                             "the tasks in lockstep) and the best feasible objective so far" +
+                             (conv.log_y ? "; log scale" : ""),
+                         encode_png(conv.figure.image, o.png_level)});
   if (!t.pareto.empty()) {
     const Chart front = plot_tune_pareto(t, style);
     sec.figures.push_back({"tune-pareto.png",

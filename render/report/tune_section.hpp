@@ -50,7 +50,7 @@ struct TuneFolder {
   std::string name;
   bool finished = false;  // best.json is there
   std::vector<TuneEvaluation> evaluations;
-  size_t unreadable_lines = 0;  // torn or foreign lines of evaluations.jsonl, left out
+  size_t unreadable_lines = 0;   // torn or foreign lines of evaluations.jsonl, left out
   std::optional<io::Json> best;  // best.json
   std::string minimised_label, limited_label;  // pareto.csv's term columns
   std::vector<TuneParetoRow> pareto;           // empty without pareto.csv
