@@ -275,7 +275,8 @@ void read_optimizer(const Json& spec, TuneSpec& t) {
   // Defaults that work untouched: a global search with bounds, then a local polish; with
   // constraints, the methods that take them.
   o.global = constrained ? "GN_ISRES" : "GN_CRS2_LM";
-  o.local = constrained ? "LN_COBYLA" : "LN_BOBYQA";
+  // BOBYQA's quadratic model needs two coordinates at least; one gets the simplex method.
+  o.local = constrained ? "LN_COBYLA" : t.dims < 2 ? "LN_SBPLX" : "LN_BOBYQA";
   if (!spec.contains("optimizer")) return;
   const Json& j = spec["optimizer"];
   check_keys(j, "optimizer", {"global", "local", "global_share", "budget", "starts", "seed",

@@ -142,6 +142,12 @@ TEST(TuneSpec, DefaultsAndCoordinates) {
   EXPECT_EQ(c.dims, 5u);
   EXPECT_EQ(c.optimizer.global, "GN_ISRES");  // the constrained defaults
   EXPECT_EQ(c.optimizer.local, "LN_COBYLA");
+  // One coordinate: BOBYQA cannot, so the default local method is SBPLX; asked for, it is refused.
+  Json one = SmallSpec();
+  one["parameters"] = Json::parse(R"J([{"path": "controllers.pid.kp", "min": 1, "max": 2000, "log": true}])J");
+  EXPECT_EQ(Parse(one).optimizer.local, "LN_SBPLX");
+  one["optimizer"]["local"] = "LN_BOBYQA";
+  EXPECT_THROW(Parse(one), ConfigError);
   // The unit box's corners are the bounds exactly; the middle of a log bound is the geometric mean.
   const Json lo = tn::parameter_values(s, {0, 0, 0}), hi = tn::parameter_values(s, {1, 1, 1});
   EXPECT_EQ(lo["controllers.pid.kp"], Json::parse("[1.0, 1.0, 1.0]"));
