@@ -56,6 +56,8 @@ Server::Impl::Impl(ServerOptions o) : opt(std::move(o)) {
   experiments->set_listener(to_clients);
   sweeps = std::make_unique<SweepStore>(opt.data_dir, opt.config_dir, opt.workers);
   sweeps->set_listener(to_clients);
+  tunes = std::make_unique<TuneStore>(opt.data_dir, opt.config_dir, opt.workers);
+  tunes->set_listener(to_clients);
   render = std::make_unique<RenderService>();
   engine::Config cfg = io::load_config({opt.config_dir, opt.scenario, {}});
   live = std::make_unique<LiveSim>(
@@ -70,6 +72,7 @@ Server::Impl::Impl(ServerOptions o) : opt(std::move(o)) {
   add_live_routes();
   add_experiment_routes();
   add_sweep_routes();
+  add_tune_routes();
   add_picture_routes();
 }
 
@@ -114,7 +117,7 @@ Json Server::Impl::hello(const std::string& session) const {
   return {{"type", "hello"},
           {"protocol", kProtocolVersion},
           {"session", session},
-          {"capabilities", Json::array({"state", "events", "commands", "stream_rate", "experiments", "sweeps", "pictures"})},
+          {"capabilities", Json::array({"state", "events", "commands", "stream_rate", "experiments", "sweeps", "tunes", "pictures"})},
           {"config", cfg},
           {"controller", cfg["controller"]},
           {"gains", {{"pid", cfg["controllers"]["pid"]}, {"adaptive", cfg["controllers"]["adaptive"]}}},

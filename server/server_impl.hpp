@@ -22,6 +22,7 @@
 #include "render_service.hpp"
 #include "scene/camera.hpp"
 #include "sweep_store.hpp"
+#include "tune_store.hpp"
 
 namespace auvtune::server {
 
@@ -48,6 +49,7 @@ struct Server::Impl {
   std::map<std::string, StaticFile> static_files;
   std::unique_ptr<ExperimentStore> experiments;
   std::unique_ptr<SweepStore> sweeps;
+  std::unique_ptr<TuneStore> tunes;
   std::unique_ptr<RenderService> render;  // pictures: its own thread and OSMesa contexts
 
   // What a live snapshot shows, kept from the batches as they pass (I/O thread only): the latest
@@ -70,10 +72,11 @@ struct Server::Impl {
 
   explicit Impl(ServerOptions o);
   void accept();
-  // One file per domain (routes/): the live simulation, experiments, sweeps, pictures.
+  // One file per domain (routes/): the live simulation, experiments, sweeps, tunes, pictures.
   void add_live_routes();
   void add_experiment_routes();
   void add_sweep_routes();
+  void add_tune_routes();
   void add_picture_routes();
   // A command for the simulation thread; its answer is sent from the session's executor.
   void command(const std::shared_ptr<HttpSessionBase>& s, const Request& req, std::string type, Json body);
