@@ -49,6 +49,10 @@ set_tests_properties(server_fuzz PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
 add_test(NAME server_e2e_hardening
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_hardening.py $<TARGET_FILE:auvtune>)
 set_tests_properties(server_e2e_hardening PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+# Tunes over REST (issue 13): small real tunes, their events, cancel, bad specs, resume.
+add_test(NAME server_e2e_tunes
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_tunes.py $<TARGET_FILE:auvtune>)
+set_tests_properties(server_e2e_tunes PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 
 # app/: the commands as a user runs them.
 auvtune_gtest(app test_cli auvtune_io)

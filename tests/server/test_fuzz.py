@@ -17,8 +17,8 @@ answers: the document lists the error statuses per operation), never a 5xx, with
 documented media type; an error is {"error": {"code", "message", "field"}}. A request the
 document (and PROTOCOL.md: unknown keys and non-finite numbers are refused) says is invalid must
 be refused with a 4xx, and a refused request changes nothing: with the live simulation paused,
-GET /api/config, /api/state, /api/experiments, /api/sweeps, /api/openapi.json and the simulation
-part of /api/health must read the same before and after.
+GET /api/config, /api/state, /api/experiments, /api/sweeps, /api/tunes, /api/openapi.json and the
+simulation part of /api/health must read the same before and after.
 
 Test methods (each on its own server and data directory):
 - test_openapi_document_can_drive_the_fuzz: every $ref resolves, path parameters are declared.
@@ -81,6 +81,11 @@ SEED_BODIES = {
                          "overrides": {"scenario.duration": 0.5, "scenario.schedule": TINY_SCHEDULE}},
     "/api/sweeps": {"spec": {"name": "fuzz", "scenario": "paper-table4",
                              "set": {"scenario.duration": 0.3, "scenario.schedule": TINY_SCHEDULE}}},
+    "/api/tunes": {"spec": {"name": "fuzz", "controller": "pid", "scenarios": ["paper-table4"],
+                            "set": {"scenario.duration": 0.3, "scenario.schedule": TINY_SCHEDULE},
+                            "parameters": [{"path": "controllers.pid.kp", "min": 10, "max": 100}],
+                            "objective": [{"metric": "run.geodesic_iae_deg_s"}],
+                            "optimizer": {"budget": 4}}},
 }
 
 # The WebSocket command for each REST command route (PROTOCOL.md, "Commands"); /ws is not in
