@@ -12,6 +12,8 @@ import { PlantPanel } from "./plant_panel";
 import { disturbanceOn, type Plant } from "./plant";
 import { SnapshotPanel } from "./snapshot_panel";
 import { sweepFromEvent, SweepTracker } from "./sweeps";
+import { tuneEnded, tuneFromEvent } from "./tune";
+import { TunePanel } from "./tune_panel";
 import { ringToCsv } from "./csv";
 import { Telemetry } from "./telemetry";
 import { View3D } from "./view3d";
@@ -81,8 +83,9 @@ runs.onOverlayChange = (r) => {
   requestFrame();
 };
 const experiments = new ExperimentsPanel(tm, () => gains, () => config?.plant ?? null);
+const tunePanel = new TunePanel(send, () => controller, () => config?.scenario.schedule);
 const log = new EventLog();
-bench.append(gainPanels.pid.root, gainPanels.adaptive.root, plantPanel.root, schedule.root, runs.root, experiments.root, log.root);
+bench.append(gainPanels.pid.root, gainPanels.adaptive.root, plantPanel.root, schedule.root, runs.root, experiments.root, tunePanel.root, log.root);
 
 simPanel.onStreamRate = (hz) => {
   wantedRate = hz;
@@ -215,6 +218,7 @@ function onHello(m: Hello): void {
   simPanel.setController(controller);
   simPanel.setScenarios(m.scenarios ?? [], m.config.scenario.name);
   experiments.setScenarios(m.scenarios ?? [m.config.scenario.name]);
+  tunePanel.setScenarios(m.scenarios ?? [m.config.scenario.name], m.config.scenario.name);
   schedule.setLive(m.schedule);
   simPanel.setStreamRate(wantedRate || serverRate);
   if (m.state?.metrics) tm.metrics = m.state.metrics;
@@ -363,6 +367,15 @@ function onEvent(m: EventMsg): void {
       setText(byId("sweep-info"), sweeps.text());
       break;
     }
+    case "tune": {
+      const p = tuneFromEvent(m);
+      if (!p) break;
+      tunePanel.onEvent(p);
+      // One line per status, not per progress event (two a second).
+      if (p.status !== "running" || p.done === 0) log.add(`tune ${p.id} ${p.status} (${p.done}/${p.total} evaluations)`, p.status === "failed" ? "bad" : "");
+      if (tuneEnded(p.status) && p.best !== null) log.add(`tune ${p.id}: best objective ${p.best.toPrecision(4)}`);
+      break;
+    }
     case "experiment":
       experiments.onEvent(String(m.id), String(m.status));
       log.add(`experiment ${m.id} ${m.status}`);
@@ -479,6 +492,7 @@ window.auvtune = {
   onFrame: (cb: (now: number) => void) => frameListeners.add(cb),
   offFrame: (cb: (now: number) => void) => frameListeners.delete(cb),
   controller: () => controller,
+  tune: () => tunePanel.view(),
 };
 
 conn.start();
