@@ -555,6 +555,66 @@ try {
     console.log(`    ${seen}`);
   });
 
+  await check("a tune started from the Tune panel fills its convergence plot and best gains; Apply sends them to the live simulation", async () => {
+    // Small and fixed: k_p and k_d (one value for the three axes) on the first 10 s of
+    // paper-table4, 20 evaluations, seed 3.
+    await page.locator("#tune-panel").scrollIntoViewIfNeeded();
+    await page.selectOption("#tune-controller", "pid");
+    await page.check("#tune-kp-tune");
+    await page.check("#tune-kd-tune");
+    await page.uncheck("#tune-ki-tune");
+    for (const cb of await page.locator("#tune-scenarios input").all()) await cb.setChecked((await cb.getAttribute("value")) === "paper-table4");
+    await page.selectOption("#tune-objective", "settling");
+    await page.fill("#tune-budget", "20");
+    await page.fill("#tune-seed", "3");
+    await page.fill("#tune-duration", "10");
+    await page.click("#tune-start");
+    const sizes = new Set();
+    const end = await until(async () => {
+      const v = await ui(page, () => window.auvtune.tune());
+      sizes.add(v.points);
+      const st = await page.textContent("#tune-status");
+      // The local polish may converge before the budget: done is then under 20.
+      const m = / done: (\d+)\/20 evaluations/.exec(st ?? "");
+      return m && Number(m[1]) >= 10 && v.points === Number(m[1]) && v.best !== null ? v : null;
+    }, 120000, 100);
+    assert(end, `the tune did not end on the page: ${await page.textContent("#tune-status")} ${JSON.stringify(await ui(page, () => window.auvtune.tune()))}`);
+    console.log(`    ${await page.textContent("#tune-status")}; plot sizes seen: ${[...sizes].sort((a, b) => a - b).join(", ")}`);
+    const doc = (await rest(base, "GET", `/api/tunes/${end.id}`)).json;
+    assert(doc.best.objective === end.best, `page best ${end.best}, server ${doc.best.objective}`);
+    assert((await page.textContent("#tune-best-objective")) !== "–", "no best objective shown");
+    // uPlot drew the 20 points (its canvas is not blank).
+    const drawn = await ui(page, () => {
+      const c = document.querySelector("#tune-plot canvas");
+      if (!c) return 0;
+      const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+      let ink = 0;
+      for (let i = 3; i < d.length; i += 4) if (d[i] > 0) ink++;
+      return ink;
+    });
+    assert(drawn > 200, `the convergence plot is empty (${drawn} painted pixels)`);
+    await page.locator("#tune-panel").screenshot({ path: join(shots, "14-tune.png") });
+    await page.click("#tune-apply");
+    await page.waitForFunction(() => /^applied to the live pid at t = /.test(document.getElementById("tune-apply-status")?.textContent ?? ""), null, { timeout: 10000 });
+    const live = (await config()).controllers.pid;
+    const tuned = doc.best.parameters;
+    assert(JSON.stringify(live.kp) === JSON.stringify(tuned["controllers.pid.kp"]) && JSON.stringify(live.kd) === JSON.stringify(tuned["controllers.pid.kd"]),
+      `live gains ${JSON.stringify(live)} are not the tuned ${JSON.stringify(tuned)}`);
+    assert((await state()).controller === "pid" || (await config()).controller === "pid", "the live controller is not the tuned one");
+    // The gains panel shows them too (the gains event).
+    await page.waitForFunction((kp) => Number(document.getElementById("gain-pid-kp-0")?.value) === Number(kp.toPrecision(6)) || Math.abs(Number(document.getElementById("gain-pid-kp-0")?.value) / kp - 1) < 1e-3,
+      tuned["controllers.pid.kp"][0], { timeout: 5000 });
+    await page.locator("#tune-panel").screenshot({ path: join(shots, "14-tune-applied.png") });
+    // The scenario restarted with the tuned gains: the live metrics of its first step (the one
+    // step of the tune's first 10 s) show the settling time the tune found.
+    // (Final once the segment has ended: while it runs, a settling time can still move.)
+    const seg = await until(() => ui(page, () => window.auvtune.tm.finishedSegments.find((m) => m.index === 1) ?? null), 30000, 200);
+    assert(seg && seg.settling_2pct_s !== null, `the live step did not settle with the tuned gains: ${JSON.stringify(seg)}`);
+    console.log(`    live step 1 with the tuned gains: settled (2 %) ${seg.settling_2pct_s.toFixed(3)} s after the step; the tune's best ${doc.best.objective.toFixed(3)} s`);
+    assert(Math.abs(seg.settling_2pct_s - doc.best.objective) < 0.05, "the live settling time is not the tuned one");
+    await page.locator("#metrics-panel").screenshot({ path: join(shots, "14-tune-live-metrics.png") });
+  });
+
   await check("no CSP violation or script error over the whole run", async () => {
     assert(cspViolations.length === 0, cspViolations.join(" | "));
     assert(pageErrors.length === 0, pageErrors.join(" | "));
