@@ -83,7 +83,8 @@ SEED_BODIES = {
                              "set": {"scenario.duration": 0.3, "scenario.schedule": TINY_SCHEDULE}}},
     "/api/tunes": {"spec": {"name": "fuzz", "controller": "pid", "scenarios": ["paper-table4"],
                             "set": {"scenario.duration": 0.3, "scenario.schedule": TINY_SCHEDULE},
-                            "parameters": [{"path": "controllers.pid.kp", "min": 10, "max": 100}],
+                            "parameters": [{"path": "controllers.pid.kp", "min": 10, "max": 100},
+                                           {"path": "controllers.pid.kd", "min": 5, "max": 50}],
                             "objective": [{"metric": "run.geodesic_iae_deg_s"}],
                             "optimizer": {"budget": 4}}},
 }

@@ -77,6 +77,9 @@ export function buildSpec(f: TuneForm): Record<string, unknown> {
     objective: OBJECTIVES[f.objective]?.terms ?? [],
     optimizer: { budget: f.budget, seed: f.seed },
   };
+  // One coordinate (one gain, one value for all axes): the default local method, BOBYQA, needs
+  // two or more; Subplex takes one.
+  if (f.gains.length === 1 && !f.gains[0].perAxis) (spec.optimizer as Record<string, unknown>).local = "LN_SBPLX";
   if (f.duration_s !== null) {
     const d = f.duration_s;
     const set: Record<string, unknown> = { "scenario.duration": d };

@@ -24,6 +24,12 @@ describe("buildSpec", () => {
     const s = buildSpec({ controller: "pid", gains: [kp], scenarios: ["x"], objective: "iae", budget: 8, seed: 1, duration_s: 10, schedule });
     expect(s.set).toEqual({ "scenario.duration": 10, "scenario.schedule": [{ t: 0 }, { t: 5 }] });
   });
+  it("picks a local method that takes one coordinate when there is one", () => {
+    const one = buildSpec({ controller: "pid", gains: [kp], scenarios: ["x"], objective: "iae", budget: 8, seed: 1, duration_s: null });
+    expect(one.optimizer).toEqual({ budget: 8, seed: 1, local: "LN_SBPLX" });
+    const three = buildSpec({ controller: "pid", gains: [{ ...kp, perAxis: true }], scenarios: ["x"], objective: "iae", budget: 8, seed: 1, duration_s: null });
+    expect(three.optimizer).toEqual({ budget: 8, seed: 1 });
+  });
   it("keeps the scenarios' duration when none is given", () => {
     const s = buildSpec({ controller: "adaptive", gains: [{ ...kd, key: "lambda" }], scenarios: ["a", "b"], objective: "iae", budget: 50, seed: 1, duration_s: null });
     expect(s.set).toBeUndefined();
