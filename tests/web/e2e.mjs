@@ -595,7 +595,8 @@ try {
     assert(drawn > 200, `the convergence plot is empty (${drawn} painted pixels)`);
     await page.locator("#tune-panel").screenshot({ path: join(shots, "14-tune.png") });
     await page.click("#tune-apply");
-    await page.waitForFunction(() => /^applied to the live pid at t = /.test(document.getElementById("tune-apply-status")?.textContent ?? ""), null, { timeout: 10000 });
+    const applied = await until(async () => /^applied to the live pid at t = /.test(await page.textContent("#tune-apply-status")), 10000);
+    assert(applied, `not applied: ${await page.textContent("#tune-apply-status")}`);
     const live = (await config()).controllers.pid;
     const tuned = doc.best.parameters;
     assert(JSON.stringify(live.kp) === JSON.stringify(tuned["controllers.pid.kp"]) && JSON.stringify(live.kd) === JSON.stringify(tuned["controllers.pid.kd"]),
