@@ -50,8 +50,10 @@ Json csv_columns(const std::string& text) {
     std::vector<std::string> c;
     std::string cur;
     for (char ch : l) {
-      if (ch == ',') c.push_back(cur), cur.clear();
-      else cur += ch;
+      if (ch == ',')
+        c.push_back(cur), cur.clear();
+      else
+        cur += ch;
     }
     c.push_back(cur);
     return c;
@@ -75,11 +77,16 @@ Json csv_columns(const std::string& text) {
 
 const char* to_string(TuneStatus s) {
   switch (s) {
-    case TuneStatus::kQueued: return "queued";
-    case TuneStatus::kRunning: return "running";
-    case TuneStatus::kDone: return "done";
-    case TuneStatus::kFailed: return "failed";
-    case TuneStatus::kCancelled: return "cancelled";
+    case TuneStatus::kQueued:
+      return "queued";
+    case TuneStatus::kRunning:
+      return "running";
+    case TuneStatus::kDone:
+      return "done";
+    case TuneStatus::kFailed:
+      return "failed";
+    case TuneStatus::kCancelled:
+      return "cancelled";
   }
   return "?";
 }
@@ -177,7 +184,8 @@ void TuneStore::load_existing() {
     const Json status = st ? string_or_null(*st, "status") : Json();
     try {
       const auto plan = io::read_json_file(e.dir / tn::kPlanFile);
-      if (!plan || !plan->contains("spec")) throw std::runtime_error(std::string("no ") + tn::kPlanFile);
+      if (!plan || !plan->contains("spec"))
+        throw std::runtime_error(std::string("no ") + tn::kPlanFile);
       e.spec = std::make_shared<const tn::TuneSpec>(parse((*plan)["spec"], config_dir_));
     } catch (const std::exception& ex) {
       // Killed inside submit before plan.json was whole (nothing ran), or a scenario it names is
@@ -218,7 +226,8 @@ Json TuneStore::submit(const Json& body) {
     if (k != "spec") throw ConfigError(k, "config error: unknown key " + k + "; valid keys: spec");
   if (!body.contains("spec") || !body["spec"].is_object())
     throw ConfigError("spec",
-                      "config error: spec is required and must be an object (a tune spec, config/tunes/README.md)");
+                      "config error: spec is required and must be an object (a tune spec, "
+                      "config/tunes/README.md)");
   std::shared_ptr<const tn::TuneSpec> spec;
   try {
     spec = std::make_shared<const tn::TuneSpec>(parse(body["spec"], config_dir_));
@@ -376,7 +385,8 @@ Json TuneStore::results_of(const Entry& e) const {
       const Json j = io::parse_json(line);
       if (auto ev = tn::evaluation_from_json(spec, j)) {
         const uint64_t task = j.at("task").get<uint64_t>(), eval = j.at("eval").get<uint64_t>();
-        by_eval_task.emplace(std::make_pair(eval, task), tn::EvalRecord{task, eval, std::move(*ev), true});
+        by_eval_task.emplace(std::make_pair(eval, task),
+                             tn::EvalRecord{task, eval, std::move(*ev), true});
       }
     } catch (const std::exception&) {
       // a foreign line: the tuner drops it too
@@ -388,7 +398,8 @@ Json TuneStore::results_of(const Entry& e) const {
     const tn::EvalRecord& rec = r.records[i];
     if (rec.task == 0 && rec.eval == 0) r.start = i;
     if (!rec.e.feasible || !rec.e.objective) continue;
-    if (spec.pareto && rec.task != 0) continue;  // as run_tune: a Pareto run's best is its first anchor's
+    if (spec.pareto && rec.task != 0)
+      continue;  // as run_tune: a Pareto run's best is its first anchor's
     if (!r.best || *rec.e.objective < *r.records[*r.best].e.objective) r.best = i;
   }
   Json best_doc = tn::best_json(spec, r);
@@ -396,8 +407,11 @@ Json TuneStore::results_of(const Entry& e) const {
     // The tuner's own file once it is written: the same, and what the CLI shows.
     if (auto f = io::read_json_file(e.dir / tn::kBestFile)) best_doc = *f;
   }
-  Json conv = {{"n", Json::array()}, {"task", Json::array()}, {"objective", Json::array()},
-               {"feasible", Json::array()}, {"best_so_far", Json::array()}};
+  Json conv = {{"n", Json::array()},
+               {"task", Json::array()},
+               {"objective", Json::array()},
+               {"feasible", Json::array()},
+               {"best_so_far", Json::array()}};
   std::optional<double> best;
   for (size_t i = 0; i < r.records.size(); ++i) {
     const tn::Evaluation& ev = r.records[i].e;
@@ -445,7 +459,8 @@ std::optional<Json> TuneStore::get(const std::string& id) const {
                    {"evals_per_s", e.progress.evals_per_s},
                    {"eta_s", e.progress.eta_s}};
   j["spec"] = e.spec ? e.spec->source : Json();
-  j.update(Json{{"best", nullptr}, {"start", nullptr}, {"convergence", nullptr}, {"pareto", nullptr}});
+  j.update(
+      Json{{"best", nullptr}, {"start", nullptr}, {"convergence", nullptr}, {"pareto", nullptr}});
   if (!e.spec) return j;
   const bool final = e.status != TuneStatus::kQueued && e.status != TuneStatus::kRunning;
   if (final) {
