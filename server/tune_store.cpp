@@ -379,29 +379,7 @@ Json TuneStore::list() const {
 // simply not there yet.
 Json TuneStore::results_of(const Entry& e) const {
   const tn::TuneSpec& spec = *e.spec;
-  std::map<std::pair<uint64_t, uint64_t>, tn::EvalRecord> by_eval_task;
-  for (const auto& line : studies::read_lines(e.dir / tn::kEvaluationsFile).lines) {
-    try {
-      const Json j = io::parse_json(line);
-      if (auto ev = tn::evaluation_from_json(spec, j)) {
-        const uint64_t task = j.at("task").get<uint64_t>(), eval = j.at("eval").get<uint64_t>();
-        by_eval_task.emplace(std::make_pair(eval, task),
-                             tn::EvalRecord{task, eval, std::move(*ev), true});
-      }
-    } catch (const std::exception&) {
-      // a foreign line: the tuner drops it too
-    }
-  }
-  tn::TuneResult r;
-  for (auto& [key, rec] : by_eval_task) r.records.push_back(std::move(rec));
-  for (size_t i = 0; i < r.records.size(); ++i) {
-    const tn::EvalRecord& rec = r.records[i];
-    if (rec.task == 0 && rec.eval == 0) r.start = i;
-    if (!rec.e.feasible || !rec.e.objective) continue;
-    if (spec.pareto && rec.task != 0)
-      continue;  // as run_tune: a Pareto run's best is its first anchor's
-    if (!r.best || *rec.e.objective < *r.records[*r.best].e.objective) r.best = i;
-  }
+  const tn::TuneResult r = tn::read_tune_folder(spec, e.dir);
   Json best_doc = tn::best_json(spec, r);
   if (e.status == TuneStatus::kDone) {
     // The tuner's own file once it is written: the same, and what the CLI shows.

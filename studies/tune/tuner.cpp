@@ -80,24 +80,18 @@ class Run {
         log_(dir / kEvaluationsFile) {
     // The evaluations already in the folder; a torn or foreign line is dropped (its evaluation
     // runs again) and the file rewritten without it.
-    const LinesRead back = read_lines(dir / kEvaluationsFile);
-    bool rewrite = back.torn;
+    bool torn = false;
+    std::vector<std::string> lines;
+    std::vector<EvalRecord> recs = read_evaluations(spec_, dir, &torn, &lines);
+    bool rewrite = torn || recs.size() != read_lines(dir / kEvaluationsFile).lines.size();
     std::string kept;
-    for (const auto& line : back.lines) {
-      std::optional<EvalRecord> rec;
-      try {
-        const Json j = io::parse_json(line);
-        if (auto e = evaluation_from_json(spec_, j)) {
-          rec = EvalRecord{j.at("task").get<uint64_t>(), j.at("eval").get<uint64_t>(), *e, true};
-        }
-      } catch (const std::exception&) {
-      }
-      if (!rec || cache_.count({rec->task, rec->eval})) {
+    for (size_t i = 0; i < recs.size(); ++i) {
+      if (cache_.count({recs[i].task, recs[i].eval})) {
         rewrite = true;
         continue;
       }
-      kept += line + "\n";
-      cache_.emplace(std::make_pair(rec->task, rec->eval), std::move(*rec));
+      kept += lines[i] + "\n";
+      cache_.emplace(std::make_pair(recs[i].task, recs[i].eval), std::move(recs[i]));
     }
     if (rewrite) log_.rewrite(kept);
   }
@@ -479,13 +473,7 @@ TuneResult run_tune(const TuneSpec& spec, const fs::path& dir, const TuneOptions
   result.records = run.records();
   result.reused = run.reused();
   result.cancelled = run.cancelled();
-  for (size_t i = 0; i < result.records.size(); ++i) {
-    const EvalRecord& r = result.records[i];
-    if (r.task == 0 && r.eval == 0) result.start = i;
-    if (!r.e.feasible || !r.e.objective) continue;
-    if (spec.pareto && r.task != 0) continue;  // a Pareto run's best is its first anchor's
-    if (!result.best || *r.e.objective < *result.records[*result.best].e.objective) result.best = i;
-  }
+  pick_best_and_start(spec, result);
   if (spec.pareto) {
     // Each point of the front is the best evaluation of the whole run for its problem, whichever
     // task made it: a point's own search can end in a worse local optimum than gains another task
@@ -526,6 +514,50 @@ TuneResult run_tune(const TuneSpec& spec, const fs::path& dir, const TuneOptions
     if (spec.pareto) io::write_file_atomic(dir / kParetoFile, pareto_csv(spec, result));
   }
   return result;
+}
+
+std::vector<EvalRecord> read_evaluations(const TuneSpec& spec, const fs::path& dir, bool* torn,
+                                         std::vector<std::string>* lines) {
+  const LinesRead back = read_lines(dir / kEvaluationsFile);
+  if (torn) *torn = back.torn;
+  std::vector<EvalRecord> out;
+  for (const auto& line : back.lines) {
+    try {
+      const Json j = io::parse_json(line);
+      if (auto e = evaluation_from_json(spec, j)) {
+        out.push_back({j.at("task").get<uint64_t>(), j.at("eval").get<uint64_t>(), std::move(*e), true});
+        if (lines) lines->push_back(line);
+      }
+    } catch (const std::exception&) {
+      // a torn or foreign line: its evaluation runs again
+    }
+  }
+  return out;
+}
+
+void pick_best_and_start(const TuneSpec& spec, TuneResult& result) {
+  result.best.reset();
+  result.start.reset();
+  for (size_t i = 0; i < result.records.size(); ++i) {
+    const EvalRecord& r = result.records[i];
+    if (r.task == 0 && r.eval == 0) result.start = i;
+    if (!r.e.feasible || !r.e.objective) continue;
+    if (spec.pareto && r.task != 0) continue;  // a Pareto run's best is its first anchor's
+    if (!result.best || *r.e.objective < *result.records[*result.best].e.objective) result.best = i;
+  }
+}
+
+TuneResult read_tune_folder(const TuneSpec& spec, const fs::path& dir) {
+  std::map<std::pair<uint64_t, uint64_t>, EvalRecord> by_eval_task;
+  for (auto& rec : read_evaluations(spec, dir)) {
+    const auto key = std::make_pair(rec.eval, rec.task);
+    by_eval_task.emplace(key, std::move(rec));
+  }
+  TuneResult r;
+  for (auto& [key, rec] : by_eval_task) r.records.push_back(std::move(rec));
+  r.reused = r.records.size();
+  pick_best_and_start(spec, r);
+  return r;
 }
 
 Json best_json(const TuneSpec& spec, const TuneResult& r) {

@@ -91,6 +91,16 @@ void prepare_dir(const std::filesystem::path& dir, const Json& plan);
 TuneResult run_tune(const TuneSpec& spec, const std::filesystem::path& dir,
                     const TuneOptions& options);
 
+// The evaluations a folder holds, in file order (a torn or foreign line is skipped; `torn` says
+// whether the file ended in a torn line, `lines` gets each kept record's line).
+std::vector<EvalRecord> read_evaluations(const TuneSpec& spec, const std::filesystem::path& dir,
+                                         bool* torn = nullptr, std::vector<std::string>* lines = nullptr);
+// A folder's evaluations as run_tune orders them (by eval, then task), with the best and the
+// start picked as run_tune picks them: what a server shows of a tune under way.
+TuneResult read_tune_folder(const TuneSpec& spec, const std::filesystem::path& dir);
+// The best feasible evaluation (for a Pareto run, the first anchor's) and the start.
+void pick_best_and_start(const TuneSpec& spec, TuneResult& result);
+
 // The files' contents, for the folder and for the server.
 Json best_json(const TuneSpec& spec, const TuneResult& r);
 std::string convergence_csv(const TuneResult& r);
