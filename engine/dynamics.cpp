@@ -26,7 +26,7 @@ RigidBodyState unpack(const Packed& s) {
 }
 
 // The contact springs at a stage's state (the packed state, its quaternion normalised).
-void add_contact_wrench(const Packed& s, const ContactSet& contacts, const ContactConfig& cp,
+__attribute__((noinline)) void add_contact_wrench(const Packed& s, const ContactSet& contacts, const ContactConfig& cp,
                         Vec3& force, Vec3& torque) {
   RigidBodyState x;
   x.p_N_m = s.segment<3>(0);
@@ -38,27 +38,60 @@ void add_contact_wrench(const Packed& s, const ContactSet& contacts, const Conta
   torque += c.tau_B_Nm;
 }
 
-Packed derivative(const VehicleConfig& veh, const Vec3& inv_I, const Packed& s,
-                  const BodyWrench& actuator, const ContactSet* contacts,
-                  const ContactConfig& cp) {
-  const Vec3 v = s.segment<3>(3);
-  const Vec3 w = s.segment<3>(10);
-  const double qw = s[6];
-  const Vec3 qv = s.segment<3>(7);
+// MODEL.md's derivative on the packed layout, one component at a time. Each line is the
+// operation sequence of the Eigen expressions it replaced (drag_force_B, disturbance_torque_B,
+// rotate_unnormalised, (4), (5), dq/dt), in the same order, so the result is the same to the
+// bit; written out it is half the instructions: Eigen's two-wide packets on three-vectors spend
+// more in shuffles than in arithmetic. Reductions keep Eigen's order (x + y) + z. a - b is
+// a + (-b) exactly, so -(..) added is written as a subtraction.
+struct PaperStepConstants {
+  double inv_mass;      // 1 / M
+  double inv_I[3];      // 1 / I per axis
+};
 
-  Vec3 force = actuator.f_B_N + drag_force_B(veh, v);
-  Vec3 torque = actuator.tau_B_Nm + disturbance_torque_B(veh, w);
-  if (contacts && contacts->count > 0) add_contact_wrench(s, *contacts, cp, force, torque);
-
+__attribute__((optimize("no-tree-slp-vectorize"))) void paper_derivative(const VehicleConfig& veh, const PaperStepConstants& k, const double* s,
+                      const BodyWrench& actuator, const ContactSet* contacts,
+                      const ContactConfig& cp, double* d) {
+  const double vx = s[3], vy = s[4], vz = s[5];
+  const double qw = s[6], ux = s[7], uy = s[8], uz = s[9];
+  const double wx = s[10], wy = s[11], wz = s[12];
+  const Vec3& Dl = veh.drag_linear_Nspm;
+  const Vec3& Dq = veh.drag_quadratic_Ns2pm2;
+  const Vec3& a = veh.damping_quadratic_Nms2;
+  const Vec3& b = veh.damping_linear_Nms;
+  double fx = actuator.f_B_N.x() - (Dl.x() * vx + Dq.x() * (std::abs(vx) * vx));
+  double fy = actuator.f_B_N.y() - (Dl.y() * vy + Dq.y() * (std::abs(vy) * vy));
+  double fz = actuator.f_B_N.z() - (Dl.z() * vz + Dq.z() * (std::abs(vz) * vz));
+  double tx = actuator.tau_B_Nm.x() - (a.x() * (std::abs(wx) * wx) + b.x() * wx);
+  double ty = actuator.tau_B_Nm.y() - (a.y() * (std::abs(wy) * wy) + b.y() * wy);
+  double tz = actuator.tau_B_Nm.z() - (a.z() * (std::abs(wz) * wz) + b.z() * wz);
+  if (contacts && contacts->count > 0) {
+    Vec3 force(fx, fy, fz), torque(tx, ty, tz);
+    add_contact_wrench(Eigen::Map<const Packed>(s), *contacts, cp, force, torque);
+    fx = force.x(), fy = force.y(), fz = force.z();
+    tx = torque.x(), ty = torque.y(), tz = torque.z();
+  }
+  // dp_N/dt = R v by rotate_unnormalised: v + k (qw (u x v) + u x (u x v)), k = 2 / |q|^2.
+  const double kq = 2.0 / (qw * qw + ((ux * ux + uy * uy) + uz * uz));
+  const double cx = uy * vz - uz * vy, cy = uz * vx - ux * vz, cz = ux * vy - uy * vx;
+  d[0] = vx + kq * (qw * cx + (uy * cz - uz * cy));
+  d[1] = vy + kq * (qw * cy + (uz * cx - ux * cz));
+  d[2] = vz + kq * (qw * cz + (ux * cy - uy * cx));
+  // (4), X-bar = 0: F / M - w x v.
+  d[3] = fx * k.inv_mass - (wy * vz - wz * vy);
+  d[4] = fy * k.inv_mass - (wz * vx - wx * vz);
+  d[5] = fz * k.inv_mass - (wx * vy - wy * vx);
+  // dq/dt = 1/2 q (x) [0, w]: scalar -1/2 u.w, vector 1/2 (qw w + u x w).
+  d[6] = -0.5 * ((ux * wx + uy * wy) + uz * wz);
+  d[7] = 0.5 * (qw * wx + (uy * wz - uz * wy));
+  d[8] = 0.5 * (qw * wy + (uz * wx - ux * wz));
+  d[9] = 0.5 * (qw * wz + (ux * wy - uy * wx));
+  // (5): (T - w x (I w)) / I.
   const Vec3& I = veh.inertia_kgm2;
-  Packed d;
-  d.segment<3>(0) = rotate_unnormalised(qw, qv, v);             // dp_N/dt = R v
-  d.segment<3>(3) = force * (1.0 / veh.mass_kg) - w.cross(v);  // (4), X-bar = 0
-  // dq/dt = 1/2 q (x) [0, w]: scalar -1/2 u.w, vector 1/2 (qw w + u x w)
-  d[6] = -0.5 * qv.dot(w);
-  d.segment<3>(7) = 0.5 * (qw * w + qv.cross(w));
-  d.segment<3>(10) = (torque - w.cross(I.cwiseProduct(w))).cwiseProduct(inv_I);  // (5)
-  return d;
+  const double hx = I.x() * wx, hy = I.y() * wy, hz = I.z() * wz;
+  d[10] = (tx - (wy * hz - wz * hy)) * k.inv_I[0];
+  d[11] = (ty - (wz * hx - wx * hz)) * k.inv_I[1];
+  d[12] = (tz - (wx * hy - wy * hx)) * k.inv_I[2];
 }
 
 // PLANT.md 1-4: MODEL.md's equations with hydrostatics, the current (drag on v_r), the
@@ -194,13 +227,23 @@ RigidBodyState rk4_step(const VehicleConfig& veh, const RigidBodyState& x,
 RigidBodyState rk4_step(const VehicleConfig& veh, const RigidBodyState& x,
                         const BodyWrench& actuator, const ContactSet* contacts,
                         const ContactConfig& cp, double h) {
-  const Vec3 inv_I = veh.inertia_kgm2.cwiseInverse();
-  const Packed s0 = pack(x);
-  const Packed k1 = derivative(veh, inv_I, s0, actuator, contacts, cp);
-  const Packed k2 = derivative(veh, inv_I, s0 + 0.5 * h * k1, actuator, contacts, cp);
-  const Packed k3 = derivative(veh, inv_I, s0 + 0.5 * h * k2, actuator, contacts, cp);
-  const Packed k4 = derivative(veh, inv_I, s0 + h * k3, actuator, contacts, cp);
-  RigidBodyState out = unpack(s0 + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4));
+  PaperStepConstants k;
+  k.inv_mass = 1.0 / veh.mass_kg;
+  for (int i = 0; i < 3; ++i) k.inv_I[i] = 1.0 / veh.inertia_kgm2[i];
+  // [p_N(3), v_B(3), q(w, x, y, z)(4), w_B(3)] as in `Packed`; the stage sums are element-wise,
+  // in the order of s0 + (h / 2) k1 and s0 + (h / 6) (k1 + 2 k2 + 2 k3 + k4).
+  double s0[13], s[13], k1[13], k2[13], k3[13], k4[13];
+  Eigen::Map<Packed>{s0} = pack(x);
+  const double half_h = 0.5 * h, sixth_h = h / 6.0;
+  paper_derivative(veh, k, s0, actuator, contacts, cp, k1);
+  for (int i = 0; i < 13; ++i) s[i] = s0[i] + half_h * k1[i];
+  paper_derivative(veh, k, s, actuator, contacts, cp, k2);
+  for (int i = 0; i < 13; ++i) s[i] = s0[i] + half_h * k2[i];
+  paper_derivative(veh, k, s, actuator, contacts, cp, k3);
+  for (int i = 0; i < 13; ++i) s[i] = s0[i] + h * k3[i];
+  paper_derivative(veh, k, s, actuator, contacts, cp, k4);
+  for (int i = 0; i < 13; ++i) s[i] = s0[i] + sixth_h * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+  RigidBodyState out = unpack(Eigen::Map<const Packed>(s));
   out.q_NB.normalize();
   return out;
 }
