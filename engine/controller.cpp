@@ -5,8 +5,6 @@
 
 namespace auvtune::engine {
 
-Vec3 saturate(const Vec3& tau, double limit) { return tau.cwiseMax(-limit).cwiseMin(limit); }
-
 std::unique_ptr<AttitudeController> make_controller(ControllerKind kind,
                                                     const ControllersConfig& cfg) {
   if (kind == ControllerKind::kPid)

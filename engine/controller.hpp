@@ -38,7 +38,10 @@ class AttitudeController {
 };
 
 // Element-wise clip to +-limit (the thruster limit, MODEL.md "Actuation").
-Vec3 saturate(const Vec3& tau_Nm, double limit_Nm);
+// Inline: every control sample calls it.
+inline Vec3 saturate(const Vec3& tau_Nm, double limit_Nm) {
+  return tau_Nm.cwiseMax(-limit_Nm).cwiseMin(limit_Nm);
+}
 
 std::unique_ptr<AttitudeController> make_controller(ControllerKind kind,
                                                     const ControllersConfig& cfg);

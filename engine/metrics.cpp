@@ -27,6 +27,7 @@ void MetricsRecorder::open_segment(int k) {
   const Vec3 target = schedule_.target_euler_rad(k);
   const Vec3 before = schedule_.target_euler_rad(k - 1);
   seg_.target_deg = target * kRadToDeg;
+  target_rad_ = target;
   for (int a = 0; a < 3; ++a) {
     acc_[a] = {};
     acc_[a].step_rad = wrap_pi(target[a] - before[a]);
@@ -49,9 +50,8 @@ void MetricsRecorder::add(const ControlSample& s) {
   }
   const double dt = period_s_;
   const double t_rel = s.t_s - seg_.t_start_s;
-  const Vec3 target = schedule_.target_euler_rad(seg_.index);
   Vec3 err;
-  for (int a = 0; a < 3; ++a) err[a] = wrap_pi(s.euler_rad[a] - target[a]);
+  for (int a = 0; a < 3; ++a) err[a] = wrap_pi(s.euler_rad[a] - target_rad_[a]);
 
   for (int a = 0; a < 3; ++a) {
     AxisMetrics& m = seg_.axes[a];

@@ -82,6 +82,7 @@ class MetricsRecorder {
   double duration_s_, period_s_;
   int ss_window_ = 1;                  // samples in the last 0.5 s
   SegmentMetrics seg_;
+  Vec3 target_rad_ = Vec3::Zero();     // the running segment's target (roll, pitch, yaw)
   std::array<AxisAccum, 3> acc_;
   std::vector<Vec3> recent_err_rad_;   // ring buffer for the steady-state mean
   long recent_count_ = 0;

@@ -22,7 +22,10 @@ Vec3 IntrinsicPid::update(const RigidBodyState& x, const AttitudeSetpoint& sp, d
     eta_E = x.q_NB * eta_E;
   }
   const Vec3& w = x.w_B_radps;
-  const Vec3 omega_e = w - q_e.conjugate() * sp.w_D_radps;  // (35), E^T w_d
+  // (35), E^T w_d. A step schedule has w_d = +0, whose rotation is +0 exactly (v + w uv + u x uv
+  // with every term a signed zero, the first +0), and w - (+0) is w to the bit: skip it then.
+  const Vec3 omega_e =
+      sp.w_D_radps.isZero(0.0) ? w : Vec3(w - q_e.conjugate() * sp.w_D_radps);
 
   const Vec3& I_hat = gains_.inertia_estimate_kgm2;
   const Vec3 T_u = -gains_.kp.cwiseProduct(eta_E) - gains_.kd.cwiseProduct(omega_e) -

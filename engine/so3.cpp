@@ -84,10 +84,9 @@ Vec3 so3_log(const Mat3& R) {
   return angle / s * q.vec();
 }
 
-double wrap_pi(double a) {
+double wrap_pi_far(double a) {
   const double two_pi = 2.0 * std::numbers::pi;
   // Differences of wrapped angles lie within one turn: no fmod needed there.
-  if (a > -std::numbers::pi && a <= std::numbers::pi) return a;
   if (a > std::numbers::pi && a <= 3.0 * std::numbers::pi) return a - two_pi;
   if (a > -3.0 * std::numbers::pi && a <= -std::numbers::pi) return a + two_pi;
   a = std::fmod(a + std::numbers::pi, two_pi);

@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <numbers>
 
 namespace auvtune::engine {
 
@@ -29,8 +30,12 @@ Mat3 so3_exp(const Vec3& phi_rad);
 // accurate (the trace formula loses precision there).
 Vec3 so3_log(const Mat3& R);
 
-// Wraps an angle to (-pi, pi].
-double wrap_pi(double angle_rad);
+// Wraps an angle to (-pi, pi]. The first test is the case of every metrics sample, inline.
+double wrap_pi_far(double angle_rad);
+inline double wrap_pi(double angle_rad) {
+  if (angle_rad > -std::numbers::pi && angle_rad <= std::numbers::pi) return angle_rad;
+  return wrap_pi_far(angle_rad);
+}
 
 // q_err = q_a^* (x) q_b, flipped to the hemisphere w >= 0 so that it encodes the shortest
 // rotation; q and -q are the same attitude and must give the same error (MODEL.md (8)).
