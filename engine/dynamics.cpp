@@ -96,7 +96,10 @@ __attribute__((optimize("no-tree-slp-vectorize"))) void paper_derivative(const V
 
 // PLANT.md 1-4: MODEL.md's equations with hydrostatics, the current (drag on v_r), the
 // disturbance torque and added mass. Kept apart from `derivative` so that a run with these parts
-// off computes exactly what it did before they existed.
+// off computes exactly what it did before they existed. The parts that are on are template
+// arguments: rk4_step picks the instance once per step, so a stage neither tests the config
+// nor pays for a part that is off.
+template <bool kCurrent, bool kHydrostatics, bool kAddedMass>
 Packed derivative_plant(const VehicleConfig& veh, const Vec3& inv_I, const Packed& s,
                         const BodyWrench& actuator, const ContactSet* contacts,
                         const ContactConfig& cp, const PlantStep& ps, const Vec3& tau_wave_B,
@@ -108,11 +111,11 @@ Packed derivative_plant(const VehicleConfig& veh, const Vec3& inv_I, const Packe
   const Vec3 qv = s.segment<3>(7);
 
   // R^T v_c: the current seen from the body (the conjugate rotates NED into body).
-  const Vec3 vc_B = pc.current.enabled ? rotate_unnormalised(qw, -qv, ps.v_c_N_mps) : Vec3::Zero();
+  const Vec3 vc_B = kCurrent ? rotate_unnormalised(qw, -qv, ps.v_c_N_mps) : Vec3::Zero();
   const Vec3 v_r = v - vc_B;
   Vec3 force = actuator.f_B_N + drag_force_B(veh, v_r);
   Vec3 torque = actuator.tau_B_Nm + disturbance_torque_B(veh, w) + ps.tau_held_B_Nm + tau_wave_B;
-  if (pc.hydrostatics.enabled) {
+  if constexpr (kHydrostatics) {
     const Vec3 down_B = down_axis_B(qw, qv);
     force += (ps.weight_N - pc.hydrostatics.buoyancy_N) * down_B;
     torque += pc.hydrostatics.r_B_m.cross(-pc.hydrostatics.buoyancy_N * down_B);
@@ -123,7 +126,7 @@ Packed derivative_plant(const VehicleConfig& veh, const Vec3& inv_I, const Packe
   const double M = veh.mass_kg;
   Packed d;
   d.segment<3>(0) = rotate_unnormalised(qw, qv, v);
-  if (pc.added_mass.enabled) {
+  if constexpr (kAddedMass) {
     // PLANT.md 2: (M + A_1) dv/dt = -M w x v - w x (A_1 v_r) - A_1 (w x R^T v_c) + F,
     //             (I + A_2) dw/dt = -w x (I w) - w x (A_2 w) - v_r x (A_1 v_r) + T.
     const Vec3& A1 = pc.added_mass.A1_kg;
@@ -192,9 +195,11 @@ BodyWrench contact_wrench_B(const ContactSet& contacts, const ContactConfig& cp,
   return out;
 }
 
-RigidBodyState rk4_step(const VehicleConfig& veh, const RigidBodyState& x,
-                        const BodyWrench& actuator, const ContactSet* contacts,
-                        const ContactConfig& cp, double h, const PlantStep& ps) {
+namespace {
+template <bool kCurrent, bool kHydrostatics, bool kAddedMass>
+RigidBodyState rk4_step_plant(const VehicleConfig& veh, const RigidBodyState& x,
+                              const BodyWrench& actuator, const ContactSet* contacts,
+                              const ContactConfig& cp, double h, const PlantStep& ps) {
   const Vec3 inv_I = veh.inertia_kgm2.cwiseInverse();
   const Packed s0 = pack(x);
   {
@@ -205,14 +210,13 @@ RigidBodyState rk4_step(const VehicleConfig& veh, const RigidBodyState& x,
         wave[i] = wave_torque_B_Nm(ps.plant->disturbance.wave, ps.t0_s + 0.5 * h * i);
     }
     // 1 / (M + A_1) and 1 / (I + A_2) once per step rather than a division per stage.
-    const bool am = ps.plant->added_mass.enabled;
     Vec3 inv_m = Vec3::Zero(), inv_j = inv_I;
-    if (am) {
+    if constexpr (kAddedMass) {
       inv_m = (ps.plant->added_mass.A1_kg + Vec3::Constant(veh.mass_kg)).cwiseInverse();
       inv_j = (veh.inertia_kgm2 + ps.plant->added_mass.A2_kgm2).cwiseInverse();
     }
     auto f = [&](const Packed& s, const Vec3& wave_B) {
-      return derivative_plant(veh, inv_I, s, actuator, contacts, cp, ps, wave_B, inv_m, inv_j);
+      return derivative_plant<kCurrent, kHydrostatics, kAddedMass>(veh, inv_I, s, actuator, contacts, cp, ps, wave_B, inv_m, inv_j);
     };
     const Packed k1 = f(s0, wave[0]);
     const Packed k2 = f(s0 + 0.5 * h * k1, wave[1]);
@@ -222,6 +226,25 @@ RigidBodyState rk4_step(const VehicleConfig& veh, const RigidBodyState& x,
     out.q_NB.normalize();
     return out;
   }
+}
+}  // namespace
+
+RigidBodyState rk4_step(const VehicleConfig& veh, const RigidBodyState& x,
+                        const BodyWrench& actuator, const ContactSet* contacts,
+                        const ContactConfig& cp, double h, const PlantStep& ps) {
+  using Step = RigidBodyState (*)(const VehicleConfig&, const RigidBodyState&, const BodyWrench&,
+                                  const ContactSet*, const ContactConfig&, double,
+                                  const PlantStep&);
+  // Indexed by current + 2 hydrostatics + 4 added mass.
+  static constexpr Step kSteps[8] = {
+      rk4_step_plant<false, false, false>, rk4_step_plant<true, false, false>,
+      rk4_step_plant<false, true, false>,  rk4_step_plant<true, true, false>,
+      rk4_step_plant<false, false, true>,  rk4_step_plant<true, false, true>,
+      rk4_step_plant<false, true, true>,   rk4_step_plant<true, true, true>};
+  const PlantConfig& pc = *ps.plant;
+  const int k = (pc.current.enabled ? 1 : 0) + (pc.hydrostatics.enabled ? 2 : 0) +
+                (pc.added_mass.enabled ? 4 : 0);
+  return kSteps[k](veh, x, actuator, contacts, cp, h, ps);
 }
 
 RigidBodyState rk4_step(const VehicleConfig& veh, const RigidBodyState& x,
