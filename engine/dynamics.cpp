@@ -100,7 +100,7 @@ __attribute__((optimize("no-tree-slp-vectorize"))) void paper_derivative(const V
 // arguments: rk4_step picks the instance once per step, so a stage neither tests the config
 // nor pays for a part that is off.
 template <bool kCurrent, bool kHydrostatics, bool kAddedMass>
-Packed derivative_plant(const VehicleConfig& veh, const Vec3& inv_I, const Packed& s,
+__attribute__((optimize("no-tree-slp-vectorize"))) Packed derivative_plant(const VehicleConfig& veh, const Vec3& inv_I, const Packed& s,
                         const BodyWrench& actuator, const ContactSet* contacts,
                         const ContactConfig& cp, const PlantStep& ps, const Vec3& tau_wave_B,
                         const Vec3& inv_mass, const Vec3& inv_inertia) {
