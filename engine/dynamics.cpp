@@ -25,9 +25,11 @@ RigidBodyState unpack(const Packed& s) {
   return x;
 }
 
-// The contact springs at a stage's state (the packed state, its quaternion normalised).
-__attribute__((noinline)) void add_contact_wrench(const Packed& s, const ContactSet& contacts, const ContactConfig& cp,
-                        Vec3& force, Vec3& torque) {
+// The contact springs at a stage's state (the packed state, its quaternion normalised). Out of
+// line: most steps have no contact, and inlined it crowded the derivatives' registers.
+__attribute__((noinline)) void add_contact_wrench(const Packed& s, const ContactSet& contacts,
+                                                  const ContactConfig& cp, Vec3& force,
+                                                  Vec3& torque) {
   RigidBodyState x;
   x.p_N_m = s.segment<3>(0);
   x.v_B_mps = s.segment<3>(3);
@@ -41,17 +43,17 @@ __attribute__((noinline)) void add_contact_wrench(const Packed& s, const Contact
 // MODEL.md's derivative on the packed layout, one component at a time. Each line is the
 // operation sequence of the Eigen expressions it replaced (drag_force_B, disturbance_torque_B,
 // rotate_unnormalised, (4), (5), dq/dt), in the same order, so the result is the same to the
-// bit; written out it is half the instructions: Eigen's two-wide packets on three-vectors spend
-// more in shuffles than in arithmetic. Reductions keep Eigen's order (x + y) + z. a - b is
-// a + (-b) exactly, so -(..) added is written as a subtraction.
+// bit. Written out, and without GCC's SLP packets, it takes 237 instructions a call instead of
+// 263: two-wide packets on three-vectors spend about as much in shuffles as they save. Reductions
+// keep Eigen's order (x + y) + z. a - b is a + (-b) exactly, so -(..) added is a subtraction.
 struct PaperStepConstants {
   double inv_mass;      // 1 / M
   double inv_I[3];      // 1 / I per axis
 };
 
-__attribute__((optimize("no-tree-slp-vectorize"))) void paper_derivative(const VehicleConfig& veh, const PaperStepConstants& k, const double* s,
-                      const BodyWrench& actuator, const ContactSet* contacts,
-                      const ContactConfig& cp, double* d) {
+__attribute__((optimize("no-tree-slp-vectorize"))) void paper_derivative(
+    const VehicleConfig& veh, const PaperStepConstants& k, const double* s,
+    const BodyWrench& actuator, const ContactSet* contacts, const ContactConfig& cp, double* d) {
   const double vx = s[3], vy = s[4], vz = s[5];
   const double qw = s[6], ux = s[7], uy = s[8], uz = s[9];
   const double wx = s[10], wy = s[11], wz = s[12];
