@@ -421,6 +421,13 @@ Json TuneStore::results_of(const Entry& e) const {
           {"pareto", pareto}};
 }
 
+std::optional<std::pair<fs::path, TuneStatus>> TuneStore::folder_of(const std::string& id) const {
+  std::lock_guard lk(mu_);
+  auto it = entries_.find(id);
+  if (it == entries_.end()) return std::nullopt;
+  return std::make_pair(it->second.dir, it->second.status);
+}
+
 std::optional<Json> TuneStore::get(const std::string& id) const {
   Entry e;
   {

@@ -65,6 +65,9 @@ class TuneStore {
   // set, ...; null before the first feasible evaluation), pareto as {"columns", "rows"} of
   // pareto.csv once a Pareto tune is done (else null). Empty if the id is unknown.
   std::optional<Json> get(const std::string& id) const;
+  // The folder of a tune, with its status: what an experiment report's tuning section reads
+  // (GET /api/experiments/{id}/report?tune=ID). Empty if the id is unknown.
+  std::optional<std::pair<std::filesystem::path, TuneStatus>> folder_of(const std::string& id) const;
   enum class CancelResult { kCancelled, kCancelling, kNotFound, kFinal };
   // Queued: dequeued and "cancelled" at once. Running: stops at its next evaluation's runs'
   // next control sample, then "cancelled" (its evaluations stay in the folder). Ended: kFinal.

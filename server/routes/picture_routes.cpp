@@ -3,6 +3,8 @@
 #include <cstdio>
 
 #include "report.hpp"
+#include "tune_section.hpp"
+#include "http/security.hpp"
 #include "routes/route_helpers.hpp"
 #include "io/results_json.hpp"
 
@@ -53,12 +55,33 @@ void Server::Impl::add_picture_routes() {
   // A report is rendered once, on the render thread, and cached beside the experiment
   // (report.html); later requests stream that file. The render thread is serial, so a second
   // request that queued behind the first finds the page the first one stored.
+  // With ?tune=ID the report gains the tune's section (convergence, Pareto front, best gains
+  // against the start); that page depends on two stores, so it is rendered each time, not cached.
   router.add(http::verb::get, "/api/experiments/{id}/report", [this](S s, const Request& req, P& p) {
     const std::string id = p["id"];
-    if (auto cached = cached_report(id, req.version(), req.keep_alive())) return s->send(std::move(*cached));
+    std::optional<std::filesystem::path> tune_dir;
+    if (auto tune = query_param(std::string(req.target()), "tune")) {
+      const auto f = tunes->folder_of(*tune);
+      if (!f)
+        return s->send(json_response(http::status::not_found,
+                                     error_json("not_found", "no tune " + *tune, "tune"), req.version(),
+                                     req.keep_alive()));
+      if (f->second != TuneStatus::kDone)
+        return s->send(json_response(
+            http::status::conflict,
+            error_json("conflict",
+                       "tune " + *tune + " is " + to_string(f->second) +
+                           "; a report's tuning section needs a finished tune (valid: status done)",
+                       "tune"),
+            req.version(), req.keep_alive()));
+      tune_dir = f->first;
+    }
+    if (!tune_dir)
+      if (auto cached = cached_report(id, req.version(), req.keep_alive())) return s->send(std::move(*cached));
     render_then_send(s, req.version(), req.keep_alive(),
-                     [this, id](RenderService::Context&, unsigned v, bool k) -> http::message_generator {
-      if (auto cached = cached_report(id, v, k)) return std::move(*cached);
+                     [this, id, tune_dir](RenderService::Context&, unsigned v, bool k) -> http::message_generator {
+      if (!tune_dir)
+        if (auto cached = cached_report(id, v, k)) return std::move(*cached);
       const auto j = experiments->get(id);
       if (!j)
         return json_response(http::status::not_found, error_json("not_found", "no experiment " + id, "id"), v, k);
@@ -88,7 +111,19 @@ void Server::Impl::add_picture_routes() {
       if (io::to_json(run.metrics) != (*j)["metrics"])
         rep.notes.push_back("this engine's rerun gives metrics that differ from the stored ones "
                             "(the engine changed since the experiment ran); the report shows the rerun");
+      if (tune_dir) {
+        try {
+          rep.tuning.push_back(render::build_tune_section(*tune_dir, {}, "tune"));
+        } catch (const engine::ConfigError& e) {
+          return json_response(http::status::conflict, error_json("conflict", e.what(), "tune"), v, k);
+        }
+      }
       std::string html = render::report_html(rep, true);
+      if (tune_dir) {
+        Response res = text_response(http::status::ok, std::move(html), "text/html; charset=utf-8", v, k);
+        res.set("Content-Security-Policy", kReportCsp);
+        return res;
+      }
       try {
         experiments->store_report(id, html);
       } catch (const std::out_of_range&) {

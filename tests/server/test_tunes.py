@@ -202,6 +202,31 @@ class TuneApiTests(TuneTestCase):
             self.assertError(s.get(path), 404, "not_found", "id")
         self.assertError(s.post("/api/tunes/%s/cancel" % tid), 409, "conflict", "id")
 
+    def test_experiment_report_with_a_tune_section(self):
+        s = self.start_server(args=["--workers", "2"])
+        tid = s.post("/api/tunes", {"spec": tune_spec(budget=12)}).json["id"]
+        body = {"scenario": "paper-table4", "overrides": {"scenario.duration": 10,
+                                                          "scenario.schedule": FIRST_STEPS}}
+        eid = s.post("/api/experiments", body).json["id"]
+        # A tune not finished yet is refused naming the field, as is an unknown one.
+        early = s.get("/api/experiments/%s/report?tune=%s" % (eid, tid))
+        if early.status != 200:
+            self.assertError(early, 409, "conflict", "tune")
+        self.assertError(s.get("/api/experiments/%s/report?tune=t000000000000" % eid), 404, "not_found", "tune")
+        self.wait_status(s, tid, ("done",))
+        wait_for(lambda: s.get("/api/experiments/" + eid).json["status"] == "done", 60, 0.1, "the run")
+        best = self.get_tune(s, tid)["best"]
+        r = s.get("/api/experiments/%s/report?tune=%s" % (eid, tid), timeout=120)
+        self.assertEqual(r.status, 200, r.describe())
+        html = r.body.decode()
+        self.assertIn("e2e-pid", html)                        # the tune's section, by its name
+        self.assertIn("data:image/png;base64", html)          # its figures inline
+        self.assertIn("%.6g" % best["objective"], html)       # the best objective in its table
+        # The plain report stays as it was (and is the one cached).
+        plain = s.get("/api/experiments/%s/report" % eid, timeout=120)
+        self.assertEqual(plain.status, 200, plain.describe())
+        self.assertNotIn("e2e-pid", plain.body.decode())
+
     def test_cancel_a_running_tune_at_lower_priority(self):
         s = self.start_server(args=["--workers", "2"])
         before = thread_nice_values(s.proc.pid)
