@@ -8,6 +8,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <cstdint>
 #include <cstdio>
 #include <functional>
 #include <map>
@@ -42,6 +43,10 @@ long long whole_number(const std::string& flag, const std::string& text, long lo
 double number(const std::string& flag, const std::string& text, double lo, double hi);
 // "pid" or "adaptive".
 std::string controller_name(const std::string& flag, const std::string& text);
+// A whole number in [lo, hi] from a flag or variable (ConfigError naming `flag`); `valid`
+// replaces the default range text.
+uint64_t parse_count(const std::string& flag, const std::string& v, uint64_t lo, uint64_t hi,
+                     std::string valid = "");
 // "42s", "3m07s", "2h05m": an ETA on a progress line.
 std::string duration_text(double s);
 

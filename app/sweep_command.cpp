@@ -34,22 +34,6 @@ const std::string& operand_of(const Flags& a, const std::string& sub, const char
   return a.operands[0];
 }
 
-// A whole number in [lo, hi] from a flag or variable; `valid` replaces the default range text.
-uint64_t parse_count(const std::string& flag, const std::string& v, uint64_t lo, uint64_t hi,
-                     std::string valid = "") {
-  if (valid.empty())
-    valid = "; valid: a whole number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
-  if (!v.empty() && v[0] == '-')
-    throw ConfigError(flag, "usage error: " + flag + " " + v + " is negative" + valid);
-  char* end = nullptr;
-  errno = 0;
-  const unsigned long long n = std::strtoull(v.c_str(), &end, 10);
-  if (v.empty() || *end != '\0' || errno == ERANGE)
-    throw ConfigError(flag, "usage error: " + flag + " " + v + " is not a whole number" + valid);
-  if (n < lo || n > hi)
-    throw ConfigError(flag, "usage error: " + flag + " " + v + " is out of range" + valid);
-  return n;
-}
 
 
 sw::ExecuteOptions execute_options(const Flags& a, uint64_t already_done, uint64_t total) {

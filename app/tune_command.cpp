@@ -106,14 +106,7 @@ int tune(const Flags& a) {
   ctx.spec_dir = fs::path(path).parent_path().empty() ? "." : fs::path(path).parent_path().string();
   const tn::TuneSpec spec = tn::parse_tune_spec(studies::sweep::read_spec_file(path), ctx);
   tn::TuneOptions o;
-  if (auto j = a.get("--jobs")) {
-    char* end = nullptr;
-    const long n = std::strtol(j->c_str(), &end, 10);
-    if (j->empty() || *end != '\0' || n < 1 || n > 4096)
-      throw engine::ConfigError("--jobs", "usage error: --jobs " + *j +
-                                              " is not a whole number in [1, 4096]");
-    o.jobs = static_cast<int>(n);
-  }
+  if (auto j = a.get("--jobs")) o.jobs = static_cast<int>(parse_count("--jobs", *j, 1, 4096));
   const fs::path dir = *a.get("--out");
   tn::prepare_dir(dir, tn::make_plan(spec));
   const bool tty = ::isatty(STDOUT_FILENO);
@@ -160,10 +153,7 @@ int tune(const Flags& a) {
   const std::vector<std::string> best_set = tn::set_list(spec, best.e.values);
   const std::vector<std::string> start_set =
       r.start ? tn::set_list(spec, r.records[*r.start].e.values) : std::vector<std::string>{};
-  std::vector<std::string> other_set;
-  if (spec.source.contains("set"))
-    for (auto it = spec.source["set"].begin(); it != spec.source["set"].end(); ++it)
-      other_set.push_back(it.key() + "=" + it.value().dump());
+  std::vector<std::string> other_set = tn::spec_sets(spec);
   other_set.push_back("controller=\"" + spec.other_controller + "\"");
   bool reproduced = true;
   for (size_t s = 0; s < spec.scenarios.size(); ++s) {

@@ -503,11 +503,16 @@ std::vector<double> unit_of_start(const TuneSpec& spec) {
   return u;
 }
 
-std::vector<std::string> set_list(const TuneSpec& spec, const Json& values) {
+std::vector<std::string> spec_sets(const TuneSpec& spec) {
   std::vector<std::string> out;
   if (spec.source.contains("set"))
     for (auto it = spec.source["set"].begin(); it != spec.source["set"].end(); ++it)
       out.push_back(it.key() + "=" + it.value().dump());
+  return out;
+}
+
+std::vector<std::string> set_list(const TuneSpec& spec, const Json& values) {
+  std::vector<std::string> out = spec_sets(spec);
   out.push_back("controller=\"" + spec.controller + "\"");
   for (const auto& p : spec.parameters) out.push_back(p.path + "=" + values[p.path].dump());
   return out;

@@ -119,6 +119,8 @@ TuneSpec parse_tune_spec(const Json& spec, const TuneContext& ctx);
 // Coordinates in the unit box [0, 1]^dims (what NLopt sees) to parameter values and back.
 Json parameter_values(const TuneSpec& spec, const std::vector<double>& unit_x);
 std::vector<double> unit_of_start(const TuneSpec& spec);
+// The spec's own `set` as `PATH=JSON` strings (what every scenario gets before anything else).
+std::vector<std::string> spec_sets(const TuneSpec& spec);
 // `PATH=JSON` strings for `auvtune run --set`: the spec's own set, controller=NAME, the values.
 std::vector<std::string> set_list(const TuneSpec& spec, const Json& values);
 // The base config of a scenario with the candidate's values applied.

@@ -80,10 +80,10 @@ class Run {
         log_(dir / kEvaluationsFile) {
     // The evaluations already in the folder; a torn or foreign line is dropped (its evaluation
     // runs again) and the file rewritten without it.
-    bool torn = false;
+    bool dropped = false;
     std::vector<std::string> lines;
-    std::vector<EvalRecord> recs = read_evaluations(spec_, dir, &torn, &lines);
-    bool rewrite = torn || recs.size() != read_lines(dir / kEvaluationsFile).lines.size();
+    std::vector<EvalRecord> recs = read_evaluations(spec_, dir, &dropped, &lines);
+    bool rewrite = dropped;
     std::string kept;
     for (size_t i = 0; i < recs.size(); ++i) {
       if (cache_.count({recs[i].task, recs[i].eval})) {
@@ -152,7 +152,7 @@ class TaskRunner {
  public:
   TaskRunner(const TuneSpec& spec, Run& run, Task task) : spec_(spec), run_(run), task_(std::move(task)) {}
 
-  // The index (within this task) of the best point for the task's goal, if any is feasible.
+  // The global phase, then the local polish from its best point, within the task's budget.
   void operator()() {
     nlopt::srand(splitmix64_at(spec_.optimizer.seed, task_.id));
     const OptimizerSpec& o = spec_.optimizer;
@@ -298,8 +298,9 @@ class TaskRunner {
   std::exception_ptr error_;
 };
 
-// Runs the tasks side by side; the calling thread reports progress meanwhile.
-std::vector<std::optional<Json>> run_tasks(const TuneSpec& spec, Run& run, std::vector<Task> tasks,
+// Runs the tasks side by side; the calling thread reports progress meanwhile. best_x[k]: task
+// k's best point for its goal, if it found a feasible one.
+void run_tasks(const TuneSpec& spec, Run& run, std::vector<Task> tasks,
                                            const TuneOptions& o, uint64_t total,
                                            std::chrono::steady_clock::time_point t0,
                                            std::vector<std::optional<std::vector<double>>>& best_x) {
@@ -336,16 +337,9 @@ std::vector<std::optional<Json>> run_tasks(const TuneSpec& spec, Run& run, std::
   }
   for (auto& t : threads) t.join();
   if (error) std::rethrow_exception(error);
-  std::vector<std::optional<Json>> out;
   best_x.clear();
-  for (auto& r : runners) {
-    if (r->best())
-      best_x.push_back(r->evaluations()[*r->best()]->e.x);
-    else
-      best_x.push_back(std::nullopt);
-    out.push_back(std::nullopt);
-  }
-  return out;
+  for (auto& r : runners)
+    best_x.push_back(r->best() ? std::optional(r->evaluations()[*r->best()]->e.x) : std::nullopt);
 }
 
 std::vector<double> random_unit_point(uint64_t seed, size_t dims) {
@@ -516,10 +510,10 @@ TuneResult run_tune(const TuneSpec& spec, const fs::path& dir, const TuneOptions
   return result;
 }
 
-std::vector<EvalRecord> read_evaluations(const TuneSpec& spec, const fs::path& dir, bool* torn,
+std::vector<EvalRecord> read_evaluations(const TuneSpec& spec, const fs::path& dir, bool* dropped,
                                          std::vector<std::string>* lines) {
   const LinesRead back = read_lines(dir / kEvaluationsFile);
-  if (torn) *torn = back.torn;
+  if (dropped) *dropped = back.torn;
   std::vector<EvalRecord> out;
   for (const auto& line : back.lines) {
     try {
@@ -527,9 +521,11 @@ std::vector<EvalRecord> read_evaluations(const TuneSpec& spec, const fs::path& d
       if (auto e = evaluation_from_json(spec, j)) {
         out.push_back({j.at("task").get<uint64_t>(), j.at("eval").get<uint64_t>(), std::move(*e), true});
         if (lines) lines->push_back(line);
+      } else if (dropped) {
+        *dropped = true;
       }
     } catch (const std::exception&) {
-      // a torn or foreign line: its evaluation runs again
+      if (dropped) *dropped = true;  // a foreign line: its evaluation runs again
     }
   }
   return out;

@@ -91,10 +91,10 @@ void prepare_dir(const std::filesystem::path& dir, const Json& plan);
 TuneResult run_tune(const TuneSpec& spec, const std::filesystem::path& dir,
                     const TuneOptions& options);
 
-// The evaluations a folder holds, in file order (a torn or foreign line is skipped; `torn` says
-// whether the file ended in a torn line, `lines` gets each kept record's line).
+// The evaluations a folder holds, in file order (a torn or foreign line is skipped and sets
+// `dropped`; `lines` gets each kept record's line).
 std::vector<EvalRecord> read_evaluations(const TuneSpec& spec, const std::filesystem::path& dir,
-                                         bool* torn = nullptr, std::vector<std::string>* lines = nullptr);
+                                         bool* dropped = nullptr, std::vector<std::string>* lines = nullptr);
 // A folder's evaluations as run_tune orders them (by eval, then task), with the best and the
 // start picked as run_tune picks them: what a server shows of a tune under way.
 TuneResult read_tune_folder(const TuneSpec& spec, const std::filesystem::path& dir);
