@@ -79,6 +79,7 @@ export class TunePanel {
   private doc: TuneDoc | null = null;
   private fetching = false;
   private refetch = false;
+  private refetchFinal = false;
 
   constructor(
     private readonly send: Send,
@@ -249,7 +250,9 @@ export class TunePanel {
   private async refresh(final = false): Promise<void> {
     if (!this.id) return;
     if (this.fetching) {
+      // Asked during a fetch: one more fetch after it, keeping whether this one was the last.
       this.refetch = true;
+      this.refetchFinal ||= final;
       return;
     }
     this.fetching = true;
@@ -269,9 +272,13 @@ export class TunePanel {
       this.errors.show(`tune: ${(e as Error).message}`);
     } finally {
       this.fetching = false;
-      if (this.refetch || final) {
-        this.refetch = false;
-        if (final) void this.refresh();
+      if (this.refetch) {
+        const last = this.refetchFinal;
+        this.refetch = this.refetchFinal = false;
+        void this.refresh(last);
+      } else if (final && !tuneEnded(this.doc?.status ?? "")) {
+        // The tune's end event came before the server's document says so: look again shortly.
+        setTimeout(() => void this.refresh(true), 200);
       }
     }
   }
