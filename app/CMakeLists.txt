@@ -11,6 +11,7 @@ add_library(auvtune_app STATIC
   compare_command.cpp
   sweep_command.cpp
   tune_command.cpp
+  analyze_command.cpp
   picture_options.cpp
   snapshot_command.cpp
   report_command.cpp

@@ -11,6 +11,7 @@ Command add_run_command(CLI::App& app);
 Command add_compare_command(CLI::App& app);
 Command add_sweep_command(CLI::App& app);
 Command add_tune_command(CLI::App& app);
+Command add_analyze_command(CLI::App& app);
 Command add_snapshot_command(CLI::App& app);
 Command add_report_command(CLI::App& app);
 Command add_serve_command(CLI::App& app);

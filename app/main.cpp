@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   app.footer(usage_text());
   const std::vector<Command> commands = {add_run_command(app),      add_compare_command(app),
                                          add_sweep_command(app),    add_tune_command(app),
+                                         add_analyze_command(app),
                                          add_snapshot_command(app),
                                          add_report_command(app),   add_serve_command(app)};
   if (argc < 2 || std::string(argv[1]) == "help") {

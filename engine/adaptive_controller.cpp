@@ -1,6 +1,7 @@
 #include "adaptive_controller.hpp"
 
 #include <algorithm>
+#include <stdexcept>
 
 namespace auvtune::engine {
 
@@ -22,6 +23,19 @@ void VehicleFixedAdaptive::set_gains(const AdaptiveGains& gains) {
   gains_ = gains;
   theta_hat_ = theta_hat_.cwiseMax(0.0).cwiseMin(gains_.theta_max);
   restoring_hat_Nm_ = std::clamp(restoring_hat_Nm_, 0.0, gains_.restoring_theta_max);
+}
+
+Eigen::VectorXd VehicleFixedAdaptive::internal_state() const {
+  Eigen::VectorXd s(7);
+  s << theta_hat_, restoring_hat_Nm_;
+  return s;
+}
+
+void VehicleFixedAdaptive::set_internal_state(const Eigen::VectorXd& s) {
+  if (s.size() != 7)
+    throw std::invalid_argument("the adaptive law's internal state is Theta-hat and z_b B-hat, 7 values");
+  theta_hat_ = s.head<6>();
+  restoring_hat_Nm_ = s[6];
 }
 
 Vec3 VehicleFixedAdaptive::update(const RigidBodyState& x, const AttitudeSetpoint& sp,

@@ -13,6 +13,9 @@ class VehicleFixedAdaptive final : public AttitudeController {
   void reset() override;
   Vec3 update(const RigidBodyState& x, const AttitudeSetpoint& sp, double dt_s) override;
   const ControllerTelemetry& telemetry() const override { return telemetry_; }
+  // (Theta-hat, z_b B-hat): 7 values, set unclipped.
+  Eigen::VectorXd internal_state() const override;
+  void set_internal_state(const Eigen::VectorXd& s) override;
 
   const AdaptiveGains& gains() const { return gains_; }
   // Keeps Theta-hat (clipped into the new projection box).

@@ -4,6 +4,8 @@
 
 #include <memory>
 
+#include <Eigen/Core>
+
 #include "dynamics.hpp"
 
 namespace auvtune::engine {
@@ -35,6 +37,11 @@ class AttitudeController {
   // Torque for this sample, saturated; internal states advance by forward Euler over dt_s.
   virtual Vec3 update(const RigidBodyState& x, const AttitudeSetpoint& sp, double dt_s) = 0;
   virtual const ControllerTelemetry& telemetry() const = 0;
+  // The states carried from one sample to the next (the PID's Omega_i; the adaptive law's
+  // Theta-hat, then its restoring estimate), as one vector: linear analysis perturbs them.
+  virtual Eigen::VectorXd internal_state() const = 0;
+  // Sets them from a vector of internal_state()'s size (std::invalid_argument otherwise).
+  virtual void set_internal_state(const Eigen::VectorXd& s) = 0;
 };
 
 // Element-wise clip to +-limit (the thruster limit, MODEL.md "Actuation").

@@ -1,5 +1,7 @@
 #include "pid_controller.hpp"
 
+#include <stdexcept>
+
 namespace auvtune::engine {
 
 IntrinsicPid::IntrinsicPid(const PidGains& gains, double torque_limit_Nm)
@@ -8,6 +10,11 @@ IntrinsicPid::IntrinsicPid(const PidGains& gains, double torque_limit_Nm)
 void IntrinsicPid::reset() {
   omega_i_B_.setZero();
   telemetry_ = {};
+}
+
+void IntrinsicPid::set_internal_state(const Eigen::VectorXd& s) {
+  if (s.size() != 3) throw std::invalid_argument("the PID's internal state is Omega_i, 3 values");
+  omega_i_B_ = s;
 }
 
 Vec3 IntrinsicPid::update(const RigidBodyState& x, const AttitudeSetpoint& sp, double dt_s) {

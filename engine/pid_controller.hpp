@@ -13,6 +13,8 @@ class IntrinsicPid final : public AttitudeController {
   void reset() override;
   Vec3 update(const RigidBodyState& x, const AttitudeSetpoint& sp, double dt_s) override;
   const ControllerTelemetry& telemetry() const override { return telemetry_; }
+  Eigen::VectorXd internal_state() const override { return omega_i_B_; }
+  void set_internal_state(const Eigen::VectorXd& s) override;
 
   const PidGains& gains() const { return gains_; }
   // Keeps the integrator: a gain change mid-run must not kick the vehicle.

@@ -3,6 +3,8 @@
 #include <Eigen/SVD>
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
+#include <string>
 
 namespace auvtune::engine {
 namespace {
@@ -75,6 +77,23 @@ const RigidBodyState& SensorModel::sample(const RigidBodyState& x) {
   return seen_;
 }
 
+std::vector<RigidBodyState> SensorModel::delay_line() const {
+  std::vector<RigidBodyState> out;
+  out.reserve(ring_.size());
+  for (size_t i = 0; i < ring_.size(); ++i) out.push_back(ring_[(next_ + i) % ring_.size()]);
+  return out;
+}
+
+void SensorModel::set_delay_line(const std::vector<RigidBodyState>& oldest_first,
+                                 const Vec3& bias_B_radps) {
+  if (oldest_first.size() != ring_.size())
+    throw std::invalid_argument("the delay line holds " + std::to_string(ring_.size()) +
+                                " measurements, not " + std::to_string(oldest_first.size()));
+  ring_ = oldest_first;
+  next_ = 0;
+  bias_ = bias_B_radps;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Thrusters (PLANT.md 6)
 
@@ -138,6 +157,13 @@ ThrusterBank::ThrusterBank(const std::vector<Thruster>& thrusters, double dt_con
   }
   f_ = ThrustVector::Zero(n);
   f_cmd_ = ThrustVector::Zero(n);
+}
+
+void ThrusterBank::set_thrust_N(const ThrustVector& f) {
+  if (f.size() != f_.size())
+    throw std::invalid_argument("the bank has " + std::to_string(f_.size()) + " thrusters, not " +
+                                std::to_string(f.size()));
+  f_ = f;
 }
 
 Wrench6 ThrusterBank::update(const Wrench6& w_demanded) {

@@ -60,6 +60,11 @@ class SensorModel {
   // velocity pass through unchanged.
   const RigidBodyState& sample(const RigidBodyState& x);
   const Vec3& gyro_bias_B_radps() const { return bias_; }
+  // The measurements waiting in the delay line, oldest (the next one seen) first; empty without
+  // a delay. With the bias, what a run carries between samples (linear analysis sets them).
+  std::vector<RigidBodyState> delay_line() const;
+  // Replaces them (delay_samples entries, std::invalid_argument otherwise) and the bias.
+  void set_delay_line(const std::vector<RigidBodyState>& oldest_first, const Vec3& bias_B_radps);
 
  private:
   SensorsConfig cfg_;
@@ -99,6 +104,8 @@ class ThrusterBank {
   // Allocates the demanded wrench for this control sample and returns the achieved one, B F_k.
   Wrench6 update(const Wrench6& w_demanded);
   const ThrustVector& thrust_N() const { return f_; }        // F_k
+  // Sets F_k-1, the lag's state (one value per thruster, std::invalid_argument otherwise).
+  void set_thrust_N(const ThrustVector& f);
   const ThrustVector& command_N() const { return f_cmd_; }   // B^+ w_d clipped
   // Bit i: thruster i's B^+ w_d was outside [f_min, f_max] at the last sample.
   unsigned at_limit_mask() const { return at_limit_mask_; }

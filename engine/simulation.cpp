@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numbers>
 #include <sstream>
+#include <stdexcept>
 
 namespace auvtune::engine {
 namespace {
@@ -83,6 +84,45 @@ void Simulation::replace_schedule(std::vector<ScheduleRow> rows, SmoothingConfig
   cfg_.scenario.smoothing = smoothing;
 }
 
+Simulation::LoopState Simulation::loop_state() const {
+  LoopState s;
+  s.step = step_;
+  s.x = x_;
+  s.controller = controller_->internal_state();
+  if (thrusters_) s.thrust_N = thrusters_->thrust_N();
+  if (sensors_) {
+    s.delay_line = sensors_->delay_line();
+    s.gyro_bias_B_radps = sensors_->gyro_bias_B_radps();
+  }
+  return s;
+}
+
+void Simulation::set_loop_state(const LoopState& s) {
+  // Every size checked before anything is set: a refused state changes nothing.
+  const LoopState now = loop_state();
+  if (s.controller.size() != now.controller.size() || s.thrust_N.size() != now.thrust_N.size() ||
+      s.delay_line.size() != now.delay_line.size())
+    throw std::invalid_argument("a loop state of another configuration (" +
+                                std::to_string(s.controller.size()) + " controller states, " +
+                                std::to_string(s.thrust_N.size()) + " thrusters, " +
+                                std::to_string(s.delay_line.size()) + " delayed samples)");
+  controller_->set_internal_state(s.controller);
+  if (thrusters_) thrusters_->set_thrust_N(s.thrust_N);
+  if (sensors_) sensors_->set_delay_line(s.delay_line, s.gyro_bias_B_radps);
+  step_ = s.step;
+  x_ = s.x;
+  fault_.reset();
+}
+
+void Simulation::set_torque_injection_B_Nm(const Vec3& d_B_Nm) {
+  injection_B_Nm_ = d_B_Nm;
+  injecting_ = !d_B_Nm.isZero(0.0);
+}
+
+Vec3 Simulation::torque_command_B_Nm() const {
+  return thrusters_ ? controller_->telemetry().tau_unsat_B_Nm : sample_.tau_B_Nm;
+}
+
 const ControlSample* Simulation::step() {
   if (done()) return nullptr;
   const double dt = cfg_.physics.dt_s;
@@ -112,12 +152,14 @@ const ControlSample* Simulation::step() {
     if (!plant_telemetry_) {
       // MODEL.md's plant: the torque box at the controller's own limit, nothing to record.
       actuator_.tau_B_Nm = tau_ctrl;
+      if (injecting_) actuator_.tau_B_Nm += injection_B_Nm_;
       actuator_.f_B_N = f_surge;
     } else {
       PlantTelemetry& pt = sample_.plant;
       if (thrusters_) {
         // PLANT.md 6: the demanded wrench is the surge force and the torque before any clipping.
         pt.tau_demanded_B_Nm = controller_->telemetry().tau_unsat_B_Nm;
+        if (injecting_) pt.tau_demanded_B_Nm += injection_B_Nm_;
         Wrench6 w_d;
         w_d << f_surge, pt.tau_demanded_B_Nm;
         const Wrench6 w = thrusters_->update(w_d);
@@ -129,7 +171,8 @@ const ControlSample* Simulation::step() {
       } else {
         // The torque box: the controller's torque clipped per axis.
         pt.tau_demanded_B_Nm = tau_ctrl;
-        actuator_.tau_B_Nm = saturate(tau_ctrl, cfg_.plant.actuators.torque_limit_Nm);
+        if (injecting_) pt.tau_demanded_B_Nm += injection_B_Nm_;
+        actuator_.tau_B_Nm = saturate(pt.tau_demanded_B_Nm, cfg_.plant.actuators.torque_limit_Nm);
         actuator_.f_B_N = f_surge;
       }
       pt.tau_achieved_B_Nm = actuator_.tau_B_Nm;

@@ -86,6 +86,28 @@ class Simulation {
   // A live run has no end: done() only on a fault.
   void set_unbounded() { steps_total_ = std::numeric_limits<long>::max(); }
 
+  // What a run carries from one control sample to the next: linear analysis (studies/analysis)
+  // reads it at an operating point and perturbs it, so that it linearises this very step. The
+  // random processes (current, disturbance, noise draws) are not part of it.
+  struct LoopState {
+    long step = 0;                            // physics steps done (the time)
+    RigidBodyState x;
+    Eigen::VectorXd controller;               // AttitudeController::internal_state()
+    ThrustVector thrust_N;                    // F_k-1 of the thrusters; empty with the box
+    std::vector<RigidBodyState> delay_line;   // the sensors' waiting measurements, oldest first
+    Vec3 gyro_bias_B_radps = Vec3::Zero();
+  };
+  LoopState loop_state() const;
+  // Sets it (sizes as loop_state() gives them, std::invalid_argument otherwise) and clears a
+  // fault: the next step() starts from it.
+  void set_loop_state(const LoopState& s);
+  // A torque added to the command of every control sample before the actuators, body frame: the
+  // test input of a frequency response measured by injection (zero: none).
+  void set_torque_injection_B_Nm(const Vec3& d_B_Nm);
+  // The controller's torque command at the last control sample, before the injection: what the
+  // actuators are asked for (with thrusters the demand before any clipping, PLANT.md 6).
+  Vec3 torque_command_B_Nm() const;
+
  private:
   Config cfg_;
   SetpointSchedule schedule_;
@@ -95,6 +117,8 @@ class Simulation {
   ContactSet contact_set_;
   BodyWrench actuator_;
   ControlSample sample_;
+  Vec3 injection_B_Nm_ = Vec3::Zero();
+  bool injecting_ = false;
   // PLANT.md's parts, built by build_plant from cfg_.plant; each null or off when switched off.
   void build_plant(const RigidBodyState& x_seen_before);
   PlantStep plant_step_;
