@@ -36,6 +36,8 @@ double phase_near(std::complex<double> L, double near_deg) {
 void check_spec(const AnalysisSpec& s) {
   if (s.op.at_s && s.op.attitude_deg)
     throw ConfigError("--at", "--at and --attitude-deg name two operating points; give one");
+  if (s.op.at_s && s.op.state)
+    throw ConfigError("--at", "--at and a given state name two operating points; give one");
   if (s.op.at_s && s.op.speed_mps != 0.0)
     throw ConfigError("--speed", "--speed belongs to a trim (--attitude-deg); a run's speed is its own");
   if (s.op.attitude_deg) {

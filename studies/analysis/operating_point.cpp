@@ -45,7 +45,7 @@ Config analysis_config(const Config& user, const OperatingPointSpec& spec, std::
   }
   if (!spec.at_s) {
     const Vec3 att = spec.attitude_deg.value_or(Vec3::Zero());
-    c.scenario.name += " (trim)";
+    c.scenario.name += spec.state ? " (given state)" : " (trim)";
     c.scenario.initial.euler_deg = att;
     c.scenario.initial.velocity_mps = Vec3(spec.speed_mps, 0.0, 0.0);
     c.scenario.initial.rates_radps.setZero();
@@ -125,6 +125,21 @@ OperatingPoint operating_point(const Config& user, const OperatingPointSpec& spe
     op.setpoint_deg = degrees(sp.euler_d_rad);
     op.speed_mps = sp.u_d_mps;
     const LinearLoop l = linearize(LoopMap(sim, coordinates_at(op, cfg, spec.estimates_live)), T_c);
+    op.residual = l.drift.cwiseAbs().maxCoeff();
+  } else if (spec.state) {
+    op.kind = "given";
+    op.state = *spec.state;
+    op.state.step = 0;  // the analysis config's schedule holds the setpoint from t = 0
+    const LoopState fresh = sim.loop_state();
+    if (op.state.controller.size() != fresh.controller.size()) {
+      op.state.controller = fresh.controller;
+      notes.push_back(std::string("the ") + to_string(cfg.controller) + " controller starts from reset at this state");
+    }
+    if (op.state.thrust_N.size() != fresh.thrust_N.size() || op.state.delay_line.size() != fresh.delay_line.size())
+      throw ConfigError("state", "the state given comes from another plant (thrusters or sensor delay differ)");
+    op.setpoint_deg = spec.attitude_deg.value_or(Vec3::Zero());
+    op.speed_mps = spec.speed_mps;
+    const LinearLoop l = linearize(LoopMap(sim, coordinates_at(op, cfg, spec.estimates_live)), cfg.control_period_s());
     op.residual = l.drift.cwiseAbs().maxCoeff();
   } else {
     op.kind = "trim";

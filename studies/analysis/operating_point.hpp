@@ -15,10 +15,14 @@ struct OperatingPointSpec {
   std::optional<Vec3> attitude_deg;    // else a trim at this (roll, pitch, yaw) ...
   double speed_mps = 0.0;              // ... and surge speed; neither: level trim at rest
   bool estimates_live = true;          // the adaptive law's Theta-hat as states, or frozen
+  // A state given whole (a live simulation's, the server's GET /api/analysis), with
+  // attitude_deg and speed_mps the setpoint it holds; it must come from a Simulation of the same
+  // plant. When its controller is another kind, the analysed one starts from reset there.
+  std::optional<LoopState> state;
 };
 
 struct OperatingPoint {
-  std::string kind;       // "trim" or "run"
+  std::string kind;       // "trim", "run" or "given"
   double t_s = 0.0;       // the run's time (0 for a trim)
   LoopState state;
   Vec3 setpoint_deg = Vec3::Zero();  // the desired (roll, pitch, yaw) the controller holds
