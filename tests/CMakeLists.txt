@@ -27,6 +27,9 @@ add_dependencies(test_sweep auvtune)
 # The tuner: spec validation, aggregates, and real small tunes (reproduction, threads, resume,
 # constraints, common random numbers, a Pareto front).
 auvtune_gtest(studies test_tune auvtune_studies)
+# Linear analysis against closed forms: roots, the exact discretisation, margins, a delay, the
+# frequency response measured on the engine.
+auvtune_gtest(studies test_analysis auvtune_studies)
 add_test(NAME sweep_slurm COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/studies/slurm/test_slurm.sh $<TARGET_FILE:auvtune>)
 set_tests_properties(sweep_slurm PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 

@@ -97,12 +97,13 @@ Eigen::VectorXd LoopCoordinates::of(const LoopState& s) const {
 }
 
 Eigen::VectorXd LoopCoordinates::steps() const {
-  // 1e-5 of the coordinate's scale: the truncation error of a central difference (h^2 times a
-  // third derivative of order 1) and the rounding error (1e-16 / h) are both near 1e-10.
-  Eigen::VectorXd h = Eigen::VectorXd::Constant(size(), 1e-5);
+  // 1e-6 of the coordinate's scale. The damping a |w| w of Table 3 is only once differentiable
+  // at w = 0, where a central difference gives a h instead of 0 (1e-9 of the rate's entry here);
+  // the rounding error, 1e-16 of the state over h, stays near 1e-10.
+  Eigen::VectorXd h = Eigen::VectorXd::Constant(size(), 1e-6);
   int k = kBody;
-  for (int i : controller_index_) h[k++] = 1e-5 * std::max(1.0, std::abs(op_.controller[i]));
-  for (Eigen::Index i = 0; i < op_.thrust_N.size(); ++i) h[k++] = 1e-5 * std::max(1.0, std::abs(op_.thrust_N[i]));
+  for (int i : controller_index_) h[k++] = 1e-6 * std::max(1.0, std::abs(op_.controller[i]));
+  for (Eigen::Index i = 0; i < op_.thrust_N.size(); ++i) h[k++] = 1e-6 * std::max(1.0, std::abs(op_.thrust_N[i]));
   return h;
 }
 

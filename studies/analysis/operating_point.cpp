@@ -16,6 +16,22 @@ constexpr double kEquilibrium = 1e-10;
 
 Vec3 degrees(const Vec3& rad) { return rad * kRadToDeg; }
 
+// A coordinate that acts on nothing but itself: the PID's integrator of an axis with k_i = 0
+// still integrates the error, and drifts at an equilibrium of everything else.
+bool inert(const LinearLoop& l, Eigen::Index j) {
+  Eigen::VectorXd others = l.A.col(j);
+  others[j] = 0.0;  // its own dynamics do not matter
+  return others.cwiseAbs().maxCoeff() < 1e-12 && l.C.col(j).cwiseAbs().maxCoeff() < 1e-12;
+}
+
+// max |F(0) - 0| over the coordinates that are not inert.
+double equilibrium_residual(const LinearLoop& l) {
+  double r = 0.0;
+  for (Eigen::Index j = 0; j < l.drift.size(); ++j)
+    if (!inert(l, j)) r = std::max(r, std::abs(l.drift[j]));
+  return r;
+}
+
 }  // namespace
 
 Config analysis_config(const Config& user, const OperatingPointSpec& spec, std::vector<std::string>& notes) {
@@ -73,7 +89,7 @@ double solve_fixed_point(Simulation& sim, OperatingPoint& op, const Config& cfg,
     const LoopCoordinates coords = coordinates_at(op, cfg, estimates_live);
     const LoopMap map(sim, coords);
     const LinearLoop l = linearize(map, cfg.control_period_s());
-    residual = l.drift.cwiseAbs().maxCoeff();
+    residual = equilibrium_residual(l);
     if (residual < kEquilibrium) break;
     std::vector<int> free;
     for (int k = 0; k < coords.size(); ++k) {
@@ -88,7 +104,10 @@ double solve_fixed_point(Simulation& sim, OperatingPoint& op, const Config& cfg,
       J.col(j) = l.A.col(free[j]);
       J(free[j], j) -= 1.0;
     }
-    const Eigen::VectorXd dz_free = J.colPivHouseholderQr().solve(-l.drift);
+    Eigen::VectorXd target = -l.drift;
+    for (int k = 0; k < coords.size(); ++k)
+      if (inert(l, k)) target[k] = 0.0;
+    const Eigen::VectorXd dz_free = J.colPivHouseholderQr().solve(target);
     Eigen::VectorXd dz = Eigen::VectorXd::Zero(coords.size());
     for (size_t j = 0; j < free.size(); ++j) dz[free[j]] = dz_free[j];
     LoopState next = coords.at(dz);
@@ -125,7 +144,7 @@ OperatingPoint operating_point(const Config& user, const OperatingPointSpec& spe
     op.setpoint_deg = degrees(sp.euler_d_rad);
     op.speed_mps = sp.u_d_mps;
     const LinearLoop l = linearize(LoopMap(sim, coordinates_at(op, cfg, spec.estimates_live)), T_c);
-    op.residual = l.drift.cwiseAbs().maxCoeff();
+    op.residual = equilibrium_residual(l);
   } else if (spec.state) {
     op.kind = "given";
     op.state = *spec.state;
@@ -140,7 +159,7 @@ OperatingPoint operating_point(const Config& user, const OperatingPointSpec& spe
     op.setpoint_deg = spec.attitude_deg.value_or(Vec3::Zero());
     op.speed_mps = spec.speed_mps;
     const LinearLoop l = linearize(LoopMap(sim, coordinates_at(op, cfg, spec.estimates_live)), cfg.control_period_s());
-    op.residual = l.drift.cwiseAbs().maxCoeff();
+    op.residual = equilibrium_residual(l);
   } else {
     op.kind = "trim";
     op.state = sim.loop_state();
