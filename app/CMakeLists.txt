@@ -17,7 +17,6 @@ add_library(auvtune_app STATIC
   serve_command.cpp)
 target_include_directories(auvtune_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(auvtune_app PUBLIC auvtune_io auvtune_studies auvtune_report auvtune_server CLI11::CLI11)
-target_compile_definitions(auvtune_app PRIVATE AUVTUNE_WEB_DIR="${PROJECT_SOURCE_DIR}/web")
 
 add_executable(auvtune main.cpp)
 target_link_libraries(auvtune PRIVATE auvtune_app)

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstdlib>
 
+#include "io/config_json.hpp"
+
 namespace auvtune::app {
 
 int exit_code_of(const char* failure_prefix, const std::function<int()>& body) {
@@ -66,6 +68,11 @@ const std::vector<std::string>& Flags::all(const std::string& flag) const {
   static const std::vector<std::string> kNone;
   const auto it = lists.find(flag);
   return it == lists.end() ? kNone : it->second;
+}
+
+std::string config_dir_of(const Flags& f) {
+  if (auto d = f.get("--config-dir")) return *d;
+  return io::default_config_dir();
 }
 
 FlagSet::FlagSet(CLI::App* command) : command_(command) {

@@ -63,6 +63,10 @@ struct Flags {
   bool has(const std::string& flag) const { return switches.count(flag) > 0; }
 };
 
+// --config-dir, else io::default_config_dir(), looked up only then: the flag wins over a bad
+// AUVTUNE_CONFIG_DIR, and a binary with no config folder of its own works with the flag.
+std::string config_dir_of(const Flags& f);
+
 // Declares a command's flags on its CLI11 subcommand and collects them after parsing.
 class FlagSet {
  public:

@@ -5,6 +5,8 @@
 #include <cstdlib>
 #include <fstream>
 
+#include "scene/scene_renderer.hpp"
+
 namespace auvtune::app {
 namespace fs = std::filesystem;
 namespace {
@@ -36,7 +38,7 @@ void add_picture_flags(FlagSet& flags, bool snapshot) {
 
 PictureOptions picture_options(const Flags& f, bool snapshot) {
   PictureOptions o;
-  o.load.config_dir = f.get("--config-dir").value_or(io::default_config_dir());
+  o.load.config_dir = config_dir_of(f);
   o.load.scenario = f.get("--scenario").value_or("paper-table4");
   o.load.sets = f.all("--set");
   if (auto v = f.get("--out")) o.out = *v;
@@ -74,6 +76,7 @@ PictureOptions picture_options(const Flags& f, bool snapshot) {
   }
   if (!o.out) throw UsageError(std::string(snapshot ? "snapshot" : "report") + " needs --out DIR");
   if (snapshot && o.controller) o.load.sets.push_back("controller=\"" + *o.controller + "\"");
+  render::default_mesh_path();  // a bad AUVTUNE_ASSETS_DIR fails before --out is made and the runs
   return o;
 }
 

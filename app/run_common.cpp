@@ -13,14 +13,14 @@ namespace fs = std::filesystem;
 void add_load_flags(FlagSet& flags) {
   flags.value("--scenario", "scenario name (config/scenarios/NAME.json) or a file")
       .list("--set", "PATH=JSON: override one config value, e.g. controllers.pid.kp=[60,60,45]")
-      .value("--config-dir", "the config folder (default: the project's config/)")
+      .value("--config-dir", "the config folder (default: $AUVTUNE_CONFIG_DIR, else the installed one)")
       .value("--json", "write config, metrics and engine report as JSON to FILE");
 }
 
 RunOptions load_options(const Flags& f) {
   RunOptions o;
   if (auto s = f.get("--scenario")) o.load.scenario = *s;
-  if (auto d = f.get("--config-dir")) o.load.config_dir = *d;
+  o.load.config_dir = config_dir_of(f);
   o.load.sets = f.all("--set");
   o.json = f.get("--json");
   if (o.json) {

@@ -12,7 +12,7 @@
 namespace auvtune::app {
 
 struct RunOptions {
-  io::LoadRequest load{io::default_config_dir(), "paper-table4", {}};
+  io::LoadRequest load{"", "paper-table4", {}};  // config_dir: load_options sets it
   std::optional<std::string> json;
 };
 

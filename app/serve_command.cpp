@@ -7,16 +7,25 @@
 #include "commands.hpp"
 #include "http_server.hpp"
 #include "io/config_json.hpp"
+#include "io/data_dirs.hpp"
+#include "scene/scene_renderer.hpp"
 
 namespace auvtune::app {
 namespace {
 
 server::ServerOptions serve_options(const Flags& f) {
   server::ServerOptions o;
-  o.config_dir = f.get("--config-dir").value_or(io::default_config_dir());
-  // The dashboard's build output once it exists; until then the placeholder page.
-  o.web_dir = std::filesystem::is_directory(AUVTUNE_WEB_DIR "/dist") ? AUVTUNE_WEB_DIR "/dist"
-                                                                     : AUVTUNE_WEB_DIR "/placeholder";
+  o.config_dir = config_dir_of(f);
+  // The installed dashboard, or the build tree's web/dist (its placeholder page until built).
+  if (auto v = f.get("--web")) {
+    std::error_code ec;
+    if (!std::filesystem::is_directory(*v, ec)) throw UsageError("--web " + *v + " is not a folder");
+    o.web_dir = *v;
+  } else {
+    o.web_dir = io::data_dir(io::DataDir::kWeb);
+  }
+  // A bad AUVTUNE_ASSETS_DIR fails here, not at the first picture a client asks for.
+  render::default_mesh_path();
   if (const char* home = std::getenv("AUVTUNE_DATA")) o.data_dir = home;
   if (auto v = f.get("--host")) o.host = *v;
   if (auto v = f.get("--port")) o.port = static_cast<unsigned short>(whole_number("--port", *v, 0, 65535));
@@ -26,7 +35,6 @@ server::ServerOptions serve_options(const Flags& f) {
   o.allow_origins = f.all("--allow-origin");
   if (auto v = f.get("--stream-rate")) o.stream_rate_hz = number("--stream-rate", *v, 1, 100000);
   if (auto v = f.get("--workers")) o.workers = static_cast<int>(whole_number("--workers", *v, 0, 256));
-  if (auto v = f.get("--web")) o.web_dir = *v;
   auto& lim = o.experiment_limits;
   if (auto v = f.get("--max-steps")) lim.max_steps = static_cast<double>(whole_number("--max-steps", *v, 1, 1000000000000));
   if (auto v = f.get("--max-rows")) lim.max_rows = static_cast<double>(whole_number("--max-rows", *v, 1, 1000000000000));
@@ -67,7 +75,7 @@ Command add_serve_command(CLI::App& app) {
       .list("--allow-origin", "another Origin, exactly scheme://host:port (repeatable)")
       .value("--stream-rate", "samples streamed per second, 1 to 100000 (default: every control sample)")
       .value("--workers", "experiment workers, 0 to 256 (default 0: one per core)")
-      .value("--web", "the dashboard's files (default web/dist)")
+      .value("--web", "the dashboard's files (default: $AUVTUNE_WEB_DIR, else the installed ones)")
       .value("--config-dir", "the config folder")
       .value("--max-steps", "physics steps an experiment may take (default 2e7)")
       .value("--max-rows", "CSV rows an experiment may write (default 2e6)")

@@ -62,7 +62,7 @@ struct LoadedSpec {
 LoadedSpec load_spec(const Flags& a) {
   const std::string& path = a.operands.at(0);
   sw::SpecContext ctx;
-  ctx.config_dir = a.get("--config-dir").value_or(io::default_config_dir());
+  ctx.config_dir = config_dir_of(a);
   ctx.spec_dir = fs::path(path).parent_path().empty() ? "." : fs::path(path).parent_path().string();
   ctx.force = a.has("--force");
   return {sw::parse_spec(sw::read_spec_file(path), ctx), ctx.force};

@@ -102,7 +102,7 @@ int tune(const Flags& a) {
   if (!a.get("--out")) throw UsageError("tune needs --out DIR");
   const std::string& path = a.operands[0];
   tn::TuneContext ctx;
-  ctx.config_dir = a.get("--config-dir").value_or(io::default_config_dir());
+  ctx.config_dir = config_dir_of(a);
   ctx.spec_dir = fs::path(path).parent_path().empty() ? "." : fs::path(path).parent_path().string();
   const tn::TuneSpec spec = tn::parse_tune_spec(studies::sweep::read_spec_file(path), ctx);
   tn::TuneOptions o;

@@ -1,8 +1,10 @@
 # io/: the one place that knows file formats (namespace auvtune::io): the config schema, its
-# loading and validation, results JSON, the CSV, atomic files, tables, and the one JSON reader.
+# loading and validation, results JSON, the CSV, atomic files, tables, the one JSON reader, and
+# where the shipped folders (config, dashboard, assets) are.
 add_library(auvtune_io STATIC
   config_json.cpp
   config_files.cpp
+  data_dirs.cpp
   config_checks.cpp
   json_text.cpp
   results_json.cpp
@@ -13,4 +15,9 @@ add_library(auvtune_io STATIC
 # Included as "io/config_json.hpp" from the project root.
 target_include_directories(auvtune_io PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(auvtune_io PUBLIC auvtune_engine nlohmann_json::nlohmann_json)
-target_compile_definitions(auvtune_io PRIVATE AUVTUNE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/config")
+# The binary carries no source path (an installed one would find a stale tree, or none): the
+# build folder names its source folder in this file instead, which data_dirs.cpp reads when no
+# share/auvtune is beside the executable. It is never installed.
+set(AUVTUNE_SOURCE_MARKER auvtune_source_dir.txt)
+file(CONFIGURE OUTPUT ${PROJECT_BINARY_DIR}/${AUVTUNE_SOURCE_MARKER} CONTENT "${PROJECT_SOURCE_DIR}\n")
+target_compile_definitions(auvtune_io PRIVATE AUVTUNE_SOURCE_MARKER="${AUVTUNE_SOURCE_MARKER}")

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "io/config_detail.hpp"
+#include "io/data_dirs.hpp"
 #include "io/config_json.hpp"
 #include "io/json_text.hpp"
 
@@ -133,6 +134,6 @@ std::vector<std::string> scenario_names(const std::string& config_dir) {
 
 Config load_config(const LoadRequest& req) { return config_from_json(load_config_json(req)); }
 
-std::string default_config_dir() { return AUVTUNE_CONFIG_DIR; }
+std::string default_config_dir() { return data_dir(DataDir::kConfig).string(); }
 
 }  // namespace auvtune::io

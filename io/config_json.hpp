@@ -98,7 +98,8 @@ std::vector<std::string> scenario_names(const std::string& config_dir);
 Json load_config_json(const LoadRequest& req);
 Config load_config(const LoadRequest& req);
 
-// Compile-time default: the source tree's config/ folder.
+// The config folder when no --config-dir is given: AUVTUNE_CONFIG_DIR, else the install's or
+// the build tree's (io/data_dirs.hpp); throws ConfigError when there is none.
 std::string default_config_dir();
 
 }  // namespace auvtune::io

@@ -11,5 +11,3 @@ add_library(auvtune_scene STATIC
   scene_renderer.cpp)
 target_include_directories(auvtune_scene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(auvtune_scene PUBLIC auvtune_image auvtune_engine PRIVATE PkgConfig::OSMESA)
-# default_mesh_path(): the mesh of this source tree, overridable through SceneSetup::mesh_path.
-target_compile_definitions(auvtune_scene PRIVATE AUVTUNE_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets")

@@ -6,18 +6,15 @@
 #include <cstring>
 #include <string>
 
+#include "io/data_dirs.hpp"
 #include "osmesa_context.hpp"
 #include "scene_geometry.hpp"
 #include "scene_shaders.hpp"
 
-#ifndef AUVTUNE_ASSETS_DIR
-#error "AUVTUNE_ASSETS_DIR must name the assets/ directory (render/scene/CMakeLists.txt sets it)"
-#endif
-
 namespace auvtune::render {
 
 std::filesystem::path default_mesh_path() {
-  return std::filesystem::path(AUVTUNE_ASSETS_DIR) / "auv.obj";
+  return io::data_dir(io::DataDir::kAssets) / "auv.obj";
 }
 
 namespace {

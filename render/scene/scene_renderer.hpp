@@ -35,7 +35,8 @@ struct SceneFrame {
   double t_s = 0.0;                                          // time of the frame (no caption)
 };
 
-// assets/auv.obj of this source tree (the compile definition AUVTUNE_ASSETS_DIR).
+// auv.obj in the assets folder: AUVTUNE_ASSETS_DIR, else the install's or the build tree's
+// (io/data_dirs.hpp); throws ConfigError when there is none.
 std::filesystem::path default_mesh_path();
 
 // What stays fixed for a renderer's life.
