@@ -19,5 +19,5 @@ target_include_directories(auvtune_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(auvtune_app PUBLIC auvtune_io auvtune_studies auvtune_report auvtune_server CLI11::CLI11)
 
 add_executable(auvtune main.cpp)
-target_link_libraries(auvtune PRIVATE auvtune_app)
+target_link_libraries(auvtune PRIVATE auvtune_app auvtune_version)
 set_target_properties(auvtune PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

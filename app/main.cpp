@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "version.hpp"
 
 namespace {
 
@@ -27,6 +28,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(0, 1);
   app.allow_extras();
   app.footer(usage_text());
+  // The project version and the commit the build was configured from (engine/CMakeLists.txt).
+  app.set_version_flag("--version", std::string("auvtune ") + auvtune::engine::engine_version());
   const std::vector<Command> commands = {add_run_command(app),      add_compare_command(app),
                                          add_sweep_command(app),    add_tune_command(app),
                                          add_snapshot_command(app),
@@ -41,6 +44,8 @@ int main(int argc, char** argv) {
     return app.exit(e);  // the help of the command asked about, on stdout, exit 0
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);  // on stdout, exit 0
   } catch (const CLI::ParseError& e) {
     std::fprintf(stderr, "usage error: %s (auvtune --help shows the usage)\n", parse_error_text(e).c_str());
     return kExitBadInput;

@@ -25,6 +25,7 @@ const char* usage_text() {
          "                [--max-data-bytes N] [--max-schedule-rows N] [--max-connections N]\n"
          "                [--max-connections-per-address N] [--request-timeout S] [--auth-timeout S]\n"
          "  auvtune CMD --help   one command's flags\n"
+         "  auvtune --version    the version and the commit it was built from\n"
          "exit codes: 0 ok, 2 bad input, 3 the run diverged (partial results written), 1 anything else\n";
 }
 
