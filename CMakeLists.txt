@@ -25,6 +25,10 @@ add_subdirectory(studies)
 add_subdirectory(render)
 add_subdirectory(server)
 add_subdirectory(app)
+# What `cmake --install` and cpack ship (issue 18). cpack installs what is built and does not
+# build every test and benchmark first (its preinstall step would, by default).
+set(CMAKE_SKIP_INSTALL_ALL_DEPENDENCY ON)
+add_subdirectory(package)
 
 include(CTest)
 if(BUILD_TESTING)

@@ -21,3 +21,5 @@ target_link_libraries(auvtune_app PUBLIC auvtune_io auvtune_studies auvtune_repo
 add_executable(auvtune main.cpp)
 target_link_libraries(auvtune PRIVATE auvtune_app auvtune_version)
 set_target_properties(auvtune PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+# bin/, beside share/auvtune where it finds its folders (package/CMakeLists.txt).
+install(TARGETS auvtune RUNTIME DESTINATION bin)
