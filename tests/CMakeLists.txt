@@ -73,3 +73,13 @@ add_test(NAME web_e2e COMMAND node ${PROJECT_SOURCE_DIR}/tests/web/e2e.mjs $<TAR
 set_tests_properties(web_unit PROPERTIES TIMEOUT 120)
 set_tests_properties(web_e2e PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
   ENVIRONMENT "AUVTUNE_WEB_ARTIFACTS=${PROJECT_BINARY_DIR}/web-artifacts")
+
+# install/: `cmake --install` into a temporary prefix, and the .deb unpacked into a temporary
+# folder, each run from outside the checkout against the build binary (issue 18). One lock: both
+# run the build folder's install script, which writes its install_manifest.txt.
+foreach(mode IN ITEMS prefix deb)
+  add_test(NAME install_${mode}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/install/test_install.py ${mode}
+                   ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(install_${mode} PROPERTIES TIMEOUT 120 RESOURCE_LOCK auvtune_install)
+endforeach()
