@@ -11,6 +11,7 @@
 #include "picture_options.hpp"
 #include "plot/font.hpp"
 #include "report.hpp"
+#include "analysis_figures.hpp"
 #include "tune_section.hpp"
 
 namespace auvtune::app {
@@ -38,11 +39,17 @@ int report(const Flags& f) {
     ReportOptions ro;
     ro.camera = o.camera;
     Report rep = build_report(runs, ro);
-    if (tune) rep.tuning.push_back(build_tune_section(*tune));
+    // The linear analysis of each controller at the end of its run (issue 14).
+    for (const auto& c : o.controllers) {
+      engine::Config cfg = base;
+      cfg.controller = c == "pid" ? engine::ControllerKind::kPid : engine::ControllerKind::kAdaptive;
+      rep.figure_sections.push_back(build_analysis_section(report_analysis(cfg)));
+    }
+    if (tune) rep.figure_sections.push_back(build_tune_section(*tune));
     write_report_dir(rep, *o.out);
     const double wall_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const size_t tune_figures = rep.tuning.empty() ? 0 : rep.tuning.front().figures.size();
+    const size_t tune_figures = tune ? rep.figure_sections.back().figures.size() : 0;
     std::printf("report: %s (%zu figures, %zu snapshots%s) in %.2f s\n",
                 (*o.out / "index.html").c_str(), rep.figures.size(), rep.snapshots.size(),
                 tune ? (", " + std::to_string(tune_figures) + " tuning figures" +

@@ -69,6 +69,9 @@ set_tests_properties(app_plant_cli PROPERTIES TIMEOUT 300)
 add_test(NAME app_tune_cli
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/app/test_tune_cli.py $<TARGET_FILE:auvtune>)
 set_tests_properties(app_tune_cli PROPERTIES TIMEOUT 300)
+add_test(NAME app_analyze_cli
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/app/test_analyze_cli.py $<TARGET_FILE:auvtune>)
+set_tests_properties(app_analyze_cli PROPERTIES TIMEOUT 300)
 
 # web/: unit tests (Vitest) and the browser end-to-end test (web/dist from setup_web.sh).
 add_test(NAME web_unit COMMAND npm --prefix ${PROJECT_SOURCE_DIR}/web test)

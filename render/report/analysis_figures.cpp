@@ -1,6 +1,10 @@
 #include "analysis_figures.hpp"
 
 #include <algorithm>
+#include <cstdio>
+#include <sstream>
+
+#include "image.hpp"
 #include <cmath>
 #include <numbers>
 
@@ -84,7 +88,8 @@ Chart pole_map(const AnalysisResult& r, double max_wn, const std::string& title,
 std::vector<AnalysisFigure> analysis_figures(const AnalysisResult& r, const PlotStyle& style) {
   std::vector<AnalysisFigure> out;
   const std::string who = r.controller + ", " + r.op.kind + (r.op.kind == "run" ? " at " + std::to_string(r.op.t_s).substr(0, 5) + " s" : "");
-  out.push_back({"poles", pole_map(r, std::numeric_limits<double>::infinity(), "Closed-loop poles (" + who + ")", style)});
+  const std::string all_title = "Closed-loop poles (" + who + ")";
+  out.push_back({"poles", all_title, pole_map(r, std::numeric_limits<double>::infinity(), all_title, style)});
   // The slow poles close up: the slowest third of the finite ones' |s|, at least 2 rad/s.
   std::vector<double> wn;
   for (const Pole& p : r.poles)
@@ -92,7 +97,9 @@ std::vector<AnalysisFigure> analysis_figures(const AnalysisResult& r, const Plot
   if (!wn.empty()) {
     std::sort(wn.begin(), wn.end());
     const double cut = std::max(2.0, 1.2 * wn[wn.size() / 3]);
-    out.push_back({"poles_slow", pole_map(r, cut, "Slow closed-loop poles, |s| <= " + std::to_string(cut).substr(0, 5) + " rad/s (" + who + ")", style)});
+    const std::string slow_title =
+        "Slow closed-loop poles, |s| <= " + std::to_string(cut).substr(0, 5) + " rad/s (" + who + ")";
+    out.push_back({"poles_slow", slow_title, pole_map(r, cut, slow_title, style)});
   }
 
   ChartSpec mag, phase;
@@ -163,9 +170,69 @@ std::vector<AnalysisFigure> analysis_figures(const AnalysisResult& r, const Plot
       phase.series.push_back(sp);
     }
   }
-  out.push_back({"bode_magnitude", plot_chart(mag, style)});
-  out.push_back({"bode_phase", plot_chart(phase, style)});
+  out.push_back({"bode_magnitude", mag.title, plot_chart(mag, style)});
+  out.push_back({"bode_phase", phase.title, plot_chart(phase, style)});
   return out;
+}
+
+}  // namespace auvtune::render
+
+namespace auvtune::render {
+
+studies::analysis::AnalysisResult report_analysis(const engine::Config& run_config) {
+  studies::analysis::AnalysisSpec s;
+  s.config = run_config;
+  s.op.at_s = run_config.scenario.duration_s;
+  s.op.estimates_live = false;
+  s.simulate = false;
+  return studies::analysis::analyze(s);
+}
+
+FigureSection build_analysis_section(const AnalysisResult& r, int png_level) {
+  FigureSection sec;
+  sec.title = "Linear analysis: " + r.controller;
+  std::ostringstream md;
+  char b[256];
+  const auto& op = r.op;
+  std::snprintf(b, sizeof b,
+                "Linearised at t = %.3g s (attitude %.2f, %.2f, %.2f deg; surge setpoint %.2f m/s)%s, "
+                "by central differences of the engine's step; %s.\n\n",
+                op.t_s, op.attitude_deg.x(), op.attitude_deg.y(), op.attitude_deg.z(), op.speed_mps,
+                r.controller == "adaptive" ? " with Theta-hat frozen there" : "",
+                r.stable ? "the closed loop is stable" : "the closed loop is UNSTABLE");
+  md << b;
+  md << "| pole s (1/s) | ωn (rad/s) | ζ | τ (s) | dominant state |\n|---|---|---|---|---|\n";
+  int shown = 0;
+  for (const Pole& p : r.poles) {
+    if (!p.s || shown++ >= 10) continue;
+    std::snprintf(b, sizeof b, "| %.4f%s | %.4g | %.3f | %s | %s |\n", p.s->real(),
+                  p.pair ? (" ± j" + std::to_string(p.s->imag()).substr(0, 7)).c_str() : "", p.wn_radps, p.zeta,
+                  p.tau_s ? std::to_string(*p.tau_s).substr(0, 6).c_str() : "-", p.dominant.c_str());
+    md << b;
+  }
+  md << "\n| axis | gain margin (dB) | phase margin (deg) | crossover (rad/s) | delay margin (ms) | disk α | "
+        "disk gain margin (dB) | disk phase margin (deg) |\n|---|---|---|---|---|---|---|---|\n";
+  const auto num = [](const std::optional<double>& v, double scale) {
+    if (!v) return std::string("∞");
+    char t[32];
+    std::snprintf(t, sizeof t, "%.2f", *v * scale);
+    return std::string(t);
+  };
+  for (const auto& a : r.axes) {
+    const auto& m = a.margins;
+    md << "| " << a.axis << " | " << num(m.gain_margin_db, 1) << " | " << num(m.phase_margin_deg, 1) << " | "
+       << num(m.crossover_w_radps, 1) << " | " << num(m.delay_margin_s, 1e3) << " | " << num(m.disk_alpha, 1)
+       << " | " << num(m.disk_gain_margin_db, 1) << " | " << num(m.disk_phase_margin_deg, 1) << " |\n";
+  }
+  for (const std::string& w : r.warnings) md << "\n- warning: " << w;
+  if (!r.warnings.empty()) md << "\n";
+  for (const auto& f : analysis_figures(r)) {
+    if (f.name == "poles") continue;  // the slow poles say more at report size
+    sec.figures.push_back({"analysis_" + r.controller + "_" + f.name + ".png", f.caption,
+                           encode_png(f.chart.figure.image, png_level)});
+  }
+  sec.md = md.str();
+  return sec;
 }
 
 }  // namespace auvtune::render

@@ -364,7 +364,7 @@ std::string report_markdown(const Report& r) {
         << r.plant_sections[i].md;
   out << "\n## Figures\n\n";
   for (const auto& f : r.figures) out << "![" << f.caption << "](" << f.file << ")\n\n";
-  for (const auto& t : r.tuning) {
+  for (const auto& t : r.figure_sections) {
     out << "## " << t.title << "\n\n" << t.md << "\n";
     for (const auto& f : t.figures) out << "![" << f.caption << "](" << f.file << ")\n\n";
   }
@@ -405,7 +405,7 @@ std::string report_html(const Report& r, bool inline_images) {
   for (const auto& f : r.figures)
     out << "<figure><img src=\"" << src(f) << "\" alt=\"" << html_escape(f.caption)
         << "\"><figcaption>" << html_escape(f.caption) << "</figcaption></figure>\n";
-  for (const auto& t : r.tuning) {
+  for (const auto& t : r.figure_sections) {
     out << "<h2>" << html_escape(t.title) << "</h2>\n" << md_table_to_html(t.md);
     for (const auto& f : t.figures)
       out << "<figure><img src=\"" << src(f) << "\" alt=\"" << html_escape(f.caption)
@@ -428,7 +428,7 @@ void write_report_dir(const Report& r, const fs::path& dir) {
   };
   for (const auto* list : {&r.figures, &r.snapshots})
     for (const auto& img : *list) io::write_file_atomic(dir / img.file, bytes(img.png));
-  for (const auto& t : r.tuning)
+  for (const auto& t : r.figure_sections)
     for (const auto& img : t.figures) io::write_file_atomic(dir / img.file, bytes(img.png));
   io::write_file_atomic(dir / "config.json", r.config_json);
   io::write_file_atomic(dir / "report.md", report_markdown(r));

@@ -44,9 +44,10 @@ struct ReportSection {
   std::string md;
 };
 
-// A tune's section (tune_section.hpp builds it from a tune folder): a heading, paragraphs and
-// tables as in metrics_md, and its figures.
-struct TuneSection {
+// A section with figures after the report's own: a controller's linear analysis
+// (analysis_figures.hpp) or a tune's (tune_section.hpp builds it from a tune folder): a heading,
+// paragraphs and tables as in metrics_md, and its figures.
+struct FigureSection {
   std::string title;
   std::string md;
   std::vector<ReportImage> figures;
@@ -66,7 +67,8 @@ struct Report {
   // thrusters: the layout's rank and the directions it cannot produce, and each thruster's share
   // of samples at a limit ("%.1f %"). None for the paper's plant.
   std::vector<ReportSection> plant_sections;
-  std::vector<TuneSection> tuning;       // after the figures: `auvtune report --tune DIR`
+  // After the figures: the linear analysis per controller, then `auvtune report --tune DIR`.
+  std::vector<FigureSection> figure_sections;
   std::string config_json;               // the base config, pretty-printed
   std::string engine_version;
   std::vector<std::string> notes;        // faults, contacts

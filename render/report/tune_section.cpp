@@ -347,8 +347,8 @@ std::string pareto_md(const TuneFolder& t) {
 
 }  // namespace
 
-TuneSection build_tune_section(const TuneFolder& t, const TuneSectionOptions& o) {
-  TuneSection sec;
+FigureSection build_tune_section(const TuneFolder& t, const TuneSectionOptions& o) {
+  FigureSection sec;
   sec.title = "Tuning: " + t.name;
   PlotStyle style;
   style.width_px = o.figure_width_px;
@@ -384,7 +384,7 @@ TuneSection build_tune_section(const TuneFolder& t, const TuneSectionOptions& o)
   return sec;
 }
 
-TuneSection build_tune_section(const fs::path& dir, const TuneSectionOptions& o,
+FigureSection build_tune_section(const fs::path& dir, const TuneSectionOptions& o,
                                const std::string& field) {
   return build_tune_section(read_tune_folder(dir, field), o);
 }

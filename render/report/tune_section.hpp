@@ -66,9 +66,9 @@ Chart plot_tune_convergence(const TuneFolder& t, const PlotStyle& style);
 Chart plot_tune_pareto(const TuneFolder& t, const PlotStyle& style);
 
 // Figures: tune-convergence.png, then tune-pareto.png when the folder has a front.
-TuneSection build_tune_section(const TuneFolder& t, const TuneSectionOptions& options = {});
+FigureSection build_tune_section(const TuneFolder& t, const TuneSectionOptions& options = {});
 // read_tune_folder then build_tune_section: what a server's report calls for a tune's folder.
-TuneSection build_tune_section(const std::filesystem::path& dir,
+FigureSection build_tune_section(const std::filesystem::path& dir,
                                const TuneSectionOptions& options = {},
                                const std::string& field = "--tune");
 

@@ -2,6 +2,7 @@
 // thread (render_then_send); a full queue answers 503.
 #include <cstdio>
 
+#include "analysis_figures.hpp"
 #include "report.hpp"
 #include "tune_section.hpp"
 #include "http/security.hpp"
@@ -108,12 +109,14 @@ void Server::Impl::add_picture_routes() {
       render::CapturedRun run = render::capture_run(cfg);
       render::Report rep = render::build_report({run});
       rep.title += " (experiment " + id + ")";
+      // The linear analysis of the experiment's controller at the end of its run (issue 14).
+      rep.figure_sections.push_back(render::build_analysis_section(render::report_analysis(cfg)));
       if (io::to_json(run.metrics) != (*j)["metrics"])
         rep.notes.push_back("this engine's rerun gives metrics that differ from the stored ones "
                             "(the engine changed since the experiment ran); the report shows the rerun");
       if (tune_dir) {
         try {
-          rep.tuning.push_back(render::build_tune_section(*tune_dir, {}, "tune"));
+          rep.figure_sections.push_back(render::build_tune_section(*tune_dir, {}, "tune"));
         } catch (const engine::ConfigError& e) {
           return json_response(http::status::conflict, error_json("conflict", e.what(), "tune"), v, k);
         }

@@ -23,6 +23,7 @@
 #include "report.hpp"
 #include "runner.hpp"
 #include "so3.hpp"
+#include "analysis_figures.hpp"
 #include "tune_section.hpp"
 
 namespace {
@@ -945,7 +946,7 @@ TEST(TuneReport, UnfinishedTuneStillGetsItsConvergenceAndSaysSo) {
   const fs::path copy = tmp.path() / "tune";
   fs::create_directories(copy);
   for (const char* f : {"plan.json", "evaluations.jsonl"}) fs::copy_file(SmallParetoTune() / f, copy / f);
-  const r::TuneSection sec = r::build_tune_section(copy);
+  const r::FigureSection sec = r::build_tune_section(copy);
   EXPECT_NE(sec.md.find("unfinished"), std::string::npos) << sec.md;
   ASSERT_EQ(sec.figures.size(), 1u);
   EXPECT_EQ(sec.figures[0].file, "tune-convergence.png");
@@ -971,6 +972,44 @@ TEST(TuneReport, AFolderThatIsNotATuneIsRefusedNamingTune) {
     EXPECT_NE(o.err.find("auvtune-tune/1"), std::string::npos) << o.err;
     EXPECT_EQ(std::count(o.err.begin(), o.err.end(), '\n'), 1) << "one line: " << o.err;
     EXPECT_FALSE(fs::exists(out)) << dir;
+  }
+}
+
+
+// The report's linear-analysis section (issue 14): its tables, and the poles and loop curves
+// drawn where the analysis says.
+TEST(AnalysisReport, SectionHasThePolesMarginsAndFiguresWhereTheNumbersSay) {
+  auvtune::engine::Config cfg;
+  const auto a = r::report_analysis(cfg);
+  const r::FigureSection sec = r::build_analysis_section(a);
+  EXPECT_EQ(sec.title, "Linear analysis: pid");
+  for (const char* axis : {"| roll |", "| pitch |", "| yaw |"}) EXPECT_NE(sec.md.find(axis), std::string::npos) << axis;
+  EXPECT_NE(sec.md.find(" integrator |"), std::string::npos) << sec.md;  // the PID's slow roots
+  ASSERT_EQ(sec.figures.size(), 3u);
+  const auto figs = r::analysis_figures(a);
+  for (const auto& f : figs) {
+    EXPECT_GT(InkShare(f.chart.figure.image), 0.02) << f.name;
+    if (f.name == "poles_slow" || f.name == "poles") {
+      // A cross in the pole colour at each pole drawn (both members of a pair).
+      ASSERT_FALSE(f.chart.points.empty());
+      const auto& drawn = f.chart.points.back();
+      ASSERT_FALSE(drawn.empty()) << f.name;
+      for (const auto& p : drawn) {
+        const int x = static_cast<int>(p.x), y = static_cast<int>(p.y);
+        EXPECT_GT(CountColour(f.chart.figure.image, {x - 6, y - 6, x + 7, y + 7}, {200, 0, 0}, 30), 4)
+            << f.name << " at " << x << ", " << y;
+      }
+    }
+    if (f.name == "bode_magnitude") {
+      // The yaw curve (drawn last) passes through its own samples.
+      const auto& yaw = a.axes[2];
+      for (size_t k = 0; k < yaw.w_radps.size(); k += 50) {
+        const auto p = f.chart.pixel_of(yaw.w_radps[k], yaw.magnitude_db[k]);
+        const int x = static_cast<int>(p.x), y = static_cast<int>(p.y);
+        EXPECT_GT(CountColour(f.chart.figure.image, {x - 3, y - 3, x + 4, y + 4}, r::kAxisColours[2], 40), 0)
+            << "yaw at w = " << yaw.w_radps[k];
+      }
+    }
   }
 }
 
