@@ -127,7 +127,8 @@ std::vector<AnalysisFigure> analysis_figures(const AnalysisResult& r, const Plot
     // The margins go in the legend: labels at the crossovers of three similar loops overlap.
     const auto& mg = a.margins;
     char legend[160];
-    std::snprintf(legend, sizeof legend, "%s: PM %s, GM %s", a.axis.c_str(),
+    if (a.open()) std::snprintf(legend, sizeof legend, "%s: no loop gain", a.axis.c_str());
+    else std::snprintf(legend, sizeof legend, "%s: PM %s, GM %s", a.axis.c_str(),
                   mg.phase_margin_deg ? (std::to_string(std::lround(*mg.phase_margin_deg)) + "°").c_str() : "∞",
                   mg.gain_margin_db ? (std::to_string(std::lround(*mg.gain_margin_db)) + " dB").c_str() : "∞");
     ChartSeries m = series(legend, a.w_radps, a.magnitude_db, c);
@@ -220,6 +221,11 @@ FigureSection build_analysis_section(const AnalysisResult& r, int png_level) {
   };
   for (const auto& a : r.axes) {
     const auto& m = a.margins;
+    if (a.open()) {
+      md << "| " << a.axis << " | " << (a.saturated ? "clipped at the operating point" : "no actuator authority")
+         << ": no loop gain, no margins | | | | | | |\n";
+      continue;
+    }
     md << "| " << a.axis << " | " << num(m.gain_margin_db, 1) << " | " << num(m.phase_margin_deg, 1) << " | "
        << num(m.crossover_w_radps, 1) << " | " << num(m.delay_margin_s, 1e3) << " | " << num(m.disk_alpha, 1)
        << " | " << num(m.disk_gain_margin_db, 1) << " | " << num(m.disk_phase_margin_deg, 1) << " |\n";

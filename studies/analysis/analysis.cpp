@@ -111,7 +111,14 @@ AnalysisResult analyze(const AnalysisSpec& spec) {
     a.w_radps = grid;
     a.phase_deg = unwrapped_phase_deg(v);
     for (const auto& l : v) a.magnitude_db.push_back(db(l));
-    a.margins = margins_of(L, grid);
+    // No loop gain (a clipped command, or a layout without torque about the axis, PLANT.md 6):
+    // margins would read as a loop that tolerates anything, so none are given.
+    double peak = 0.0;
+    for (const auto& l : v) peak = std::max(peak, std::abs(l));
+    a.no_authority = !a.saturated && peak < 1e-9;
+    if (a.no_authority)
+      r.warnings.push_back(a.axis + ": the actuators produce no torque about this axis (its loop gain is 0; its poles are the plant's own)");
+    if (!a.open()) a.margins = margins_of(L, grid);
     if (a.margins.gain_margin_db && *a.margins.gain_margin_db < kMinGainMargin_db)
       r.warnings.push_back(a.axis + ": gain margin " + fmt("%.2f", *a.margins.gain_margin_db) + " dB is below 6 dB");
     if (a.margins.phase_margin_deg && *a.margins.phase_margin_deg < kMinPhaseMargin_deg)
@@ -135,6 +142,7 @@ AnalysisResult analyze(const AnalysisSpec& spec) {
       if (p.tau_s && std::abs(std::abs(p.z) - 1.0) > kNeutral) tau_slow = std::max(tau_slow, *p.tau_s);
     const double settle_s = std::clamp(3.0 * tau_slow, 2.0, 30.0);
     for (int i = 0; i < 3; ++i) {
+      if (r.axes[i].open()) continue;  // nothing to measure without loop gain
       std::vector<double> f_hz = spec.sim_frequencies_hz;
       if (f_hz.empty()) {
         const auto& wc = r.axes[i].margins.crossover_w_radps;
@@ -228,6 +236,7 @@ io::Json to_json(const AnalysisResult& r) {
     const Margins& m = a.margins;
     axes.push_back({{"axis", a.axis},
                     {"saturated", a.saturated},
+                    {"no_authority", a.no_authority},
                     {"gain_margin_db", opt(m.gain_margin_db)},
                     {"gain_margin_w_radps", opt(m.gain_margin_w_radps)},
                     {"gain_margin_low_db", opt(m.gain_margin_low_db)},
@@ -235,10 +244,10 @@ io::Json to_json(const AnalysisResult& r) {
                     {"phase_margin_deg", opt(m.phase_margin_deg)},
                     {"crossover_w_radps", opt(m.crossover_w_radps)},
                     {"delay_margin_s", opt(m.delay_margin_s)},
-                    {"disk_alpha", m.disk_alpha},
-                    {"disk_w_radps", m.disk_w_radps},
+                    {"disk_alpha", a.open() ? io::Json(nullptr) : io::Json(m.disk_alpha)},
+                    {"disk_w_radps", a.open() ? io::Json(nullptr) : io::Json(m.disk_w_radps)},
                     {"disk_gain_margin_db", opt(m.disk_gain_margin_db)},
-                    {"disk_phase_margin_deg", m.disk_phase_margin_deg},
+                    {"disk_phase_margin_deg", a.open() ? io::Json(nullptr) : io::Json(m.disk_phase_margin_deg)},
                     {"bode", {{"w_radps", a.w_radps}, {"magnitude_db", a.magnitude_db}, {"phase_deg", a.phase_deg}}}});
   }
   j["loops"] = axes;
@@ -296,12 +305,17 @@ std::string table_text(const AnalysisResult& r) {
   };
   for (const AxisLoop& a : r.axes) {
     const Margins& m = a.margins;
+    if (a.open()) {
+      o += "  " + a.axis + std::string(7 - a.axis.size(), ' ') +
+           (a.saturated ? "clipped at the operating point" : "no actuator authority about this axis") +
+           ": no loop gain, no margins\n";
+      continue;
+    }
     std::snprintf(b, sizeof b, "  %-6s %-21s %-21s %-18s %-11.4f %-13s %.2f%s\n", a.axis.c_str(),
                   at(m.gain_margin_db, m.gain_margin_w_radps, "%.2f").c_str(),
                   at(m.phase_margin_deg, m.crossover_w_radps, "%.2f").c_str(),
                   m.delay_margin_s ? fmt("%.2f", *m.delay_margin_s * 1e3).c_str() : "inf", m.disk_alpha,
-                  m.disk_gain_margin_db ? fmt("%.2f", *m.disk_gain_margin_db).c_str() : "inf", m.disk_phase_margin_deg,
-                  a.saturated ? "  (clipped at the operating point)" : "");
+                  m.disk_gain_margin_db ? fmt("%.2f", *m.disk_gain_margin_db).c_str() : "inf", m.disk_phase_margin_deg, "");
     o += b;
   }
   std::snprintf(b, sizeof b, "  MIMO: min over w of sigma_min(I + L) = %.4f at %.4g rad/s\n", r.mimo_min_singular,

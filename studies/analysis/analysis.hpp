@@ -34,6 +34,8 @@ struct AxisLoop {
   std::string axis;             // roll, pitch, yaw
   Margins margins;
   bool saturated = false;       // the command is clipped at the operating point: L is 0 here
+  bool no_authority = false;    // the actuators produce no torque about this axis: L is 0
+  bool open() const { return saturated || no_authority; }  // no loop gain: no margins
   std::vector<double> w_radps, magnitude_db, phase_deg;  // the Bode data (phase unwrapped)
 };
 
