@@ -182,6 +182,25 @@ AnalysisResult analyze(const AnalysisSpec& spec) {
   return r;
 }
 
+double margin_metric(const AnalysisResult& r, const std::string& name) {
+  if (name == "analysis.stable") return r.stable ? 1.0 : 0.0;
+  if (!r.stable) return 0.0;
+  double worst = kInfiniteMargin;
+  for (const AxisLoop& a : r.axes) {
+    if (a.open()) continue;
+    const Margins& m = a.margins;
+    std::optional<double> v;
+    if (name == "analysis.phase_margin_deg") v = m.phase_margin_deg;
+    else if (name == "analysis.gain_margin_db") v = m.gain_margin_db;
+    else if (name == "analysis.delay_margin_s") v = m.delay_margin_s;
+    else if (name == "analysis.disk_alpha") v = m.disk_alpha;
+    else if (name == "analysis.disk_phase_margin_deg") v = m.disk_phase_margin_deg;
+    else throw std::invalid_argument(name + " is not a margin metric");
+    if (v) worst = std::min(worst, *v);
+  }
+  return worst;
+}
+
 namespace {
 
 io::Json opt(const std::optional<double>& x) { return x ? io::Json(*x) : io::Json(nullptr); }

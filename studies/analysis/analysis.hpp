@@ -66,6 +66,16 @@ struct AnalysisResult {
 
 AnalysisResult analyze(const AnalysisSpec& spec);
 
+// The margins a tuner can constrain (issue 14: `analysis.phase_margin_deg >= 30`), of a config
+// at level trim at rest, the worst axis that has loop gain: phase_margin_deg, gain_margin_db,
+// delay_margin_s, disk_alpha, disk_phase_margin_deg, and stable (1 or 0). An infinite margin
+// reads as kInfiniteMargin; an unstable loop gives every margin 0.
+inline const std::vector<std::string> kMarginMetrics = {
+    "analysis.phase_margin_deg", "analysis.gain_margin_db", "analysis.delay_margin_s",
+    "analysis.disk_alpha", "analysis.disk_phase_margin_deg", "analysis.stable"};
+inline constexpr double kInfiniteMargin = 1e3;
+double margin_metric(const AnalysisResult& r, const std::string& name);
+
 io::Json to_json(const AnalysisResult& r);
 // The terminal table: operating point, poles, margins, the simulated check.
 std::string table_text(const AnalysisResult& r);

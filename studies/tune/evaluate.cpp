@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "simulation.hpp"
+#include "studies/analysis/analysis.hpp"
 #include "studies/sweep/record.hpp"
 
 namespace auvtune::studies::tune {
@@ -54,7 +55,25 @@ std::vector<std::optional<double>> run_quantities(const TuneSpec& spec, const Ru
                                                   const Config& cfg) {
   const Json doc = sweep::metric_document(r, cfg);
   std::vector<std::optional<double>> out;
+  // The margins of the run's config at level trim (issue 14), analysed once if some quantity asks.
+  std::optional<analysis::AnalysisResult> linear;
   for (const Quantity* q : spec.quantities()) {
+    if (q->metric.rfind("analysis.", 0) == 0) {
+      if (!linear) {
+        analysis::AnalysisSpec a;
+        a.config = cfg;
+        a.simulate = false;
+        a.bode_points = 200;
+        try {
+          linear = analysis::analyze(a);
+        } catch (const std::exception&) {
+          out.push_back(q->penalty);  // no linearisation (the step fails there): no value
+          continue;
+        }
+      }
+      out.push_back(analysis::margin_metric(*linear, q->metric));
+      continue;
+    }
     if (q->reduce != Reduce::kNone) {
       out.push_back(reduced(*q, r, doc));
       continue;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "studies/analysis/analysis.hpp"
 #include "studies/sweep/record.hpp"
 #include "studies/sweep/results.hpp"
 
@@ -138,7 +139,17 @@ Quantity read_quantity(const Json& j, const std::string& field, const std::vecto
   } else {
     q.label = q.metric;
   }
-  for (size_t s = 0; s < sc.size(); ++s) {
+  const auto& margins = analysis::kMarginMetrics;
+  if (q.metric.rfind("analysis.", 0) == 0) {
+    // The linear analysis's margins (studies/analysis): a number per run, not reducible.
+    if (std::find(margins.begin(), margins.end(), q.metric) == margins.end() || q.reduce != Reduce::kNone) {
+      std::string valid;
+      for (const auto& m : margins) valid += (valid.empty() ? "" : ", ") + m;
+      fail(field + ".metric", "= " + show(j["metric"]) + " is not a margin of the linear analysis (and takes no "
+                                  "reduce); valid: " + valid);
+    }
+  }
+  for (size_t s = 0; s < sc.size() && q.metric.rfind("analysis.", 0) != 0; ++s) {
     const Config cfg = io::config_from_json(sc[s].base_doc);
     std::string probe = q.metric;
     if (q.reduce != Reduce::kNone) {

@@ -15,6 +15,7 @@
 #include "io/config_json.hpp"
 #include "io/json_text.hpp"
 #include "simulation.hpp"
+#include "studies/analysis/analysis.hpp"
 #include "studies/tune/tuner.hpp"
 
 namespace {
@@ -106,6 +107,7 @@ TEST(TuneSpec, EachBadFieldIsNamed) {
       {"budget zero", "/optimizer/budget", 0, false, "optimizer.budget"},
       {"negative starts", "/optimizer/starts", -2, false, "optimizer.starts"},
       {"fractional seed", "/optimizer/seed", 1.5, false, "optimizer.seed"},
+      {"unknown margin", "/constraints", Json::parse(R"J([{"metric": "analysis.phase_margin", "min": 30}])J"), false, "constraints[0].metric"},
       {"constraint with both limits", "/constraints", Json::parse(R"J([{"metric": "run.peak_torque_Nm", "max": 40, "min": 1}])J"), false, "constraints[0]"},
       {"robust without seed", "/robust", Json::parse(R"J({"parameters": [{"path": "vehicle.damping_linear", "distribution": {"kind": "relative", "percent": 30}}], "count": 4})J"), false, "robust.seed"},
       {"robust grid values", "/robust", Json::parse(R"J({"parameters": [{"path": "vehicle.damping_linear", "values": [1, 2]}], "count": 4, "seed": 1})J"), false, "robust.parameters[0].distribution"},
@@ -261,6 +263,36 @@ TEST_F(TuneDir, ConstraintsAreHonoured) {
   EXPECT_GT(infeasible, 0u) << "the limit never bit: the test proves nothing";
   const Json best_json = *auvtune::io::parse_json_file(dir_ / "c" / tn::kBestFile);
   EXPECT_TRUE(best_json["feasible"].get<bool>());
+}
+
+TEST_F(TuneDir, MarginConstraintsOfTheLinearAnalysisAreHonoured) {
+  // issue 14: a phase margin the fastest gains do not keep. The best keeps it, and its margin,
+  // analysed again from best.json's --set list through the config files, is the recorded one.
+  Json j = SmallSpec();
+  j["constraints"] = Json::parse(R"J([{"metric": "analysis.phase_margin_deg", "min": 80}])J");
+  j["optimizer"]["budget"] = 40u;
+  const tn::TuneSpec spec = Parse(j);
+  const tn::TuneResult r = Tune(spec, "m", 2);
+  ASSERT_TRUE(r.best.has_value());
+  const tn::EvalRecord& best = r.records[*r.best];
+  EXPECT_TRUE(best.e.feasible) << best.e.why;
+  size_t infeasible = 0;
+  for (const auto& rec : r.records) {
+    if (!rec.e.feasible) ++infeasible;
+    if (rec.e.constraints[0]) EXPECT_EQ(rec.e.feasible, *rec.e.constraints[0] >= 80.0);
+  }
+  EXPECT_GT(infeasible, 0u) << "the margin never bit: the test proves nothing";
+  const Json best_json = *auvtune::io::parse_json_file(dir_ / "m" / tn::kBestFile);
+  std::vector<std::string> sets;
+  for (const auto& s : best_json["set"]) sets.push_back(s.get<std::string>());
+  auvtune::studies::analysis::AnalysisSpec a;
+  a.config = auvtune::io::load_config({kConfigDir, kTestDir + "/short-steps.json", sets});
+  a.simulate = false;
+  a.bode_points = 200;
+  const double pm = auvtune::studies::analysis::margin_metric(auvtune::studies::analysis::analyze(a),
+                                                              "analysis.phase_margin_deg");
+  EXPECT_GE(pm, 80.0);
+  EXPECT_EQ(pm, *best.e.constraints[0]);
 }
 
 TEST_F(TuneDir, RobustDrawsAreCommonToEveryCandidate) {
