@@ -11,7 +11,9 @@ add_library(auvtune_io STATIC
   sample_columns.cpp
   csv_writer.cpp
   metrics_tables.cpp
-  atomic_file.cpp)
+  atomic_file.cpp
+  foxglove/channels.cpp
+  foxglove/schemas.cpp)
 # Included as "io/config_json.hpp" from the project root.
 target_include_directories(auvtune_io PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(auvtune_io PUBLIC auvtune_engine nlohmann_json::nlohmann_json)

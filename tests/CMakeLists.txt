@@ -19,6 +19,8 @@ endforeach()
 # io/: the config schema and files, the one JSON reader.
 auvtune_gtest(io test_config auvtune_io)
 auvtune_gtest(io test_json_text auvtune_io)
+# The Foxglove channel catalogue: schemas, and messages that read back as the engine's doubles.
+auvtune_gtest(io test_foxglove_channels auvtune_io)
 
 # studies/: sweeps (spec, determinism across shards and a kill, merge equality), and a real
 # single-node Slurm cluster brought up by hand, an 8-task array, merged.
