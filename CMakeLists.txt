@@ -14,6 +14,8 @@ find_package(PkgConfig REQUIRED)
 # Debian's BulletConfig.cmake points at the single-precision build and is broken here; the
 # double-precision libraries are only reachable through pkg-config.
 pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
+# The MCAP recordings' chunk compression (issue 15), Debian's libzstd-dev.
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 # Beast and Asio are header-only in Debian's libboost1.81-dev.

@@ -1,6 +1,7 @@
 # io/: the one place that knows file formats (namespace auvtune::io): the config schema, its
-# loading and validation, results JSON, the CSV, atomic files, tables, the one JSON reader, and
-# where the shipped folders (config, dashboard, assets) are.
+# loading and validation, results JSON, the CSV, atomic files, tables, the one JSON reader,
+# where the shipped folders (config, dashboard, assets) are, and the Foxglove channels with the
+# MCAP writer of the recordings.
 add_library(auvtune_io STATIC
   config_json.cpp
   config_files.cpp
@@ -13,10 +14,11 @@ add_library(auvtune_io STATIC
   metrics_tables.cpp
   atomic_file.cpp
   foxglove/channels.cpp
-  foxglove/schemas.cpp)
+  foxglove/schemas.cpp
+  mcap_writer.cpp)
 # Included as "io/config_json.hpp" from the project root.
 target_include_directories(auvtune_io PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(auvtune_io PUBLIC auvtune_engine nlohmann_json::nlohmann_json)
+target_link_libraries(auvtune_io PUBLIC auvtune_engine nlohmann_json::nlohmann_json PRIVATE PkgConfig::ZSTD)
 # The binary carries no source path (an installed one would find a stale tree, or none): the
 # build folder names its source folder in this file instead, which data_dirs.cpp reads when no
 # share/auvtune is beside the executable. It is never installed.

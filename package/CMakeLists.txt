@@ -28,9 +28,9 @@ install(CODE "
 # The .deb. Its dependencies are the Debian 12 packages of the shared libraries the binary
 # links (readelf -d: NEEDED; ldd for the file; dpkg -S for its package), with the lower bounds
 # dpkg-shlibdeps gives, plus the font the report's text uses (render/plot/font.hpp). Boost,
-# Eigen, nlohmann-json and CLI11 are header-only here; zstd, LLVM and glapi come in through
-# libosmesa6's own dependencies. tests/install/test_install.py checks each NEEDED library's
-# package is listed.
+# Eigen, nlohmann-json and CLI11 are header-only here; LLVM and glapi come in through
+# libosmesa6's own dependencies, zstd is linked by the MCAP writer (io/mcap_writer.cpp).
+# tests/install/test_install.py checks each NEEDED library's package is listed.
 set(AUVTUNE_DEB_DEPENDS
   "libbullet3.24 (>= 3.24+dfsg)"  # libBulletCollision-float64, libLinearMath-float64
   "libc6 (>= 2.35)"
@@ -40,6 +40,7 @@ set(AUVTUNE_DEB_DEPENDS
   "libosmesa6 (>= 10.2~)"
   "libpng16-16 (>= 1.6.2-1)"
   "libstdc++6 (>= 12)"
+  "libzstd1 (>= 1.5.2)"  # libzstd.so.1 (shlibs of Debian 12's libzstd1)
   "fonts-dejavu-core")  # /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf
 list(JOIN AUVTUNE_DEB_DEPENDS ", " CPACK_DEBIAN_PACKAGE_DEPENDS)
 

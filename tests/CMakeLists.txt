@@ -21,6 +21,8 @@ auvtune_gtest(io test_config auvtune_io)
 auvtune_gtest(io test_json_text auvtune_io)
 # The Foxglove channel catalogue: schemas, and messages that read back as the engine's doubles.
 auvtune_gtest(io test_foxglove_channels auvtune_io)
+# The MCAP writer read back by the spec's record layout (zstd to decompress its chunks).
+auvtune_gtest(io test_mcap_writer auvtune_io PkgConfig::ZSTD)
 
 # studies/: sweeps (spec, determinism across shards and a kill, merge equality), and a real
 # single-node Slurm cluster brought up by hand, an 8-task array, merged.
