@@ -1,10 +1,12 @@
-// `auvtune run`: one scenario with one controller; the metrics table on stdout, the CSV and the
-// JSON document on request. Exit 3 if the run diverged (what it had is written).
+// `auvtune run`: one scenario with one controller; the metrics table on stdout, the CSV, the
+// JSON document and the MCAP recording (io/mcap_recording.hpp) on request. Exit 3 if the run
+// diverged (what it had is written).
 #include <cstdio>
 #include <optional>
 
 #include "commands.hpp"
 #include "io/csv_writer.hpp"
+#include "io/mcap_recording.hpp"
 #include "io/metrics_tables.hpp"
 #include "io/results_json.hpp"
 #include "run_common.hpp"
@@ -29,15 +31,44 @@ int run(const Flags& f) {
       throw UsageError(std::string("--csv: ") + e.what());
     }
   }
+  // The recording: the same samples as the CSV (every --every-th), checked before the run.
+  const std::optional<std::string> mcap_path = f.get("--mcap");
+  io::RecordingOptions rec_options;
+  if (auto c = f.get("--mcap-compression")) {
+    if (!mcap_path) throw UsageError("--mcap-compression needs --mcap FILE");
+    const auto parsed = io::mcap::parse_compression(*c);
+    if (!parsed) throw UsageError("--mcap-compression " + *c + " is not known; valid: zstd, none");
+    rec_options.compression = *parsed;
+  }
+  engine::Simulation sim(cfg);
+  std::optional<io::RunRecording> mcap;
+  if (mcap_path) {
+    rec_options.mesh_obj = io::default_vehicle_mesh();
+    try {
+      mcap.emplace(*mcap_path, cfg, std::move(rec_options));
+    } catch (const std::exception& e) {
+      throw UsageError(std::string("--mcap: ") + e.what());
+    }
+  }
   long n = 0;
-  const TimedRun t = timed_run(cfg, [&](const engine::ControlSample& s) {
-    if (csv && n++ % every == 0) csv->write(s);
+  const TimedRun t = timed_run(sim, [&](const engine::ControlSample& s) {
+    if (n++ % every != 0) return;
+    if (csv) csv->write(s);
+    if (mcap) mcap->add(s, sim.controller().telemetry());
   });
   if (csv && !csv->close()) {
     std::fprintf(stderr, "error: writing %s failed\n", csv_path->c_str());
     return kExitFailure;
   }
   const engine::RunResult& r = t.result;
+  if (mcap) {
+    try {
+      mcap->finish(r);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "error: writing %s failed: %s\n", mcap_path->c_str(), e.what());
+      return kExitFailure;
+    }
+  }
   if (o.json) {
     io::Json out;
     out["config"] = io::to_json(cfg);
@@ -74,7 +105,9 @@ Command add_run_command(CLI::App& app) {
   add_load_flags(*flags);
   flags->value("--controller", "pid or adaptive (default: the config's)")
       .value("--csv", "write one row per control sample to FILE")
-      .value("--every", "with --csv, every N-th control sample (1 to 1000000)");
+      .value("--every", "with --csv or --mcap, every N-th control sample (1 to 1000000)")
+      .value("--mcap", "record the run as MCAP to FILE (the Foxglove channels, README)")
+      .value("--mcap-compression", "with --mcap, the chunks' compression: zstd (default) or none");
   return {cmd, [flags] { return exit_code_of("error", [&] { return run(flags->collect()); }); }};
 }
 

@@ -38,6 +38,10 @@ RunOptions load_options(const Flags& f) {
 
 TimedRun timed_run(const engine::Config& cfg, const engine::SampleSink& sink) {
   engine::Simulation sim(cfg);
+  return timed_run(sim, sink);
+}
+
+TimedRun timed_run(engine::Simulation& sim, const engine::SampleSink& sink) {
   const auto t0 = std::chrono::steady_clock::now();
   engine::RunResult r = engine::run_to_end(sim, sink);
   const auto t1 = std::chrono::steady_clock::now();

@@ -27,6 +27,8 @@ struct TimedRun {
   double wall_s;  // the simulation loop alone (engine.wall_s)
 };
 TimedRun timed_run(const engine::Config& cfg, const engine::SampleSink& sink);
+// The same for a simulation the caller holds (its sink reads the controller's telemetry).
+TimedRun timed_run(engine::Simulation& sim, const engine::SampleSink& sink);
 
 // Written whole or not at all (a temporary file renamed over the target).
 void write_json_file(const std::string& path, const io::Json& j);

@@ -6,7 +6,8 @@ namespace auvtune::app {
 const char* usage_text() {
   return "usage:\n"
          "  auvtune run --scenario NAME|FILE [--controller pid|adaptive] [--set PATH=JSON]...\n"
-         "              [--csv FILE] [--json FILE] [--every N] [--config-dir DIR]\n"
+         "              [--csv FILE] [--json FILE] [--every N] [--mcap FILE [--mcap-compression zstd|none]]\n"
+         "              [--config-dir DIR]\n"
          "  auvtune compare --scenario NAME|FILE [--set PATH=JSON]... [--json FILE]\n"
          "  auvtune sweep run SPEC --out DIR [--jobs N] [--force] [--config-dir DIR]\n"
          "  auvtune sweep plan SPEC --shards N --out DIR [--force] [--config-dir DIR]\n"

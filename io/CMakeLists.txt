@@ -15,10 +15,12 @@ add_library(auvtune_io STATIC
   atomic_file.cpp
   foxglove/channels.cpp
   foxglove/schemas.cpp
-  mcap_writer.cpp)
+  mcap_writer.cpp
+  mcap_recording.cpp)
 # Included as "io/config_json.hpp" from the project root.
 target_include_directories(auvtune_io PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(auvtune_io PUBLIC auvtune_engine nlohmann_json::nlohmann_json PRIVATE PkgConfig::ZSTD)
+target_link_libraries(auvtune_io PUBLIC auvtune_engine nlohmann_json::nlohmann_json
+  PRIVATE PkgConfig::ZSTD auvtune_version)  # (the recordings name the engine's version)
 # The binary carries no source path (an installed one would find a stale tree, or none): the
 # build folder names its source folder in this file instead, which data_dirs.cpp reads when no
 # share/auvtune is beside the executable. It is never installed.

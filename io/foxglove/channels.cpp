@@ -22,15 +22,45 @@ struct Num {
   std::string_view view() const { return {s, n}; }
 };
 
-void format(Num& out, double v) {
+// Shortest round-trip text: the reader's double is the engine's double (the Euler angles of the
+// attitude, which the run CSV prints too, so that the two agree exactly).
+void format_exact(Num& out, double v) {
   if (!std::isfinite(v)) {  // JSON has no NaN or infinity
     std::memcpy(out.s, "null", 4);
     out.n = 4;
     return;
   }
-  // Shortest round-trip text: the reader's double is the engine's double.
   const auto r = std::to_chars(out.s, out.s + sizeof out.s, v);
   out.n = static_cast<unsigned char>(r.ptr - out.s);
+}
+
+// At most 9 decimals, trailing zeros dropped ("0.4", "-12", "0.000046258"): nanometres,
+// nanoradians, nano-newton-metres, a fraction of the cost and half the bytes of the shortest
+// round-trip text (a recording at 1 kHz is mostly numbers). Rounded half away from zero from
+// |v| * 1e9; beyond 9e9 the shortest text.
+void format(Num& out, double v) {
+  const double a = std::fabs(v);
+  if (!(a < 9e9)) return format_exact(out, v);  // (and NaN)
+  const auto n = static_cast<std::uint64_t>(a * 1e9 + 0.5);
+  char* p = out.s;
+  if (n == 0) {
+    *p = '0';
+    out.n = 1;
+    return;
+  }
+  if (v < 0) *p++ = '-';
+  p = std::to_chars(p, out.s + sizeof out.s, n / 1000000000u).ptr;
+  std::uint64_t frac = n % 1000000000u;
+  if (frac != 0) {
+    char d[9];
+    for (int i = 8; i >= 0; --i, frac /= 10) d[i] = static_cast<char>('0' + frac % 10);
+    int len = 9;
+    while (d[len - 1] == '0') --len;
+    *p++ = '.';
+    std::memcpy(p, d, len);
+    p += len;
+  }
+  out.n = static_cast<unsigned char>(p - out.s);
 }
 
 // Appends JSON text. Keys and punctuation are literals of the callers.
@@ -138,16 +168,16 @@ void SampleEncoder::encode(const ControlSample& s, const ControllerTelemetry& c)
   for (int i = 0; i < 3; ++i) {
     format(pos[i], s.x.p_N_m[i]);
     // The CSV's expression (sample_columns.cpp), so both print the same double.
-    format(eul[i], s.euler_rad[i] * kDeg);
-    format(euld[i], s.euler_d_rad[i] * kDeg);
+    format_exact(eul[i], s.euler_rad[i] * kDeg);
+    format_exact(euld[i], s.euler_d_rad[i] * kDeg);
   }
   const Quat& qb = s.x.q_NB;
   const Quat& qdes = s.setpoint.attitude.q_ND;
   format(q[0], qb.w()), format(q[1], qb.x()), format(q[2], qb.y()), format(q[3], qb.z());
   format(qd[0], qdes.w()), format(qd[1], qdes.x()), format(qd[2], qdes.y()), format(qd[3], qdes.z());
   {
-    Out o(stamp_);  // the start of every auvtune.* message
-    o.lit("{\"timestamp\":").stamp(t_ns_).lit(",\"t\":").num(t);
+    Out o(stamp_);  // the start of every auvtune.* message (the time is the log time too)
+    o.lit("{\"t\":").num(t);
   }
   const Vec3& demanded = actuators_modelled_ ? s.plant.tau_demanded_B_Nm : s.tau_B_Nm;
   const Vec3& achieved = actuators_modelled_ ? s.plant.tau_achieved_B_Nm : s.tau_B_Nm;
@@ -253,7 +283,6 @@ std::string log_message(double t_s, LogLevel level, std::string_view text) {
 
 std::string segment_metrics_message(const SegmentMetrics& m, ControllerKind controller) {
   Json j;
-  j["timestamp"] = stamp_json(time_ns(m.t_end_s));
   j["controller"] = to_string(controller);
   const Json body = to_json(m);
   for (const auto& [k, v] : body.items()) j[k] = v;

@@ -85,10 +85,13 @@ std::uint64_t time_ns(double t_s);
 enum class LogLevel : int { kUnknown = 0, kDebug = 1, kInfo = 2, kWarning = 3, kError = 4, kFatal = 5 };
 
 // The per-sample messages of one control sample, written as JSON text directly (no JSON object
-// is built: this runs at the control rate). Numbers are the shortest text that reads back as
-// the same double (std::to_chars), so a reader gets the engine's values exactly; a value that
-// is not finite is written as null. Each number is formatted once and its text reused: the
-// position and quaternion of /tf are the bytes of /auv/state's.
+// is built: this runs at the control rate). Numbers are written with at most 9 decimals (fixed
+// point, trailing zeros dropped), except the Euler angles of the state's attitude and desired
+// attitude, which are the shortest text that reads back as the engine's double (so that they
+// agree with the run CSV's %.6f exactly); a value that is not finite is written as null. Each
+// number is formatted once and its text reused: the position and quaternion of /tf are the
+// bytes of /auv/state's. The auvtune.* messages carry the time as "t" (s); the foxglove.* ones
+// as their timestamp {sec, nsec}.
 class SampleEncoder {
  public:
   explicit SampleEncoder(const Config& cfg);
@@ -120,8 +123,8 @@ class SampleEncoder {
 
 // A foxglove.Log message (name "auvtune", no file or line).
 std::string log_message(double t_s, LogLevel level, std::string_view text);
-// The /auv/metrics message of a segment: io::to_json(SegmentMetrics) (results_json.hpp) with a
-// timestamp at the segment's end and the controller's name.
+// The /auv/metrics message of a segment: io::to_json(SegmentMetrics) (results_json.hpp) and the
+// controller's name; its log time is the segment's end (t_end_s).
 std::string segment_metrics_message(const SegmentMetrics& m, ControllerKind controller);
 // The /scene message: entity "tank" (six wall cubes in ned, as the contact model places them)
 // and entity "vehicle" (frame-locked to base_link: the collision box, and `mesh_obj`, the text

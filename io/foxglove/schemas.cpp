@@ -266,11 +266,8 @@ Json fg_scene_update() {
                  {"entities", array_of(entity, "Entities to add or replace")}});
 }
 
-// The auvtune.* schemas. `timestamp` is Foxglove's time; `t` the same in seconds.
-Props stamp() {
-  return {{"timestamp", time_object("Simulated time of the sample")},
-          {"t", number("Simulated time, s")}};
-}
+// The auvtune.* schemas. `t` is the message's log time in seconds.
+Props stamp() { return {{"t", number("Simulated time of the sample, s")}}; }
 
 Json state_schema() {
   Props p = stamp();
@@ -313,7 +310,9 @@ Json state_schema() {
   return object("auvtune.State",
                 "One control sample of the run (the quantities of the run CSV, and more); "
                 "measured, torque_disturbance_Nm and current_ned_mps appear when the plant has "
-                "sensors, disturbances or a current",
+                "sensors, disturbances or a current. Numbers have at most 9 decimals, except "
+                "attitude.euler_deg and attitude_desired.euler_deg: the shortest text of the "
+                "engine's double",
                 p, required, false);
 }
 
@@ -356,8 +355,7 @@ Json metrics_schema() {
       "auvtune.SegmentMetrics",
       "Step-response and effort metrics of one setpoint segment, published at its end "
       "(MODEL.md Metrics; the segments of the run's metrics table)",
-      {{"timestamp", time_object("Simulated time at the segment's end")},
-       {"controller", string("pid or adaptive")},
+      {{"controller", string("pid or adaptive")},
        {"index", integer("Segment index (schedule row)")},
        {"t_start_s", number("Segment start, s")},
        {"t_end_s", number("Segment end, s")},

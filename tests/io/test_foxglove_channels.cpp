@@ -23,6 +23,12 @@ namespace fg = io::foxglove;
 
 Json schema(Channel c) { return io::parse_json(fg::schema_text(c)); }
 
+// A foxglove message's timestamp in ns.
+std::uint64_t tf_ns(std::string_view message) {
+  const Json j = io::parse_json(message);
+  return j["timestamp"]["sec"].get<std::uint64_t>() * 1000000000u + j["timestamp"]["nsec"].get<std::uint64_t>();
+}
+
 // Every leaf property (a number, integer or boolean) of an auvtune.* schema names its unit, or
 // says it has none; strings and booleans need none.
 void ExpectUnits(const Json& node, const std::string& path) {
@@ -121,28 +127,33 @@ TEST(FoxgloveChannels, SampleMessagesCarryTheEnginesDoubles) {
       const Json st = io::parse_json(enc.state());
       ExpectRequired(state_schema, st, "state");
       const double deg = 180.0 / std::numbers::pi;
-      EXPECT_EQ(st["t"].get<double>(), s.t_s);
+      // The Euler angles exactly; the rest to 9 decimals.
       EXPECT_EQ(st["attitude"]["euler_deg"]["pitch"].get<double>(), s.euler_rad.y() * deg);
-      EXPECT_EQ(st["attitude"]["quaternion"]["w"].get<double>(), s.x.q_NB.w());
-      EXPECT_EQ(st["position_m"]["x"].get<double>(), s.x.p_N_m.x());
-      EXPECT_EQ(st["torque_Nm"]["z"].get<double>(), s.tau_B_Nm.z());
-      EXPECT_EQ(st["torque_achieved_Nm"]["z"].get<double>(), s.tau_B_Nm.z());
-      EXPECT_EQ(st["timestamp"]["sec"].get<long>() * 1000000000 + st["timestamp"]["nsec"].get<long>(),
-                static_cast<long>(enc.log_time_ns()));
+      EXPECT_EQ(st["attitude"]["euler_deg"]["yaw"].get<double>(), s.euler_rad.z() * deg);
+      EXPECT_EQ(st["attitude_desired"]["euler_deg"]["yaw"].get<double>(), s.euler_d_rad.z() * deg);
+      EXPECT_NEAR(st["t"].get<double>(), s.t_s, 1e-12);
+      EXPECT_NEAR(st["attitude"]["quaternion"]["w"].get<double>(), s.x.q_NB.w(), 5.01e-10);
+      EXPECT_NEAR(st["position_m"]["x"].get<double>(), s.x.p_N_m.x(), 5.01e-10);
+      EXPECT_NEAR(st["torque_Nm"]["z"].get<double>(), s.tau_B_Nm.z(), 5.01e-10);
+      EXPECT_EQ(st["torque_achieved_Nm"], st["torque_Nm"]);
+      EXPECT_EQ(fg::time_ns(st["t"].get<double>()), enc.log_time_ns());
+      EXPECT_EQ(tf_ns(enc.tf_body()), enc.log_time_ns());
       EXPECT_EQ(st["segment"], s.setpoint.segment);
       const Json tf = io::parse_json(enc.tf_body());
       ExpectRequired(tf_schema, tf, "tf");
       EXPECT_EQ(tf["child_frame_id"], "base_link");
-      EXPECT_EQ(tf["rotation"]["z"].get<double>(), s.x.q_NB.z());
+      EXPECT_EQ(tf["rotation"]["z"], st["attitude"]["quaternion"]["z"]) << "the same text";
+      EXPECT_EQ(tf["translation"], st["position_m"]);
       const Json tfd = io::parse_json(enc.tf_desired());
       EXPECT_EQ(tfd["child_frame_id"], "base_link_desired");
-      EXPECT_EQ(tfd["rotation"]["w"].get<double>(), s.setpoint.attitude.q_ND.w());
+      EXPECT_NEAR(tfd["rotation"]["w"].get<double>(), s.setpoint.attitude.q_ND.w(), 5.01e-10);
       const Json sp = io::parse_json(enc.setpoint());
       ExpectRequired(sp_schema, sp, "setpoint");
       if (cfg.controller == engine::ControllerKind::kAdaptive) {
         const Json th = io::parse_json(enc.theta_hat());
         ExpectRequired(th_schema, th, "theta_hat");
-        EXPECT_EQ(th["theta_hat"]["I_yy_kgm2"].get<double>(), sim.controller().telemetry().theta_hat[2]);
+        EXPECT_NEAR(th["theta_hat"]["I_yy_kgm2"].get<double>(),
+                    sim.controller().telemetry().theta_hat[2], 5.01e-10);
       } else {
         EXPECT_TRUE(enc.theta_hat().empty());
       }
@@ -165,13 +176,13 @@ TEST(FoxgloveChannels, ThrustersAndPlantTerms) {
     if (n++ % 97 != 0) return;
     const Json st = io::parse_json(enc.state());
     ExpectRequired(state_schema, st, "state");
-    EXPECT_EQ(st["torque_achieved_Nm"]["x"].get<double>(), s.plant.tau_achieved_B_Nm.x());
+    EXPECT_NEAR(st["torque_achieved_Nm"]["x"].get<double>(), s.plant.tau_achieved_B_Nm.x(), 5.01e-10);
     EXPECT_EQ(st.contains("measured"), cfg.plant.sensors.enabled);
     EXPECT_EQ(st.contains("current_ned_mps"), cfg.plant.current.enabled);
     const Json th = io::parse_json(enc.thrusters());
     ExpectRequired(thr_schema, th, "thrusters");
     ASSERT_EQ(th["thrust_N"].size(), cfg.plant.actuators.thrusters.size());
-    EXPECT_EQ(th["thrust_N"][0].get<double>(), s.plant.thrust_N[0]);
+    EXPECT_NEAR(th["thrust_N"][0].get<double>(), s.plant.thrust_N[0], 5.01e-10);
   });
 }
 
@@ -189,7 +200,7 @@ TEST(FoxgloveChannels, EventsMetricsAndScene) {
   const Json mj = io::parse_json(fg::segment_metrics_message(m, engine::ControllerKind::kPid));
   ExpectRequired(schema(Channel::kMetrics), mj, "metrics");
   EXPECT_EQ(mj["index"], 3);
-  EXPECT_EQ(mj["timestamp"]["sec"], 20);
+  EXPECT_EQ(mj["controller"], "pid");
 
   engine::Config cfg;
   const std::string obj = "v -1 -2 -3\nv 1 2 3\nf 1 2 2\n";
