@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The web dashboard's set-up: Node.js, npm and Chromium from Debian where missing, the Node
 # packages from web/package-lock.json (npm ci, only when node_modules is missing or older than
-# the lock), and the Vite build into web/dist (only when a source is newer than the build).
+# the lock; likewise tests/mcap/'s), and the Vite build into web/dist (only when a source is
+# newer than the build).
 # Sourced by setup.sh from the repository root after the C++ build; quiet when nothing changes.
 set -euo pipefail
 
@@ -29,10 +30,14 @@ auvtune_setup_web() {
     return 1
   fi
 
-  if [[ ! -d "$web/node_modules" || "$web/package-lock.json" -nt "$web/node_modules/.package-lock.json" ]]; then
-    echo "setup: npm ci in web/"
-    (cd "$web" && npm ci --no-audit --no-fund --loglevel=error >/dev/null)
-  fi
+  # web/ and tests/mcap/ (Foxglove's MCAP readers that check the recordings, issue 15).
+  local dir
+  for dir in "$web" "$root/tests/mcap"; do
+    if [[ ! -d "$dir/node_modules" || "$dir/package-lock.json" -nt "$dir/node_modules/.package-lock.json" ]]; then
+      echo "setup: npm ci in ${dir#"$root"/}/"
+      (cd "$dir" && npm ci --no-audit --no-fund --loglevel=error >/dev/null)
+    fi
+  done
 
   local stale=1
   if [[ -f "$web/dist/index.html" ]]; then

@@ -77,6 +77,12 @@ add_test(NAME app_analyze_cli
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/app/test_analyze_cli.py $<TARGET_FILE:auvtune>)
 set_tests_properties(app_analyze_cli PROPERTIES TIMEOUT 300)
 
+# mcap/: the MCAP recordings read by Foxglove's own readers (@mcap/core, @mcap/support; their
+# node_modules from setup_web.sh's npm ci): CRCs, channels, counts and attitudes against the CSV.
+add_test(NAME mcap_foxglove_readers
+         COMMAND node ${CMAKE_CURRENT_SOURCE_DIR}/mcap/check_mcap.mjs $<TARGET_FILE:auvtune>)
+set_tests_properties(mcap_foxglove_readers PROPERTIES TIMEOUT 300)
+
 # web/: unit tests (Vitest) and the browser end-to-end test (web/dist from setup_web.sh).
 add_test(NAME web_unit COMMAND npm --prefix ${PROJECT_SOURCE_DIR}/web test)
 add_test(NAME web_e2e COMMAND node ${PROJECT_SOURCE_DIR}/tests/web/e2e.mjs $<TARGET_FILE:auvtune>)
