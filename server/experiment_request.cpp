@@ -103,6 +103,7 @@ void check_limits(ExperimentRequest& p, const ExperimentLimits& lim, const std::
              " rows per run (this server's --max-rows): a lower rate or a shorter scenario.duration");
   }
   p.csv_bytes = (rows + 1.0) * ExperimentLimits::kCsvRowBytes;
+  p.mcap_bytes = rows * ExperimentLimits::kMcapRowBytes + ExperimentLimits::kMcapFixedBytes;
 }
 
 }  // namespace

@@ -17,6 +17,7 @@ struct ExperimentRequest {
   long every = 1;           // a CSV row every `every` control samples
   double rate_hz = 0.0;     // the resulting time-series rate
   double csv_bytes = 0.0;   // the most the CSV can take (ExperimentLimits::kCsvRowBytes a row)
+  double mcap_bytes = 0.0;  // and run.mcap (kMcapRowBytes a row and kMcapFixedBytes)
 };
 
 // Throws engine::ConfigError naming the field (see ExperimentStore::submit).

@@ -13,6 +13,7 @@
 
 #include "io/atomic_file.hpp"
 #include "io/csv_writer.hpp"
+#include "io/mcap_recording.hpp"
 #include "io/results_json.hpp"
 #include "runner.hpp"
 #include "experiment_request.hpp"
@@ -45,6 +46,7 @@ constexpr const char* kConfigFile = "config.json";
 constexpr const char* kResultFile = "result.json";
 constexpr const char* kCsvFile = "timeseries.csv";
 constexpr const char* kCsvPartFile = "timeseries.csv.part";
+constexpr const char* kMcapFile = "run.mcap";  // written as .run.mcap.tmp-* (mcap_writer.hpp)
 constexpr const char* kReportFile = "report.html";
 constexpr const char* kTrashPrefix = ".trash-";
 
@@ -261,12 +263,13 @@ std::string ExperimentStore::submit(const Json& body) {
   ExperimentRequest p = prepare_experiment(body, config_dir_, limits_);
   // Counted before anything is written: the folder as it is, what queued and running runs may
   // still add (their partial CSVs are counted twice: the bound errs on the safe side), and this
-  // run's CSV at its longest row.
+  // run's CSV at its longest row and its MCAP recording.
   const double committed = data_bytes_committed();
-  if (committed + p.csv_bytes > limits_.max_data_bytes) {
+  const double needed = p.csv_bytes + p.mcap_bytes;
+  if (committed + needed > limits_.max_data_bytes) {
     request_error("timeseries_rate_hz",
-         "= " + fmt_num(p.rate_hz) + " Hz needs up to " + fmt_num(std::ceil(p.csv_bytes)) +
-             " bytes of CSV and the data folder holds or has promised " + fmt_num(std::ceil(committed)) +
+         "= " + fmt_num(p.rate_hz) + " Hz needs up to " + fmt_num(std::ceil(needed)) +
+             " bytes of CSV and MCAP and the data folder holds or has promised " + fmt_num(std::ceil(committed)) +
              " of its " + fmt_num(limits_.max_data_bytes) +
              " bytes (this server's --max-data-bytes); valid: a lower rate, a shorter "
              "scenario.duration, or delete experiments first");
@@ -315,7 +318,7 @@ std::string ExperimentStore::submit(const Json& body) {
   job->every = p.every;
   job->rate_hz = p.rate_hz;
   e.job = std::move(job);
-  e.reserved_bytes = p.csv_bytes;
+  e.reserved_bytes = p.csv_bytes + p.mcap_bytes;
   const std::string id = e.id;
   {
     std::lock_guard lk(mu_);
@@ -371,6 +374,11 @@ void ExperimentStore::run_one(Entry e, const Job& job) {
     emit(e.id, ExperimentStatus::kRunning);
     write_status();  // running
     io::CsvWriter csv(part.string(), job.cfg.plant);
+    // The recording of the same samples; an exception below removes its temporary.
+    static const std::string mesh = io::default_vehicle_mesh();
+    io::RecordingOptions rec;
+    rec.mesh_obj = mesh;
+    io::RunRecording mcap(e.dir / kMcapFile, job.cfg, rec);
     long n = 0, rows = 0;
     engine::Simulation sim(job.cfg);
     const auto t0 = std::chrono::steady_clock::now();
@@ -379,12 +387,14 @@ void ExperimentStore::run_one(Entry e, const Job& job) {
       if (e.cancel->load(std::memory_order_relaxed)) throw CancelledByClient{};
       if (n++ % job.every == 0) {
         csv.write(s);
+        mcap.add(s, sim.controller().telemetry());
         ++rows;
       }
     });
     const double wall_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!csv.close()) throw std::runtime_error("cannot write " + part.string() + " (disk full?)");
+    mcap.finish(r);  // renamed into place
     rename_atomic(part, e.dir / kCsvFile);
 
     Json result;
@@ -517,6 +527,16 @@ std::optional<fs::path> ExperimentStore::timeseries_path(const std::string& id) 
   const auto it = entries_.find(id);
   if (it == entries_.end() || !is_final(it->second.status)) return std::nullopt;
   fs::path p = it->second.dir / kCsvFile;
+  std::error_code ec;
+  if (!fs::is_regular_file(p, ec)) return std::nullopt;
+  return p;
+}
+
+std::optional<fs::path> ExperimentStore::mcap_path(const std::string& id) const {
+  std::lock_guard lk(mu_);
+  const auto it = entries_.find(id);
+  if (it == entries_.end() || !is_final(it->second.status)) return std::nullopt;
+  fs::path p = it->second.dir / kMcapFile;
   std::error_code ec;
   if (!fs::is_regular_file(p, ec)) return std::nullopt;
   return p;

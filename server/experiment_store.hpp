@@ -7,6 +7,8 @@
 //   request.json     the request body as received
 //   config.json      the resolved config (io::to_json of the Config the run used)
 //   timeseries.csv   the `auvtune run` CSV at timeseries_rate_hz (streamed as timeseries.csv.part)
+//   run.mcap         the run recorded as MCAP at the same rate (io/mcap_recording.hpp; streamed
+//                    as .run.mcap.tmp-*), the channels of `auvtune run --mcap`
 //   result.json      {"metrics", "engine", "timeseries": {"rate_hz", "every", "rows"}}
 //   status.json      {"id", "status", "scenario", "controller", "created", "started",
 //                     "finished", "error"}: written at submit (queued), when a worker takes the
@@ -53,6 +55,11 @@ struct ExperimentLimits {
   // The longest row the CSV writer makes in practice (21 columns, %.6f): 198 bytes on the paper
   // run, 264 with every position and angle in the thousands.
   static constexpr double kCsvRowBytes = 264.0;
+  // run.mcap (zstd) per recorded sample, and its fixed part (the schemas, the vehicle's mesh in
+  // /scene, the metrics): 263 and 443 bytes a sample were measured at 100 Hz on the paper run
+  // and on pool-realistic with the adaptive controller, about 150 KB fixed.
+  static constexpr double kMcapRowBytes = 1024.0;
+  static constexpr double kMcapFixedBytes = 512.0 * 1024.0;
 };
 
 class ExperimentStore {
@@ -100,6 +107,8 @@ class ExperimentStore {
   // The CSV, once the run has ended and the file exists. The file can vanish if the experiment
   // is removed concurrently; callers must treat a failed open as not found.
   std::optional<std::filesystem::path> timeseries_path(const std::string& id) const;
+  // run.mcap likewise (GET /api/experiments/{id}/run.mcap).
+  std::optional<std::filesystem::path> mcap_path(const std::string& id) const;
 
   // The report page cached for a run that has ended (report.html in its folder, written by
   // store_report), if there is one. As with timeseries_path, the file can vanish if the
@@ -147,7 +156,7 @@ class ExperimentStore {
     std::shared_ptr<const Job> job;  // set while queued
     // Set by cancel() or remove(); the running worker polls it at every control sample.
     std::shared_ptr<std::atomic<bool>> cancel = std::make_shared<std::atomic<bool>>(false);
-    double reserved_bytes = 0.0;  // the CSV it may write, while queued or running
+    double reserved_bytes = 0.0;  // the CSV and MCAP it may write, while queued or running
   };
 
   void load_existing();

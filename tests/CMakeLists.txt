@@ -59,6 +59,10 @@ set_tests_properties(server_fuzz PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
 add_test(NAME server_e2e_hardening
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_hardening.py $<TARGET_FILE:auvtune>)
 set_tests_properties(server_e2e_hardening PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+# An experiment's MCAP recording (issue 15): run.mcap beside the CSV, GET .../run.mcap.
+add_test(NAME server_e2e_mcap
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_mcap_routes.py $<TARGET_FILE:auvtune>)
+set_tests_properties(server_e2e_mcap PROPERTIES TIMEOUT 300)
 # Tunes over REST (issue 13): small real tunes, their events, cancel, bad specs, resume.
 add_test(NAME server_e2e_tunes
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_tunes.py $<TARGET_FILE:auvtune>)

@@ -1,5 +1,5 @@
 // Scripted experiments (PROTOCOL.md "Experiments"): validated and queued on the disk thread, run
-// on the store's workers; their CSVs stream from disk.
+// on the store's workers; their CSVs and MCAP recordings stream from disk.
 #include "routes/route_helpers.hpp"
 
 namespace auvtune::server {
@@ -38,6 +38,19 @@ void Server::Impl::add_experiment_routes() {
   router.add(http::verb::get, "/api/experiments/{id}/timeseries.csv", [this](S s, const Request& req, P& p) {
     on_disk(s, req, [this, id = p["id"]](unsigned v, bool k) {
       return csv_or_404(experiments->timeseries_path(id), "no time series for experiment " + id, v, k);
+    });
+  });
+  // The run's MCAP recording (issue 15), streamed from disk like the CSV.
+  router.add(http::verb::get, "/api/experiments/{id}/run.mcap", [this](S s, const Request& req, P& p) {
+    on_disk(s, req, [this, id = p["id"]](unsigned v, bool k) -> http::message_generator {
+      if (const auto path = experiments->mcap_path(id)) {
+        if (auto res = file_response(*path, "application/octet-stream", v, k)) {
+          res->set(http::field::content_disposition, "attachment; filename=\"" + id + ".mcap\"");
+          return std::move(*res);
+        }
+      }
+      return json_response(http::status::not_found,
+                           error_json("not_found", "no MCAP recording for experiment " + id, "id"), v, k);
     });
   });
   router.add(http::verb::delete_, "/api/experiments/{id}", [this, not_found](S s, const Request& req, P& p) {

@@ -34,7 +34,7 @@ using namespace std::chrono_literals;
 
 const std::string kConfigDir = std::string(AUVTUNE_SOURCE_DIR) + "/config";
 const std::vector<std::string> kFiles = {"request.json", "config.json", "timeseries.csv",
-                                         "result.json", "status.json"};
+                                         "result.json", "status.json", "run.mcap"};
 // 50 s of paper-table4 at 1 kHz control: samples at steps 0..49999 (run_to_end samples before
 // each step and stops at step 50000, so t = 50 s itself is never sampled). Every 10th from 0 is
 // 5000 rows at t = 0, 0.01, ..., 49.99, plus the header.
@@ -587,13 +587,15 @@ TEST(ExperimentStoreLimits, StepsRowsAndDataBytes) {
   // The data folder: what is there counts, plus each queued run's CSV at its longest.
   TempDir tmp2;
   ExperimentLimits small;
-  small.max_data_bytes = 1.5e6;  // the 50 s paper run at 100 Hz may need 5001 x 264 = 1.32 MB
+  // The 50 s paper run at 100 Hz may need 5001 x 264 B of CSV and 5000 x 1024 B + 512 KiB of
+  // MCAP, 6.97 MB; the folder then holds about 2.5 MB of it.
+  small.max_data_bytes = 8e6;
   ExperimentStore store2(tmp2.path(), kConfigDir, 1, small);
   EXPECT_NO_THROW(store2.submit(PaperPid(60)));
   ASSERT_TRUE(store2.wait_idle(10s));
   try {
     store2.submit(PaperPid(60));
-    ADD_FAILURE() << "a second run fitted in 1.5 MB";
+    ADD_FAILURE() << "a second run fitted in 8 MB";
   } catch (const ConfigError& e) {
     EXPECT_EQ(e.field(), "timeseries_rate_hz");
     EXPECT_NE(std::string(e.what()).find("this server's --max-data-bytes"), std::string::npos) << e.what();
