@@ -184,6 +184,12 @@ const std::vector<BadInput> kUsageErrors = {
     {"CompareHasNoCsv", {"compare", "--csv", "x.csv"}, {"unknown option '--csv'"}},
     {"UnwritableCsv", {"run", "--csv", "/nonexistent-auvtune-dir/x.csv"},
      {"--csv", "/nonexistent-auvtune-dir/x.csv", "No such file or directory"}},
+    {"UnwritableMcap", {"run", "--mcap", "/nonexistent-auvtune-dir/x.mcap"},
+     {"--mcap", "/nonexistent-auvtune-dir/x.mcap", "No such file or directory"}},
+    {"UnknownMcapCompression", {"run", "--mcap", "x.mcap", "--mcap-compression", "lz4"},
+     {"--mcap-compression lz4", "zstd, none"}},
+    {"McapCompressionWithoutMcap", {"run", "--mcap-compression", "none"},
+     {"--mcap-compression needs --mcap"}},
 };
 
 class CliUsageError : public CliTest, public ::testing::WithParamInterface<BadInput> {};
@@ -423,6 +429,35 @@ TEST_F(CliTest, TankBumpCsvShowsContact) {
   EXPECT_EQ(j["config"]["tank"]["size"], Json::parse("[4.0, 3.0, 2.5]"));
   EXPECT_GT(j["engine"]["contact_steps"].get<long>(), 0);
   EXPECT_LT(j["engine"]["max_penetration_m"].get<double>(), 0.005);
+}
+
+// The MCAP recording (issue 15; its reading by Foxglove's readers is tests/mcap/check_mcap.mjs):
+// a diverged run's file is complete and ends with the fault; contacts are events; a refused
+// run leaves no file and no temporary.
+TEST_F(CliTest, McapRecordsTheFaultAndContacts) {
+  const Outcome o = Run({"run", "--scenario", "paper-table4", "--set", "physics.max_rate=0.5",
+                         "--mcap", Path("diverged.mcap"), "--mcap-compression", "none"});
+  EXPECT_EQ(o.status, 3) << o.err;
+  const std::string d = ReadFile(Path("diverged.mcap"));
+  ASSERT_GT(d.size(), 16u);
+  EXPECT_EQ(d.substr(0, 8), std::string("\x89MCAP0\r\n", 8));
+  EXPECT_EQ(d.substr(d.size() - 8), std::string("\x89MCAP0\r\n", 8)) << "a whole file";
+  EXPECT_NE(d.find("\"level\":4,\"message\":\"run stopped: "), std::string::npos);
+  EXPECT_NE(d.find("physics.max_rate"), std::string::npos);
+
+  const Outcome b = Run({"run", "--scenario", "tank-bump", "--controller", "pid", "--mcap",
+                         Path("bump.mcap"), "--mcap-compression", "none"});
+  ASSERT_EQ(b.status, 0) << b.err;
+  const std::string t = ReadFile(Path("bump.mcap"));
+  EXPECT_NE(t.find("contact with a tank wall began"), std::string::npos);
+  EXPECT_NE(t.find("\"contact\":true"), std::string::npos);
+  for (const auto& e : fs::directory_iterator(dir_))
+    EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+
+  const Outcome bad = Run({"run", "--set", "physics.dt=-1", "--mcap", Path("refused.mcap")});
+  EXPECT_EQ(bad.status, 2) << bad.err;
+  for (const auto& e : fs::directory_iterator(dir_))
+    EXPECT_EQ(e.path().filename().string().find("refused"), std::string::npos) << e.path();
 }
 
 // ---------------------------------------------------------------------------------------------
