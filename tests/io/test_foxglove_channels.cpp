@@ -14,6 +14,8 @@
 #include "io/json_text.hpp"
 #include "runner.hpp"
 
+using auvtune::engine::Vec3;
+
 namespace {
 
 using namespace auvtune;
@@ -217,6 +219,27 @@ TEST(FoxgloveChannels, EventsMetricsAndScene) {
   // No mesh: the box alone.
   const Json bare = io::parse_json(fg::scene_update_message(cfg, ""));
   EXPECT_TRUE(bare["entities"][1]["models"].empty());
+}
+
+// The numbers' text: at most 9 decimals, trailing zeros dropped, rounded half away from zero;
+// large values and the Euler angles as the shortest round-trip text; null for what is not finite.
+TEST(FoxgloveChannels, NumberText) {
+  engine::Config cfg;
+  fg::SampleEncoder enc(cfg);
+  engine::ControlSample s;
+  s.x.p_N_m = Vec3(0.4, -12.0, 4.6258e-05);
+  s.x.v_B_mps = Vec3(1e10, -1e-12, 0.1234567895);
+  s.x.w_B_radps = Vec3(std::nan(""), -0.0, 2.0000000004);
+  s.euler_rad = Vec3(0.1, 0.2, 0.3);
+  enc.encode(s, engine::ControllerTelemetry{});
+  const std::string st(enc.state());
+  EXPECT_NE(st.find(R"("position_m":{"x":0.4,"y":-12,"z":0.000046258})"), std::string::npos) << st;
+  EXPECT_NE(st.find(R"("velocity_mps":{"u":1e+10,"v":0,"w":0.12345679})"), std::string::npos) << st;
+  EXPECT_NE(st.find(R"("rates_radps":{"p":null,"q":0,"r":2})"), std::string::npos) << st;
+  const Json j = io::parse_json(st);
+  const double deg = 180.0 / std::numbers::pi;
+  EXPECT_EQ(j["attitude"]["euler_deg"]["roll"].get<double>(), 0.1 * deg);
+  EXPECT_EQ(j["attitude"]["euler_deg"]["yaw"].get<double>(), 0.3 * deg);
 }
 
 }  // namespace

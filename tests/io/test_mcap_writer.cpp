@@ -15,7 +15,10 @@
 #include <string>
 #include <vector>
 
+#include "io/config_json.hpp"
+#include "io/mcap_recording.hpp"
 #include "io/mcap_writer.hpp"
+#include "runner.hpp"
 
 namespace {
 
@@ -420,6 +423,44 @@ TEST(McapWriter, AbandonedWriterLeavesNothing) {
   EXPECT_EQ(mcap::parse_compression("zstd"), mcap::Compression::kZstd);
   EXPECT_EQ(mcap::parse_compression("none"), mcap::Compression::kNone);
   EXPECT_FALSE(mcap::parse_compression("lz4"));
+}
+
+// The recording's thread changes when the work is done, not what is written: the same bytes as
+// written inline. Abandoned (no finish), it leaves nothing.
+TEST(McapRecording, ThreadedOrInlineTheSameBytes) {
+  auvtune::io::LoadRequest req{AUVTUNE_SOURCE_DIR "/config", "paper-table4",
+                               {"controller=\"adaptive\""}};
+  const auvtune::engine::Config cfg = auvtune::io::load_config(req);
+  std::vector<std::string> files;
+  for (bool threaded : {true, false}) {
+    auvtune::io::RecordingOptions o;
+    o.threaded = threaded;
+    o.chunk_size = 64 << 10;  // many chunks
+    o.mesh_obj = "v 0 0 0\nv 1 1 1\n";
+    const fs::path path = Scratch(threaded ? "threaded.mcap" : "inline.mcap");
+    auvtune::io::RunRecording rec(path, cfg, o);
+    auvtune::engine::Simulation sim(cfg);
+    long n = 0;
+    const auto r = auvtune::engine::run_to_end(sim, [&](const auvtune::engine::ControlSample& s) {
+      if (n++ % 7 == 0) rec.add(s, sim.controller().telemetry());
+    });
+    rec.finish(r);
+    files.push_back(ReadFile(path));
+  }
+  ASSERT_GT(files[0].size(), 100000u);
+  // The metadata holds the engine version, the same in both; nothing else differs.
+  EXPECT_TRUE(files[0] == files[1]) << files[0].size() << " and " << files[1].size() << " bytes";
+
+  const fs::path gone = Scratch("gone.mcap");
+  {
+    auvtune::io::RunRecording rec(gone, cfg);
+    auvtune::engine::Simulation sim(cfg);
+    for (int i = 0; i < 3000; ++i)
+      if (const auto* s = sim.step()) rec.add(*s, sim.controller().telemetry());
+  }
+  EXPECT_FALSE(fs::exists(gone));
+  for (const auto& e : fs::directory_iterator(ScratchDir()))
+    EXPECT_EQ(e.path().filename().string().find("gone"), std::string::npos) << e.path();
 }
 
 }  // namespace
