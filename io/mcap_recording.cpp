@@ -1,5 +1,7 @@
 #include "io/mcap_recording.hpp"
 
+#include <pthread.h>
+
 #include <array>
 #include <fstream>
 #include <sstream>
@@ -77,7 +79,11 @@ RunRecording::RunRecording(const fs::path& path, const Config& cfg, RecordingOpt
   }
   s.write(fg::Channel::kScene, 0, fg::scene_update_message(cfg, o.mesh_obj, 0.0));
   filling_.reserve(kBatch);
-  if (threaded_) worker_ = std::thread([this] { worker_main(); });
+  if (threaded_)
+    worker_ = std::thread([this] {
+      ::pthread_setname_np(::pthread_self(), "auvtune-mcap");  // in top, perf and gdb
+      worker_main();
+    });
 }
 
 RunRecording::~RunRecording() {

@@ -37,8 +37,9 @@ enum Op : std::uint8_t {
   kDataEnd = 0x0F,
 };
 
-// Slicing-by-8 tables of the reflected polynomial 0xEDB88320.
-using CrcTables = std::array<std::array<std::uint32_t, 256>, 8>;
+// Slicing-by-16 tables of the reflected polynomial 0xEDB88320 (16 KiB: in the L1 cache). The
+// recording's CRC runs over every byte of every chunk, ~90 MB for the paper run.
+using CrcTables = std::array<std::array<std::uint32_t, 256>, 16>;
 constexpr CrcTables make_crc_tables() {
   CrcTables t{};
   for (std::uint32_t i = 0; i < 256; ++i) {
@@ -46,11 +47,16 @@ constexpr CrcTables make_crc_tables() {
     for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
     t[0][i] = c;
   }
-  for (int s = 1; s < 8; ++s)
+  for (int s = 1; s < 16; ++s)
     for (std::uint32_t i = 0; i < 256; ++i) t[s][i] = (t[s - 1][i] >> 8) ^ t[0][t[s - 1][i] & 0xFFu];
   return t;
 }
 constexpr CrcTables kCrc = make_crc_tables();
+
+// Four bytes as a little-endian word, whatever the host.
+inline std::uint32_t le32(const unsigned char* p) {
+  return p[0] | p[1] << 8 | p[2] << 16 | static_cast<std::uint32_t>(p[3]) << 24;
+}
 
 // Little-endian fields appended to a record under construction.
 void u8(std::string& s, std::uint8_t v) { s.push_back(static_cast<char>(v)); }
@@ -111,14 +117,17 @@ std::uint32_t crc32(std::string_view bytes, std::uint32_t crc) {
   std::uint32_t c = ~crc;
   const auto* p = reinterpret_cast<const unsigned char*>(bytes.data());
   size_t n = bytes.size();
-  while (n >= 8) {
-    const std::uint32_t lo = c ^ (p[0] | p[1] << 8 | p[2] << 16 | static_cast<std::uint32_t>(p[3]) << 24);
-    c = kCrc[7][lo & 0xFF] ^ kCrc[6][(lo >> 8) & 0xFF] ^ kCrc[5][(lo >> 16) & 0xFF] ^
-        kCrc[4][lo >> 24] ^ kCrc[3][p[4]] ^ kCrc[2][p[5]] ^ kCrc[1][p[6]] ^ kCrc[0][p[7]];
-    p += 8;
-    n -= 8;
+  const auto& T = kCrc;
+  while (n >= 16) {
+    const std::uint32_t a = c ^ le32(p), b = le32(p + 4), d = le32(p + 8), e = le32(p + 12);
+    c = T[15][a & 0xFF] ^ T[14][(a >> 8) & 0xFF] ^ T[13][(a >> 16) & 0xFF] ^ T[12][a >> 24] ^
+        T[11][b & 0xFF] ^ T[10][(b >> 8) & 0xFF] ^ T[9][(b >> 16) & 0xFF] ^ T[8][b >> 24] ^
+        T[7][d & 0xFF] ^ T[6][(d >> 8) & 0xFF] ^ T[5][(d >> 16) & 0xFF] ^ T[4][d >> 24] ^
+        T[3][e & 0xFF] ^ T[2][(e >> 8) & 0xFF] ^ T[1][(e >> 16) & 0xFF] ^ T[0][e >> 24];
+    p += 16;
+    n -= 16;
   }
-  while (n--) c = kCrc[0][(c ^ *p++) & 0xFF] ^ (c >> 8);
+  while (n--) c = T[0][(c ^ *p++) & 0xFF] ^ (c >> 8);
   return ~c;
 }
 
