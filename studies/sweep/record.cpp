@@ -5,6 +5,7 @@
 
 #include "io/atomic_file.hpp"
 #include "io/csv_writer.hpp"
+#include "io/mcap_recording.hpp"
 #include "io/json_text.hpp"
 #include "io/results_json.hpp"
 
@@ -146,12 +147,25 @@ RunRecord run_one(const SweepSpec& spec, uint64_t index,
       long n = 0;
       const long every = spec.timeseries_every;
       Simulation sim(cfg);
+      // The MCAP recording (its temporary is removed if the run is abandoned or fails).
+      std::optional<io::RunRecording> mcap;
+      if (spec.mcap_every > 0) {
+        static const std::string mesh = io::default_vehicle_mesh();
+        io::RecordingOptions ro;
+        ro.compression = spec.mcap_zstd ? io::mcap::Compression::kZstd : io::mcap::Compression::kNone;
+        ro.mesh_obj = mesh;
+        mcap.emplace(timeseries_dir / ("run-" + std::to_string(index) + ".mcap"), cfg, ro);
+      }
+      long m = 0;
+      const long mcap_every = spec.mcap_every;
       const auto t0 = std::chrono::steady_clock::now();
       // run_to_end has no cancellation of its own; unwinding out of the sink is clean.
-      RunResult r = run_to_end(sim, csv || cancel ? SampleSink([&](const ControlSample& s) {
+      RunResult r = run_to_end(sim, csv || mcap || cancel ? SampleSink([&](const ControlSample& s) {
                                  if (cancel && cancel->load(std::memory_order_relaxed))
                                    throw RunAbandoned{};
                                  if (csv && n++ % every == 0) csv->write(s);
+                                 if (mcap && m++ % mcap_every == 0)
+                                   mcap->add(s, sim.controller().telemetry());
                                })
                                                   : SampleSink{});
       wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -160,6 +174,7 @@ RunRecord run_one(const SweepSpec& spec, uint64_t index,
           throw std::runtime_error("cannot write " + part.string() + " (disk full?)");
         io::rename_atomic(part, csv_path);
       }
+      if (mcap) mcap->finish(r);
       const Json doc = metric_document(r, cfg);
       for (const auto& name : spec.metrics) metrics[name] = metric_value(doc, name);
       rec.status = r.fault ? kStatusDiverged : kStatusOk;

@@ -373,7 +373,7 @@ Json read_spec_file(const std::string& path) {
 SweepSpec parse_spec(const Json& spec, const SpecContext& ctx) {
   check_keys(spec, "",
              {"name", "scenario", "controller", "set", "parameters", "samples", "seed", "paired",
-              "metrics", "rank_by", "top", "timeseries"});
+              "metrics", "rank_by", "top", "timeseries", "mcap"});
   Json doc = scenario_base_doc(read_string(spec, "scenario", "paper-table4"), "scenario",
                                ctx.config_dir, ctx.spec_dir, ctx.names_only);
   if (spec.contains("set")) {
@@ -414,7 +414,7 @@ SweepSpec parse_spec(const Json& spec, const SpecContext& ctx) {
 SweepSpec parse_spec_resolved(const Json& spec, const Json& base_doc, bool force) {
   check_keys(spec, "",
              {"name", "scenario", "controller", "set", "parameters", "samples", "seed", "paired",
-              "metrics", "rank_by", "top", "timeseries"});
+              "metrics", "rank_by", "top", "timeseries", "mcap"});
   SweepSpec s;
   s.source = spec;
   s.base_doc = base_doc;
@@ -530,6 +530,26 @@ SweepSpec parse_spec_resolved(const Json& spec, const Json& base_doc, bool force
           t.contains("every")
               ? static_cast<long>(read_count(t["every"], "timeseries.every", 1, 1000000))
               : 1;
+    }
+  }
+  if (spec.contains("mcap")) {
+    const Json& m = spec["mcap"];
+    if (m.is_boolean()) {
+      s.mcap_every = m.get<bool>() ? 1 : 0;
+    } else if (m.is_object()) {
+      check_keys(m, "mcap", {"every", "compression"});
+      s.mcap_every = m.contains("every")
+                         ? static_cast<long>(read_count(m["every"], "mcap.every", 1, 1000000))
+                         : 1;
+      if (m.contains("compression")) {
+        const Json& c = m["compression"];
+        if (c != "zstd" && c != "none")
+          fail("mcap.compression", "= " + show(c) + " is not known; valid: zstd, none");
+        s.mcap_zstd = c == "zstd";
+      }
+    } else {
+      fail("mcap", "= " + show(m) + " is not a recording; valid: true, false or "
+                   "{\"every\": N, \"compression\": \"zstd\"|\"none\"}");
     }
   }
   return s;

@@ -72,6 +72,10 @@ struct SweepSpec {
   std::vector<RankKey> rank_by;
   int top = 10;
   long timeseries_every = 0;  // 0: no time series; else a CSV row every N samples
+  // "mcap": the run recorded as MCAP (io/mcap_recording.hpp), DIR/timeseries/run-I.mcap: 0 none,
+  // else every N-th sample; zstd unless "compression": "none".
+  long mcap_every = 0;
+  bool mcap_zstd = true;
   uint64_t grid_points = 1;
   uint64_t runs = 1;
   bool has_distributions = false;

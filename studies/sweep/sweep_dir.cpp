@@ -20,6 +20,26 @@ void make_dir(const fs::path& dir) {
     io::fsync_directory(dir.parent_path().empty() ? fs::path(".") : dir.parent_path());
 }
 
+// The temporaries of MCAP recordings a kill left behind (".run-I.mcap.tmp-XXXXXX", named by
+// mkstemp), for the runs about to be redone only: other shards may be writing theirs.
+void remove_stale_recordings(const fs::path& dir, const std::vector<uint64_t>& todo) {
+  if (todo.empty()) return;
+  std::vector<uint64_t> sorted(todo);
+  std::sort(sorted.begin(), sorted.end());
+  static const std::regex name(R"(\.run-([0-9]+)\.mcap\.tmp-.*)");
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    std::smatch m;
+    const std::string leaf = it->path().filename().string();
+    if (!std::regex_match(leaf, m, name)) continue;
+    const uint64_t i = std::strtoull(m[1].str().c_str(), nullptr, 10);
+    if (std::binary_search(sorted.begin(), sorted.end(), i)) {
+      std::error_code rm;
+      fs::remove(it->path(), rm);
+    }
+  }
+}
+
 // Characters an #SBATCH line and an unquoted shell word carry as they are.
 bool plain_path(const std::string& s) {
   static const std::regex ok("[A-Za-z0-9_./+:@%=,-]+");
@@ -107,7 +127,7 @@ RunReport run_into(const SweepSpec& spec, const fs::path& results_path,
                    const std::vector<uint64_t>& indices, const fs::path& timeseries_dir,
                    const ExecuteOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
-  if (spec.timeseries_every > 0) make_dir(timeseries_dir);
+  if (spec.timeseries_every > 0 || spec.mcap_every > 0) make_dir(timeseries_dir);
   ResultsFile out(results_path, spec);
   RunReport rep;
   rep.in_scope = indices.size();
@@ -119,6 +139,7 @@ RunReport run_into(const SweepSpec& spec, const fs::path& results_path,
     else
       todo.push_back(i);
   }
+  if (spec.mcap_every > 0) remove_stale_recordings(timeseries_dir, todo);
   execute(spec, todo, out, timeseries_dir, options);
   rep.failed = out.failed();
   rep.cancelled = options.cancel && options.cancel->load();

@@ -7,6 +7,7 @@
 //   DIR/summary.csv           one row per run: index, seed, status, parameters, metrics
 //   DIR/shards/shard-K.jsonl  shard K's runs (index % shards == K), same format
 //   DIR/timeseries/run-I.csv  with "timeseries" on
+//   DIR/timeseries/run-I.mcap with "mcap" on (written as .run-I.mcap.tmp-*; a run redone sweeps its own)
 //   DIR/sweep.sbatch, DIR/logs/  from `sweep slurm`
 #pragma once
 

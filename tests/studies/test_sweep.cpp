@@ -130,6 +130,10 @@ TEST(SweepSpec, RejectsEachKindOfBadInputNamingTheField) {
       {R"({"metrics": ["run.peak_torque_Nm"], "rank_by": "run.geodesic_iae_deg_s"})", "rank_by",
        "not one of the kept metrics"},
       {R"({"samples": 5})", "samples", "repeats identical runs"},
+      {R"({"mcap": {"compression": "lz4"}})", "mcap.compression", "zstd, none"},
+      {R"({"mcap": {"every": 0}})", "mcap.every", "is empty"},
+      {R"({"mcap": {"evry": 10}})", "mcap.evry", "did you mean mcap.every?"},
+      {R"({"mcap": "yes"})", "mcap", "true, false"},
       {R"({"parameters": [{"path": "controllers.adaptive.theta0", "distribution": {"kind": "relative", "percent": 20}}],
            "samples": 3, "seed": 1})",
        "parameters[0].distribution", "a share of 0 is always 0"},
@@ -626,6 +630,36 @@ TEST_F(SweepCli, TimeSeriesAreWrittenWhenAsked) {
     EXPECT_EQ(rows[0].substr(0, 8), "t,x,y,z,");
   }
   EXPECT_FALSE(fs::exists(Path("out") / "timeseries" / "run-0.csv.part"));
+}
+
+// "mcap": each run recorded as MCAP beside its CSV (issue 15), at its own rate; a stale
+// temporary of a run redone after a kill is swept, one of a run not redone is not.
+TEST_F(SweepCli, McapRecordingsAreWrittenWhenAsked) {
+  const std::string spec = Path("mcap.json").string();
+  WriteFile(
+      spec,
+      R"({"set": {"scenario.duration": 2, "scenario.schedule": [{"t": 0}, {"t": 1, "theta_deg": 10}]},
+                      "parameters": [{"path": "controller", "values": ["pid", "adaptive"]}],
+                      "timeseries": {"every": 100}, "mcap": {"every": 10, "compression": "none"}})");
+  const fs::path ts = Path("out") / "timeseries";
+  fs::create_directories(ts);
+  WriteFile((ts / ".run-1.mcap.tmp-AbCdEf").string(), "torn");
+  WriteFile((ts / ".run-7.mcap.tmp-AbCdEf").string(), "another shard's");
+  const Outcome o = Run({"sweep", "run", spec, "--out", Path("out").string()});
+  ASSERT_EQ(o.status, 0) << o.err;
+  for (int i = 0; i < 2; ++i) {
+    const std::string m = ReadFile(ts / ("run-" + std::to_string(i) + ".mcap"));
+    ASSERT_GT(m.size(), 16u);
+    EXPECT_EQ(m.substr(0, 8), std::string("\x89MCAP0\r\n", 8));
+    EXPECT_EQ(m.substr(m.size() - 8), std::string("\x89MCAP0\r\n", 8));
+    // A state message per 10th of the 2000 samples (only the state has attitude_desired).
+    size_t states = 0;
+    for (size_t at = 0; (at = m.find("\"attitude_desired\":{\"euler_deg\":{\"roll\":", at)) != std::string::npos; ++at) ++states;
+    EXPECT_EQ(states, 200u) << "run " << i;
+    EXPECT_EQ(m.find("/auv/theta_hat") != std::string::npos, i == 1) << "adaptive: run 1";
+  }
+  EXPECT_FALSE(fs::exists(ts / ".run-1.mcap.tmp-AbCdEf")) << "swept: run 1 was redone";
+  EXPECT_TRUE(fs::exists(ts / ".run-7.mcap.tmp-AbCdEf")) << "not this sweep's run";
 }
 
 TEST_F(SweepCli, SlurmScriptRunsEveryShardAsAnArray) {
