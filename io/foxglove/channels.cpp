@@ -145,23 +145,29 @@ std::uint64_t time_ns(double t_s) {
                       : static_cast<std::uint64_t>(ns);
 }
 
-SampleEncoder::SampleEncoder(const Config& cfg)
-    : sensors_(cfg.plant.sensors.enabled),
-      disturbance_(cfg.plant.disturbance.any()),
-      current_(cfg.plant.current.enabled),
-      adaptive_(cfg.controller == ControllerKind::kAdaptive),
-      // Where the simulation fills the plant's torques (simulation.cpp): otherwise the demanded
-      // and achieved torque are the command itself.
-      actuators_modelled_(cfg.plant.thrusters() ||
-                          cfg.plant.actuators.torque_limit_Nm < cfg.controllers.torque_limit_Nm),
-      thrusters_count_(cfg.plant.thrusters() ? static_cast<int>(cfg.plant.actuators.thrusters.size())
-                                              : 0) {
+SampleEncoder::SampleEncoder(const Config& cfg) {
+  reconfigure(cfg);
   for (std::string* s : {&state_, &setpoint_, &tf_body_, &tf_desired_, &theta_hat_, &thrusters_})
     s->reserve(1024);
 }
 
+void SampleEncoder::reconfigure(const Config& cfg) {
+  sensors_ = cfg.plant.sensors.enabled;
+  disturbance_ = cfg.plant.disturbance.any();
+  current_ = cfg.plant.current.enabled;
+  adaptive_ = cfg.controller == ControllerKind::kAdaptive;
+  // Where the simulation fills the plant's torques (simulation.cpp): otherwise the demanded and
+  // achieved torque are the command itself.
+  actuators_modelled_ = cfg.plant.thrusters() ||
+                        cfg.plant.actuators.torque_limit_Nm < cfg.controllers.torque_limit_Nm;
+  thrusters_count_ =
+      cfg.plant.thrusters() ? static_cast<int>(cfg.plant.actuators.thrusters.size()) : 0;
+  theta_hat_.clear();
+  thrusters_.clear();
+}
+
 void SampleEncoder::encode(const ControlSample& s, const ControllerTelemetry& c) {
-  t_ns_ = time_ns(s.t_s);
+  t_ns_ = time_ns(s.t_s) + offset_ns_;
   // The numbers that two messages share, once each.
   Num t, pos[3], q[4], qd[4], eul[3], euld[3];
   format(t, s.t_s);

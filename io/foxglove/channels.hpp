@@ -95,6 +95,13 @@ enum class LogLevel : int { kUnknown = 0, kDebug = 1, kInfo = 2, kWarning = 3, k
 class SampleEncoder {
  public:
   explicit SampleEncoder(const Config& cfg);
+  // What a live session changes under a recording: the plant's parts and the controller (the
+  // contact state and the time offset are kept).
+  void reconfigure(const Config& cfg);
+  void set_adaptive(bool adaptive) { adaptive_ = adaptive; if (!adaptive) theta_hat_.clear(); }
+  // Added to every timestamp and log time (a live recording across resets runs on).
+  void set_time_offset_ns(std::uint64_t ns) { offset_ns_ = ns; }
+  std::uint64_t time_offset_ns() const { return offset_ns_; }
 
   // Encodes `s`; `c` is the controller's telemetry at that sample (Theta-hat). The views below
   // stay valid until the next call.
@@ -112,11 +119,11 @@ class SampleEncoder {
   const std::vector<std::string>& events() const { return events_; }
 
  private:
-  bool sensors_, disturbance_, current_, adaptive_;
-  bool actuators_modelled_;  // the plant's torque differs from the command (thrusters, a tighter box)
-  int thrusters_count_;
+  bool sensors_ = false, disturbance_ = false, current_ = false, adaptive_ = false;
+  bool actuators_modelled_ = false;  // the plant's torque differs from the command (thrusters, a tighter box)
+  int thrusters_count_ = 0;
   bool in_contact_ = false;
-  std::uint64_t t_ns_ = 0;
+  std::uint64_t t_ns_ = 0, offset_ns_ = 0;
   std::string stamp_, state_, setpoint_, tf_body_, tf_desired_, theta_hat_, thrusters_;
   std::vector<std::string> events_;
 };

@@ -390,7 +390,9 @@ Json theta_hat_schema() {
                {"a_q_Nms2", number("Quadratic pitch damping estimate, N m s^2")},
                {"I_zz_kgm2", number("Inertia estimate about z, kg m^2")},
                {"a_r_Nms2", number("Quadratic yaw damping estimate, N m s^2")}})});
-  p.push_back({"restoring_hat_Nm", number("Restoring coefficient estimate z_b B, N m")});
+  p.push_back({"restoring_hat_Nm",
+               nullable_number("Restoring coefficient estimate z_b B, N m (null in a live "
+                               "recording, whose stream does not carry it)")});
   return object("auvtune.ThetaHat", "The adaptive controller's parameter estimates", p);
 }
 
