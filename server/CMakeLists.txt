@@ -36,6 +36,8 @@ add_library(auvtune_server STATIC
   routes/sweep_routes.cpp
   routes/tune_routes.cpp
   routes/picture_routes.cpp
+  routes/recording_routes.cpp
+  live_recordings.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi.cpp)
 target_include_directories(auvtune_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(auvtune_server PUBLIC auvtune_experiments auvtune_report Boost::headers Threads::Threads)

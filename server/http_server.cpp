@@ -59,14 +59,26 @@ Server::Impl::Impl(ServerOptions o) : opt(std::move(o)) {
   tunes = std::make_unique<TuneStore>(opt.data_dir, opt.config_dir, opt.workers);
   tunes->set_listener(to_clients);
   render = std::make_unique<RenderService>();
+  // Live recordings (issue 15) read the batches and events on the I/O thread, after the clients.
+  recordings = std::make_unique<LiveRecordings>(opt.data_dir, [this] {
+    Json c = live->config_json();
+    c.erase("live");
+    return io::config_from_json(c);
+  });
   engine::Config cfg = io::load_config({opt.config_dir, opt.scenario, {}});
   live = std::make_unique<LiveSim>(
       cfg, opt.config_dir, opt.stream_rate_hz,
       LiveSim::Hooks{[this](std::shared_ptr<const StateBatch> b) {
-                       asio::post(ioc, [this, b = std::move(b)] { broadcast_batch(b); });
+                       asio::post(ioc, [this, b = std::move(b)] {
+                         broadcast_batch(b);
+                         recordings->on_batch(*b);
+                       });
                      },
                      [this](Json e) {
-                       asio::post(ioc, [this, e = std::move(e)] { broadcast_event(e); });
+                       asio::post(ioc, [this, e = std::move(e)] {
+                         broadcast_event(e);
+                         recordings->on_event(e);
+                       });
                      }},
       opt.max_schedule_rows);
   add_live_routes();
@@ -74,6 +86,7 @@ Server::Impl::Impl(ServerOptions o) : opt(std::move(o)) {
   add_sweep_routes();
   add_tune_routes();
   add_picture_routes();
+  add_recording_routes();
 }
 
 void Server::Impl::broadcast_batch(std::shared_ptr<const StateBatch> batch) {

@@ -18,6 +18,7 @@
 #include "http/session_base.hpp"
 #include "http/static_files.hpp"
 #include "http_server.hpp"
+#include "live_recordings.hpp"
 #include "live_sim.hpp"
 #include "render_service.hpp"
 #include "scene/camera.hpp"
@@ -58,6 +59,7 @@ struct Server::Impl {
   std::optional<engine::ControlSample> scene_latest;
   std::deque<std::pair<double, engine::Vec3>> scene_trail;  // (t, p_N)
   asio::thread_pool disk_pool{1};  // experiment requests: fsyncs and file reads
+  std::unique_ptr<LiveRecordings> recordings;  // before live: it outlives the batches' hooks
   std::unique_ptr<LiveSim> live;
   std::set<std::shared_ptr<WsSession>> clients;
   size_t connections = 0;
@@ -78,6 +80,7 @@ struct Server::Impl {
   void add_sweep_routes();
   void add_tune_routes();
   void add_picture_routes();
+  void add_recording_routes();
   // A command for the simulation thread; its answer is sent from the session's executor.
   void command(const std::shared_ptr<HttpSessionBase>& s, const Request& req, std::string type, Json body);
   // Experiment and sweep requests touch the disk (fsyncs, result files): `work` runs on the disk

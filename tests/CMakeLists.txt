@@ -59,7 +59,8 @@ set_tests_properties(server_fuzz PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
 add_test(NAME server_e2e_hardening
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_hardening.py $<TARGET_FILE:auvtune>)
 set_tests_properties(server_e2e_hardening PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
-# An experiment's MCAP recording (issue 15): run.mcap beside the CSV, GET .../run.mcap.
+# MCAP recordings over REST (issue 15): an experiment's run.mcap, the live recording's start,
+# stop and files, and what a kill -9 leaves of it.
 add_test(NAME server_e2e_mcap
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_mcap_routes.py $<TARGET_FILE:auvtune>)
 set_tests_properties(server_e2e_mcap PROPERTIES TIMEOUT 300)

@@ -408,13 +408,14 @@ class CookieTests(TokenServerCase):
 
 
 class DiskTests(ServerTestCase):
-    """A tmpfs of 3 MB as the data folder: filled, then made read-only."""
+    """A tmpfs of 6 MB as the data folder: filled, then made read-only. (Two paper runs at
+    100 Hz must fit: each is a 1 MB CSV and a 1.3 MB run.mcap.)"""
 
     def setUp(self):
         if os.geteuid() != 0:
             self.skipTest("mounting a tmpfs needs root")
         self.mnt = tempfile.mkdtemp(prefix="auvtune-tmpfs-")
-        r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=3m", "tmpfs", self.mnt],
+        r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=6m", "tmpfs", self.mnt],
                            capture_output=True, text=True)
         if r.returncode != 0:
             self.skipTest("cannot mount a tmpfs here: " + r.stderr.strip())

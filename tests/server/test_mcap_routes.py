@@ -1,6 +1,7 @@
 #!/usr/bin/python3
-"""End-to-end test of an experiment's MCAP recording (issue 15; PROTOCOL.md "Experiments"):
-run.mcap in the experiment's folder and GET /api/experiments/{id}/run.mcap.
+"""End-to-end tests of the server's MCAP recordings (issue 15; PROTOCOL.md "Experiments" and
+"Recordings"): run.mcap in an experiment's folder and GET /api/experiments/{id}/run.mcap; the
+live recording's start, stop, list and download, and what a kill -9 leaves of it.
 
 Usage: /usr/bin/python3 tests/server/test_mcap_routes.py PATH/TO/auvtune [unittest options]
    or: AUVTUNE_BIN=PATH/TO/auvtune /usr/bin/python3 tests/server/test_mcap_routes.py
@@ -133,6 +134,129 @@ class McapRouteTests(unittest.TestCase):
         wait_for(lambda: not any(".tmp-" in n for n in os.listdir(folder)), 10, what="the temporary removed")
         self.assertNotIn("run.mcap", os.listdir(folder))
         self.assertEqual(self.s.get("/api/experiments/%s/run.mcap" % eid).status, 404)
+
+
+def mcap_records(data, at=8):
+    """The records of an MCAP byte string from `at` on, up to its last whole one:
+    [(opcode, offset, content)]."""
+    out = []
+    while at + 9 <= len(data):
+        op, n = struct.unpack_from("<BQ", data, at)
+        if at + 9 + n > len(data):
+            break
+        out.append((op, at, data[at + 9:at + 9 + n]))
+        at += 9 + n
+    return out
+
+
+def chunk_records(content):
+    """The records inside an uncompressed chunk, its CRC checked."""
+    _start, _end, size, crc = struct.unpack_from("<QQQI", content, 0)
+    comp, at = mcap_string(content, 28)
+    assert comp == "", comp
+    (n,) = struct.unpack_from("<Q", content, at)
+    records = content[at + 8:at + 8 + n]
+    assert len(records) == size and zlib.crc32(records) == crc, "chunk CRC"
+    return mcap_records(records, 0)
+
+
+class LiveRecordingTests(unittest.TestCase):
+    """POST /api/recording/start and /stop, GET /api/recordings and the files."""
+
+    def start_server(self, data_dir=None):
+        s = ServerProc(BIN, data_dir=data_dir)
+        s.start()
+        self.addCleanup(self._stop, s)
+        return s
+
+    def _stop(self, s):
+        s.stop()
+        if not os.environ.get("AUVTUNE_KEEP_DATA"):
+            s.remove_dirs()
+
+    def test_start_switch_stop_download(self):
+        s = self.start_server()
+        r = s.post("/api/recording/start", {"compression": "zstd"})
+        self.assertEqual(r.status, 200, r.describe())
+        rid = r.json["id"]
+        self.assertEqual(r.json["status"], "recording")
+        self.assertEqual(s.post("/api/recording/start").status, 409, "one at a time")
+        lst = s.get("/api/recordings").json
+        self.assertEqual(lst["recording"], rid)
+        self.assertEqual(s.get("/api/recordings/%s/recording.mcap" % rid).status, 404, "not while under way")
+        time.sleep(0.7)
+        self.assertEqual(s.put("/api/controller", {"controller": "adaptive"}).status, 200)
+        time.sleep(0.7)
+        r = s.post("/api/recording/stop")
+        self.assertEqual(r.status, 200, r.describe())
+        self.assertEqual(r.json["id"], rid)
+        self.assertGreater(r.json["messages"], 100)
+        self.assertEqual(s.post("/api/recording/stop").status, 409, "none under way")
+        lst = s.get("/api/recordings").json
+        self.assertIsNone(lst["recording"])
+        self.assertEqual([(e["id"], e["status"]) for e in lst["recordings"]], [(rid, "done")])
+        self.assertEqual(lst["recordings"][0]["bytes"], r.json["bytes"])
+
+        f = s.get("/api/recordings/%s/recording.mcap" % rid)
+        self.assertEqual(f.status, 200, f.describe())
+        self.assertEqual(f.header("Content-Type"), "application/octet-stream")
+        with open(os.path.join(s.data_dir, "recordings", rid + ".mcap"), "rb") as fh:
+            self.assertEqual(fh.read(), f.body)
+        topics, counts, crc_ok = mcap_summary(f.body)
+        self.assertTrue(crc_ok)
+        self.assertEqual(sorted(topics.values()),
+                         sorted(["/auv/state", "/auv/setpoint", "/auv/metrics", "/auv/theta_hat",
+                                 "/auv/thrusters", "/auv/events", "/tf", "/scene"]),
+                         "a live recording has every channel")
+        by_topic = {topics[c]: n for c, n in counts.items()}
+        self.assertGreater(by_topic["/auv/state"], 500, "about a second at 1 kHz")
+        self.assertEqual(by_topic["/tf"], 2 * by_topic["/auv/state"])
+        self.assertGreater(by_topic["/auv/theta_hat"], 100, "after the switch to adaptive")
+        self.assertLess(by_topic["/auv/theta_hat"], by_topic["/auv/state"], "not before it")
+        self.assertGreaterEqual(by_topic["/auv/events"], 1, "the set_controller command")
+        self.assertGreaterEqual(by_topic["/auv/metrics"], 1, "the running segment at the stop")
+        self.assertEqual(by_topic["/scene"], 1)
+        for path in ("/api/recordings/nope/recording.mcap", "/api/recordings/..%2f..%2ftoken/recording.mcap"):
+            self.assertEqual(s.get(path).status, 404)
+        e = s.post("/api/recording/start", {"compression": "lz4"})
+        self.assertEqual(e.status, 422, e.describe())
+        self.assertEqual(e.json["error"]["field"], "compression")
+        self.assertEqual(s.post("/api/recording/start", {"compresion": "zstd"}).status, 422)
+
+    def test_kill9_leaves_a_partial_recording_readable_to_its_last_chunk(self):
+        s = self.start_server()
+        r = s.post("/api/recording/start", {"compression": "none"})
+        self.assertEqual(r.status, 200, r.describe())
+        rid = r.json["id"]
+        folder = os.path.join(s.data_dir, "recordings")
+
+        def tmp_size():
+            names = [n for n in os.listdir(folder) if n.startswith("." + rid) and ".tmp-" in n]
+            return os.path.getsize(os.path.join(folder, names[0])) if names else 0
+        wait_for(lambda: tmp_size() > 3 << 20, 30, 0.05, "three chunks on disk")
+        s.kill9()
+        s2 = self.start_server(data_dir=s.data_dir)
+        lst = s2.get("/api/recordings").json
+        self.assertEqual([(e["id"], e["status"]) for e in lst["recordings"]], [(rid, "interrupted")])
+        self.assertEqual(sorted(os.listdir(folder)), [rid + ".partial.mcap"])
+        f = s2.get("/api/recordings/%s/recording.mcap" % rid)
+        self.assertEqual(f.status, 200, f.describe())
+        data = f.body
+        self.assertEqual(data[:8], MAGIC)
+        self.assertNotEqual(data[-8:], MAGIC, "no footer: cut short")
+        recs = mcap_records(data)
+        ops = [op for op, _, _ in recs]
+        self.assertEqual(ops[:2], [0x01, 0x0C], "header, then the metadata")
+        chunks = [c for op, _, c in recs if op == 0x06]
+        self.assertGreaterEqual(len(chunks), 3)
+        states = 0
+        for c in chunks:
+            inner = chunk_records(c)
+            states += sum(1 for op, _, body in inner if op == 0x05 and b'"attitude_desired":{"euler_deg"' in body)
+        self.assertGreater(states, 1000)
+        # The restarted server records again.
+        self.assertEqual(s2.post("/api/recording/start").status, 200)
+        self.assertEqual(s2.post("/api/recording/stop").status, 200)
 
 
 def main():
