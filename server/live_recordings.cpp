@@ -90,12 +90,22 @@ LiveRecordings::~LiveRecordings() {
   try {
     std::lock_guard lk(mu_);
     if (active_) {
-      active_->rec->finish();
+      finish(*active_);
       active_.reset();
     }
   } catch (const std::exception& e) {
     log_error(std::string("at shutdown: ") + e.what());
   }
+}
+
+void LiveRecordings::finish(Active& a) {
+  // The running segment's live metrics as the last batch had them, then the file.
+  if (a.segment >= 0 && a.metrics.is_object()) {
+    Json m = a.metrics;
+    m["controller"] = a.adaptive ? "adaptive" : "pid";
+    a.rec->add_metrics(m.dump());
+  }
+  a.rec->finish();
 }
 
 Json LiveRecordings::start(const Json& body) {
@@ -159,16 +169,10 @@ Json LiveRecordings::stop() {
     a = std::move(active_);
     active_.reset();
   }
-  // The last segment's live metrics, then the file: without the lock, so that the I/O thread's
-  // batches never wait for the fsync.
+  // Finished without the lock, so that the I/O thread's batches never wait for the fsync.
   const std::string finished = now_rfc3339();
   try {
-    if (a->segment >= 0 && a->metrics.is_object()) {
-      Json m = a->metrics;
-      m["controller"] = a->adaptive ? "adaptive" : "pid";
-      a->rec->add_metrics(m.dump());
-    }
-    a->rec->finish();
+    finish(*a);
   } catch (...) {
     std::lock_guard lk(mu_);
     entries_.erase(a->id);

@@ -79,6 +79,8 @@ class LiveRecordings {
     bool adaptive = false;
   };
 
+  static void finish(Active& a);
+
   const std::filesystem::path dir_;
   ConfigSource config_;
   mutable std::mutex mu_;  // entries_ and active_: the I/O thread and the disk thread
