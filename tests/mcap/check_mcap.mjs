@@ -4,7 +4,8 @@
 // --csv X --mcap Y`), zstd and uncompressed:
 //   - every CRC is filled in and right: the summary's (checked by McapIndexedReader.Initialize),
 //     each chunk's and the attachment's (validateCrcs, on), the data section's (computed here);
-//   - the channels and schemas are the catalogue's, json over jsonschema;
+//   - the channels and schemas are the catalogue's, json over jsonschema, and every message
+//     is valid against its channel's schema (Ajv, a JSON Schema validator);
 //   - the message count per channel, in the statistics and as read, matches the CSV's rows;
 //   - every /auv/state message's Euler angles (and desired ones) equal the CSV row's to the
 //     CSV's printed precision (%.6f), and its log time is the row's simulated time;
@@ -23,6 +24,7 @@ import { join } from "node:path";
 import { McapIndexedReader, McapStreamReader } from "@mcap/core";
 import { loadDecompressHandlers } from "@mcap/support";
 import { crc32 } from "@foxglove/crc";
+import Ajv from "ajv";
 
 const binary = process.argv[2];
 if (!binary) {
@@ -104,7 +106,9 @@ async function checkRecording({ csv, mcap }, compression, controller, more = asy
     const head = await readable.read(0n, reader.dataEndOffset);
     assert.equal(crc32(head), reader.dataSectionCrc, "data section CRC");
 
-    // Channels and schemas.
+    // Channels and schemas; a validator for each.
+    const ajv = new Ajv({ strict: false, allErrors: true });
+    const validators = new Map();
     const topics = new Map();
     for (const ch of reader.channelsById.values()) {
       assert.equal(ch.messageEncoding, "json", ch.topic);
@@ -116,6 +120,7 @@ async function checkRecording({ csv, mcap }, compression, controller, more = asy
       assert.equal(doc.type, "object");
       assert.equal(doc.title, schema.name);
       topics.set(ch.id, ch.topic);
+      validators.set(ch.id, ajv.compile(doc));
     }
     const expectTopics = ["/auv/state", "/auv/setpoint", "/auv/metrics", "/auv/events", "/tf", "/scene"];
     if (controller === "adaptive") expectTopics.splice(3, 0, "/auv/theta_hat");
@@ -155,14 +160,19 @@ async function checkRecording({ csv, mcap }, compression, controller, more = asy
     const dec = new TextDecoder();
     let row = 0;
     let lastTime = -1n;
+    let lastState;
     for await (const m of reader.readMessages({ validateCrcs: true })) {
       const topic = topics.get(m.channelId);
       counts.set(topic, (counts.get(topic) ?? 0) + 1);
+      const valid = validators.get(m.channelId);
+      const doc = JSON.parse(dec.decode(m.data));
+      assert.ok(valid(doc), `${topic} message at ${m.logTime} against its schema: ${ajv.errorsText(valid.errors)}`);
       assert.equal(m.publishTime, m.logTime, "publish time = log time");
       assert.ok(m.logTime >= lastTime, "log-time order");
       lastTime = m.logTime;
       if (topic !== "/auv/state") continue;
-      const s = JSON.parse(dec.decode(m.data));
+      const s = doc;
+      lastState = s;
       const r = rows[row];
       equalToPrinted(s.t, r[col.t], `t of row ${row}`);
       assert.equal(m.logTime, BigInt(Math.round(Number(r[col.t]) * 1e6)) * 1000n, `log time of row ${row}`);
@@ -178,6 +188,12 @@ async function checkRecording({ csv, mcap }, compression, controller, more = asy
       ++row;
     }
     assert.equal(row, rows.length, "a state message per CSV row");
+    // The validation bites: a state without its attitude, or with a string for a number, fails.
+    const stateId = [...topics].find(([, t]) => t === "/auv/state")[0];
+    const broken = JSON.parse(JSON.stringify(lastState));
+    delete broken.attitude;
+    assert.equal(validators.get(stateId)(broken), false);
+    assert.equal(validators.get(stateId)({ ...lastState, error_deg: "0.1" }), false);
     for (const topic of topics.values()) assert.equal(counts.get(topic) ?? 0, expected[topic], `read: ${topic}`);
 
     // The metadata record.
