@@ -10,8 +10,9 @@
 //   - every /auv/state message's Euler angles (and desired ones) equal the CSV row's to the
 //     CSV's printed precision (%.6f), and its log time is the row's simulated time;
 //   - the metadata (engine version, resolved config) and the metrics.json attachment.
-// An adaptive run adds /auv/theta_hat. A recording cut in the middle of a chunk reads with
-// McapStreamReader up to its last whole chunk.
+// An adaptive run adds /auv/theta_hat; pool-realistic, /auv/thrusters and the plant's terms of
+// the state, all valid against their schemas. A recording cut in the middle of a chunk reads
+// with McapStreamReader up to its last whole chunk.
 //
 // Usage: node check_mcap.mjs AUVTUNE_BINARY (node's test runner; tests/CMakeLists.txt runs it).
 import { test } from "node:test";
@@ -280,6 +281,42 @@ test("an adaptive run adds /auv/theta_hat", async () => {
     assert.ok(last.theta_hat.I_xx_kgm2 > 0, "Theta-hat read back");
     assert.equal(typeof last.restoring_hat_Nm, "number");
   });
+});
+
+test("the realistic plant's thrusters, sensors and current, valid against their schemas", async () => {
+  const mcap = join(work, "pool.mcap");
+  execFileSync(binary, ["run", "--scenario", "pool-realistic", "--every", "10", "--mcap", mcap], {
+    stdio: ["ignore", "ignore", "inherit"],
+  });
+  const { readable, close } = fileReadable(mcap);
+  try {
+    const reader = await McapIndexedReader.Initialize({ readable, decompressHandlers: await loadDecompressHandlers() });
+    const ajv = new Ajv({ strict: false, allErrors: true });
+    const topics = new Map(), validators = new Map();
+    for (const ch of reader.channelsById.values()) {
+      topics.set(ch.id, ch.topic);
+      validators.set(ch.id, ajv.compile(JSON.parse(new TextDecoder().decode(reader.schemasById.get(ch.schemaId).data))));
+    }
+    assert.ok([...topics.values()].includes("/auv/thrusters"));
+    const counts = {};
+    let state, thr;
+    for await (const m of reader.readMessages({ validateCrcs: true })) {
+      const topic = topics.get(m.channelId);
+      counts[topic] = (counts[topic] ?? 0) + 1;
+      const doc = JSON.parse(new TextDecoder().decode(m.data));
+      const valid = validators.get(m.channelId);
+      assert.ok(valid(doc), `${topic}: ${ajv.errorsText(valid.errors)}`);
+      if (topic === "/auv/state") state = doc;
+      if (topic === "/auv/thrusters") thr = doc;
+    }
+    assert.equal(counts["/auv/thrusters"], counts["/auv/state"]);
+    assert.equal(counts["/auv/state"], 5000);
+    assert.ok(state.measured && state.current_ned_mps, "the sensors' and the current's terms");
+    assert.equal(thr.thrust_N.length, thr.at_limit.length);
+    assert.ok(thr.thrust_N.length >= 1);
+  } finally {
+    close();
+  }
 });
 
 test("a recording cut in the middle of a chunk reads up to its last whole chunk", async () => {
