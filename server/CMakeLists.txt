@@ -8,7 +8,8 @@ add_library(auvtune_experiments STATIC
   experiment_request.cpp
   experiment_store.cpp
   sweep_store.cpp
-  tune_store.cpp)
+  tune_store.cpp
+  preset_store.cpp)
 target_include_directories(auvtune_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(auvtune_experiments PUBLIC auvtune_io auvtune_studies Threads::Threads)
 
@@ -35,6 +36,7 @@ add_library(auvtune_server STATIC
   routes/experiment_routes.cpp
   routes/sweep_routes.cpp
   routes/tune_routes.cpp
+  routes/preset_routes.cpp
   routes/picture_routes.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi.cpp)
 target_include_directories(auvtune_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -58,6 +58,7 @@ Server::Impl::Impl(ServerOptions o) : opt(std::move(o)) {
   sweeps->set_listener(to_clients);
   tunes = std::make_unique<TuneStore>(opt.data_dir, opt.config_dir, opt.workers);
   tunes->set_listener(to_clients);
+  presets = std::make_unique<PresetStore>(opt.data_dir);
   render = std::make_unique<RenderService>();
   engine::Config cfg = io::load_config({opt.config_dir, opt.scenario, {}});
   live = std::make_unique<LiveSim>(
@@ -74,6 +75,7 @@ Server::Impl::Impl(ServerOptions o) : opt(std::move(o)) {
   add_sweep_routes();
   add_tune_routes();
   add_picture_routes();
+  add_preset_routes();
 }
 
 void Server::Impl::broadcast_batch(std::shared_ptr<const StateBatch> batch) {

@@ -19,6 +19,7 @@
 #include "http/static_files.hpp"
 #include "http_server.hpp"
 #include "live_sim.hpp"
+#include "preset_store.hpp"
 #include "render_service.hpp"
 #include "scene/camera.hpp"
 #include "sweep_store.hpp"
@@ -50,6 +51,7 @@ struct Server::Impl {
   std::unique_ptr<ExperimentStore> experiments;
   std::unique_ptr<SweepStore> sweeps;
   std::unique_ptr<TuneStore> tunes;
+  std::unique_ptr<PresetStore> presets;  // disk thread only
   std::unique_ptr<RenderService> render;  // pictures: its own thread and OSMesa contexts
 
   // What a live snapshot shows, kept from the batches as they pass (I/O thread only): the latest
@@ -72,12 +74,14 @@ struct Server::Impl {
 
   explicit Impl(ServerOptions o);
   void accept();
-  // One file per domain (routes/): the live simulation, experiments, sweeps, tunes, pictures.
+  // One file per domain (routes/): the live simulation, experiments, sweeps, tunes, pictures,
+  // presets.
   void add_live_routes();
   void add_experiment_routes();
   void add_sweep_routes();
   void add_tune_routes();
   void add_picture_routes();
+  void add_preset_routes();
   // A command for the simulation thread; its answer is sent from the session's executor.
   void command(const std::shared_ptr<HttpSessionBase>& s, const Request& req, std::string type, Json body);
   // Experiment and sweep requests touch the disk (fsyncs, result files): `work` runs on the disk

@@ -1,0 +1,112 @@
+#!/usr/bin/python3
+"""End-to-end tests of gain presets over REST (issue 16; PROTOCOL.md "Presets").
+
+Usage: /usr/bin/python3 tests/server/test_presets.py PATH/TO/auvtune [unittest options]
+
+Standard library only; each test starts its own server on a fresh data directory.
+"""
+
+import os
+import sys
+import time
+import unittest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from auvtune_testlib import binary_from_argv, hello_of, ServerProc  # noqa: E402
+
+BIN = None
+
+
+class PresetTests(unittest.TestCase):
+    maxDiff = 4000
+
+    def start_server(self, **kw):
+        s = ServerProc(BIN, **kw)
+        s.start()
+        self.addCleanup(self._stop, s)
+        return s
+
+    def _stop(self, s):
+        s.stop()
+        if not os.environ.get("AUVTUNE_KEEP_DATA"):
+            s.remove_dirs()
+
+    def assertError(self, r, status, code, field):
+        self.assertEqual(r.status, status, r.describe())
+        e = r.json["error"]
+        self.assertEqual((e["code"], e["field"]), (code, field), e)
+        self.assertTrue(e["message"])
+        return e
+
+    def test_save_list_get_apply_delete_and_survive_a_restart(self):
+        s = self.start_server()
+        ws = s.ws()
+        self.addCleanup(ws.close_socket)
+        hello_of(ws)
+        r = s.put("/api/presets/fast-pid", {"controller": "pid", "gains": {"kp": [80, 80, 80], "kd": [20, 20, 20]}})
+        self.assertEqual(r.status, 201, r.describe())
+        saved = r.json
+        # Stored resolved: the keys not given are the paper's defaults.
+        self.assertEqual(saved["gains"]["kp"], [80, 80, 80])
+        self.assertEqual(saved["gains"]["ki"], [10, 10, 5])
+        # Every client hears of it.
+        deadline = time.monotonic() + 5
+        seen = None
+        while time.monotonic() < deadline and seen is None:
+            m = ws.recv_json(timeout=5)
+            if m.get("type") == "event" and m.get("event") == "preset":
+                seen = m
+        self.assertEqual((seen["name"], seen["action"]), ("fast-pid", "created"))
+        r = s.put("/api/presets/fast-pid", {"controller": "pid", "gains": {"kp": [90, 90, 90]}})
+        self.assertEqual(r.status, 200, r.describe())
+        s.put("/api/presets/calm-adaptive", {"controller": "adaptive", "gains": {"kd": [10, 5, 5]}})
+        names = [p["name"] for p in s.get("/api/presets").json["presets"]]
+        self.assertEqual(names, ["calm-adaptive", "fast-pid"])
+        self.assertEqual(s.get("/api/presets/fast-pid").json["gains"]["kp"], [90, 90, 90])
+        # Applied as any gain change: the live config then runs it.
+        preset = s.get("/api/presets/fast-pid").json
+        r = s.put("/api/gains/pid", {"gains": preset["gains"]})
+        self.assertEqual(r.status, 200, r.describe())
+        self.assertEqual(s.get("/api/config").json["controllers"]["pid"]["kp"], [90, 90, 90])
+        # A restart keeps them (they are files in the data folder).
+        data = s.data_dir
+        s.stop()
+        s2 = self.start_server(data_dir=data)
+        self.assertEqual([p["name"] for p in s2.get("/api/presets").json["presets"]], names)
+        r = s2.delete("/api/presets/fast-pid")
+        self.assertEqual(r.status, 200, r.describe())
+        self.assertError(s2.get("/api/presets/fast-pid"), 404, "not_found", "name")
+        self.assertError(s2.delete("/api/presets/fast-pid"), 404, "not_found", "name")
+
+    def test_bad_presets_are_refused_naming_the_field_and_change_nothing(self):
+        s = self.start_server()
+        s.put("/api/presets/keep", {"controller": "pid", "gains": {"kp": [70, 70, 70]}})
+        before = s.get("/api/presets").json
+        bad = [
+            ("keep", {"controller": "lqr", "gains": {}}, "controller"),
+            ("keep", {"controller": "pid"}, "gains"),
+            ("keep", {"controller": "pid", "gains": {"kp": [1, 2]}}, "gains.kp"),
+            ("keep", {"controller": "pid", "gains": {"kp": [float("nan")] * 3}}, None),
+            ("keep", {"controller": "pid", "gains": {"kpp": [1, 2, 3]}}, "gains.kpp"),
+            ("keep", {"controller": "pid", "gains": {}, "colour": "red"}, "colour"),
+            (".hidden", {"controller": "pid", "gains": {}}, "name"),
+            ("a" * 65, {"controller": "pid", "gains": {}}, "name"),
+        ]
+        for name, body, field in bad:
+            r = s.put("/api/presets/" + name, body)
+            self.assertIn(r.status, (400, 422), (name, body, r.describe()))
+            if field is not None and r.status == 422:
+                self.assertEqual(r.json["error"]["field"], field, (body, r.json))
+        self.assertEqual(s.get("/api/presets").json, before)
+        self.assertEqual(s.get("/api/presets/keep").json["gains"]["kp"], [70, 70, 70])
+
+
+def main():
+    global BIN
+    BIN, args = binary_from_argv(sys.argv, "test_presets.py")
+    prog = unittest.main(argv=args, exit=False, verbosity=2)
+    return 0 if prog.result.wasSuccessful() else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
