@@ -970,6 +970,9 @@ class Runner:
             plausible.append(self.ids[prefix])
         rng = op.rng("junk:" + name)
         junk = [v for v in JUNK_PARAM_VALUES if v not in plausible]
+        if "pattern" in schema:
+            # A free-form name (a preset's): the values its pattern admits are not junk.
+            junk = [v for v in junk if not re.fullmatch(schema["pattern"].strip("^$"), v)]
         rng.shuffle(junk)
         junk = junk[:JUNK_PATHS_PER_PARAM]
         for v in plausible:
