@@ -47,6 +47,9 @@ const char* to_string(ActuatorModel m) {
   return m == ActuatorModel::kTorqueBox ? "torque_box" : "thrusters";
 }
 
+const char* to_string(ScenarioEnd e) {
+  return e == ScenarioEnd::kHold ? "hold" : e == ScenarioEnd::kPause ? "pause" : "loop";
+}
 const char* to_string(ControllerKind k) { return k == ControllerKind::kPid ? "pid" : "adaptive"; }
 const char* to_string(ErrorFrame f) { return f == ErrorFrame::kBody ? "body" : "ned"; }
 const char* to_string(Regressor r) {

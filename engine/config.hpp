@@ -126,9 +126,15 @@ struct SmoothingConfig {
 
 std::vector<ScheduleRow> paper_table4_schedule();
 
+// What a live run does when its scenario's duration is over (issue 16); a batch run just stops.
+// hold: the last row's attitude at zero surge speed (the vehicle stops, away from the walls);
+// pause: the simulation pauses; loop: the scenario starts again from its initial state.
+enum class ScenarioEnd { kHold, kPause, kLoop };
+
 struct ScenarioConfig {
   std::string name = "paper-table4";
   double duration_s = 50.0;
+  ScenarioEnd end = ScenarioEnd::kHold;
   InitialState initial;
   std::vector<ScheduleRow> schedule = paper_table4_schedule();
   SmoothingConfig smoothing;
@@ -167,5 +173,6 @@ class ConfigError : public std::runtime_error {
 const char* to_string(ControllerKind k);
 const char* to_string(ErrorFrame f);
 const char* to_string(Regressor r);
+const char* to_string(ScenarioEnd e);
 
 }  // namespace auvtune::engine

@@ -417,6 +417,8 @@ void visit(V& v, ScenarioConfig& c) {
   v.object("initial", c.initial);
   schedule_rows(v, c.schedule);
   v.object("smoothing", c.smoothing);
+  v.choice("end", c.end,
+           Options<ScenarioEnd>{{"hold", ScenarioEnd::kHold}, {"pause", ScenarioEnd::kPause}, {"loop", ScenarioEnd::kLoop}});
 }
 
 

@@ -118,6 +118,7 @@ void LiveSim::rebuild(engine::Config cfg) {
   last_contact_ = false;
   schedule_start_s_ = 0.0;
   schedule_rows_ = cfg.scenario.schedule;
+  end_step_ = std::lround(cfg.scenario.duration_s / cfg.physics.dt_s);
   anchor_clock();
   std::lock_guard lock(mutex_);
   columns_ = std::make_shared<const std::vector<io::SampleColumn>>(io::sample_columns(cfg.plant));
@@ -237,8 +238,9 @@ void LiveSim::run() {
       if (speed_ == 0.0) {
         // "max": as fast as the core allows, coming up for commands and batches every 2 ms.
         const auto until = Clock::now() + std::chrono::milliseconds(2);
-        while (Clock::now() < until && !sim_->fault())
-          for (int i = 0; i < 256 && !sim_->fault(); ++i) step_once();
+        // (running_ too: the scenario's end may pause it mid-burst.)
+        while (Clock::now() < until && !sim_->fault() && running_)
+          for (int i = 0; i < 256 && !sim_->fault() && running_; ++i) step_once();
       } else {
         const auto now = Clock::now();
         const double elapsed = std::chrono::duration<double>(now - anchor_wall_).count();
@@ -253,7 +255,7 @@ void LiveSim::run() {
           if (late_s > 1.0) {
             anchor_clock();  // a stall (debugger, suspend): resume from now, don't sprint
           } else {
-            while (sim_->steps_done() < due && !sim_->fault()) step_once();
+            while (sim_->steps_done() < due && !sim_->fault() && running_) step_once();
           }
         }
       }
@@ -288,6 +290,10 @@ void LiveSim::step_once() {
     publish(true);
     return;
   }
+  if (sim_->steps_done() == end_step_) {
+    end_of_scenario();
+    if (sim_->steps_done() == 0) return;  // looped: a new run, and `s` was the old one's
+  }
   if (!s) return;
   metrics_->add(*s);
   if (s->setpoint.segment != last_segment_) {
@@ -315,6 +321,45 @@ void LiveSim::step_once() {
     pending_->samples.push_back(*s);
     pending_->theta_hat.push_back(sim_->controller().telemetry().theta_hat);
   }
+}
+
+void LiveSim::end_of_scenario() {
+  end_step_ = -1;
+  const engine::ScenarioEnd how = sim_->config().scenario.end;
+  Json ev = {{"type", "event"}, {"event", "end"}, {"by", "schedule"}, {"t", sim_->time_s()},
+             {"end", engine::to_string(how)}};
+  if (how == engine::ScenarioEnd::kLoop) {
+    emit(ev);
+    publish(true);  // the old run's samples go out with its columns
+    // The stream's thinning is kept: at "max" a run loops every few tens of ms, and starting
+    // each one at full density would send batches of every sample.
+    const long thinning = thinning_;
+    const long raw = raw_since_publish_;
+    const Clock::time_point last = last_publish_;
+    rebuild(base_cfg_);
+    thinning_ = thinning;
+    raw_since_publish_ = raw;
+    last_publish_ = last;
+    emit({{"type", "event"}, {"event", "reset"}, {"by", "schedule"}, {"t", sim_->time_s()},
+          {"scenario", base_cfg_.scenario.name}, {"plant", io::to_json(sim_->config().plant)},
+          {"columns", batch_columns_json(*columns())}});
+    return;
+  }
+  // hold (and pause, which holds first so that a resume does not drive on into the wall): the
+  // last row's attitude at zero surge speed, as a setpoint would set it.
+  engine::ScheduleRow row = schedule_rows_.back();
+  row.t_s = 0.0;
+  row.u_mps = 0.0;
+  sim_->replace_schedule({row}, sim_->config().scenario.smoothing);
+  schedule_start_s_ = sim_->time_s();
+  schedule_rows_ = {row};
+  metrics_ = std::make_unique<engine::MetricsRecorder>(sim_->schedule(), 1e9, sim_->config().control_period_s());
+  last_segment_ = -1;
+  ev["setpoint"] = io::to_json(std::vector<engine::ScheduleRow>{row})[0];
+  if (how == engine::ScenarioEnd::kPause) running_ = false;
+  emit(ev);
+  std::lock_guard lock(mutex_);
+  update_snapshots_locked(true);  // the live schedule in GET /api/config changed
 }
 
 void LiveSim::apply(Command& c) {
@@ -419,6 +464,7 @@ void LiveSim::on_set_setpoint(const Command& c, CommandResult& r) {
     sim_->replace_schedule({row}, sim_->config().scenario.smoothing);
     schedule_start_s_ = sim_->time_s();
     schedule_rows_ = {row};
+    end_step_ = -1;
     metrics_ = std::make_unique<engine::MetricsRecorder>(
         sim_->schedule(), 1e9, sim_->config().control_period_s());
     last_segment_ = -1;
@@ -448,6 +494,7 @@ void LiveSim::on_set_schedule(const Command& c, CommandResult& /*r: an ack with 
     sim_->replace_schedule(rows, smoothing);
     schedule_start_s_ = sim_->time_s();
     schedule_rows_ = rows;
+    end_step_ = -1;
     metrics_ = std::make_unique<engine::MetricsRecorder>(
         sim_->schedule(), schedule_start_s_ + rows.back().t_s + 1e9, sim_->config().control_period_s());
     last_segment_ = -1;
@@ -495,7 +542,17 @@ void LiveSim::on_step(const Command& c, CommandResult& r) {
 
 void LiveSim::on_reset(const Command& c, CommandResult& /*r: an ack with no body of its own*/) {
   const Json& b = c.body;
-    check_keys(b, {"scenario"});
+    check_keys(b, {"scenario", "end"});
+    // What the live run does at the scenario's end, from now on (the page's choice); read first
+    // so that a bad value refuses the whole reset.
+    std::optional<engine::ScenarioEnd> end;
+    if (b.is_object() && b.contains("end")) {
+      const Json& e = b["end"];
+      if (e != "hold" && e != "pause" && e != "loop")
+        fail(422, "invalid", "end = " + e.dump() + " is not an end; valid: hold, pause, loop", "end");
+      end = e == "hold" ? engine::ScenarioEnd::kHold
+            : e == "pause" ? engine::ScenarioEnd::kPause : engine::ScenarioEnd::kLoop;
+    }
     engine::Config cfg = base_cfg_;
     std::string name = cfg.scenario.name;
     if (b.is_object() && b.contains("scenario")) {
@@ -514,6 +571,7 @@ void LiveSim::on_reset(const Command& c, CommandResult& /*r: an ack with no body
       io::validate(cfg);
       base_cfg_ = cfg;
     }
+    if (end) cfg.scenario.end = base_cfg_.scenario.end = *end;
     rebuild(cfg);
     publish(true);
     // The scenario's plant may differ: the event carries it and the stream's columns from now.

@@ -141,6 +141,8 @@ class LiveSim {
   // schedule) is serialised only when a command or a reset changed it, never per batch.
   void update_snapshots_locked(bool config_changed);
   void step_once();
+  // The scenario's duration is over (issue 16): hold, pause or loop as scenario.end says.
+  void end_of_scenario();
 
   // Immutable after construction.
   const std::string config_dir_;
@@ -169,6 +171,9 @@ class LiveSim {
   bool last_contact_ = false;
   double schedule_start_s_ = 0.0;                  // sim time the live schedule counts from
   std::vector<engine::ScheduleRow> schedule_rows_; // its rows, times relative to that
+  // The step at which the scenario's own schedule ends (its duration), or -1 once a setpoint,
+  // a schedule or the end itself replaced it: a schedule a client sets has no end.
+  long end_step_ = -1;
   long missed_deadlines_ = 0;
   double max_lag_s_ = 0.0;
   double handoff_us_max_ = 0.0, handoff_us_sum_ = 0.0;

@@ -59,9 +59,9 @@ set_tests_properties(server_e2e_hardening PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
 add_test(NAME server_e2e_tunes
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_tunes.py $<TARGET_FILE:auvtune>)
 set_tests_properties(server_e2e_tunes PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
-add_test(NAME server_e2e_presets
-         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_presets.py $<TARGET_FILE:auvtune>)
-set_tests_properties(server_e2e_presets PROPERTIES TIMEOUT 120)
+add_test(NAME server_e2e_workflow
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_workflow.py $<TARGET_FILE:auvtune>)
+set_tests_properties(server_e2e_workflow PROPERTIES TIMEOUT 120)
 
 # app/: the commands as a user runs them.
 auvtune_gtest(app test_cli auvtune_io)

@@ -1,7 +1,8 @@
 #!/usr/bin/python3
-"""End-to-end tests of gain presets over REST (issue 16; PROTOCOL.md "Presets").
+"""End-to-end tests of the server's part of the tuning workflow (issue 16): gain presets over
+REST (PROTOCOL.md "Presets") and the live scenario's defined end (hold, pause, loop).
 
-Usage: /usr/bin/python3 tests/server/test_presets.py PATH/TO/auvtune [unittest options]
+Usage: /usr/bin/python3 tests/server/test_workflow.py PATH/TO/auvtune [unittest options]
 
 Standard library only; each test starts its own server on a fresh data directory.
 """
@@ -17,7 +18,7 @@ from auvtune_testlib import binary_from_argv, hello_of, ServerProc  # noqa: E402
 BIN = None
 
 
-class PresetTests(unittest.TestCase):
+class ServerCase(unittest.TestCase):
     maxDiff = 4000
 
     def start_server(self, **kw):
@@ -38,6 +39,9 @@ class PresetTests(unittest.TestCase):
         self.assertTrue(e["message"])
         return e
 
+
+
+class PresetTests(ServerCase):
     def test_save_list_get_apply_delete_and_survive_a_restart(self):
         s = self.start_server()
         ws = s.ws()
@@ -101,9 +105,82 @@ class PresetTests(unittest.TestCase):
         self.assertEqual(s.get("/api/presets/keep").json["gains"]["kp"], [70, 70, 70])
 
 
+class ScenarioEndTests(ServerCase):
+    """paper-table4 at full speed past its 50 s: the end event, then what scenario.end says."""
+
+    def run_past_the_end(self, s, ws, end=None):
+        body = {"end": end} if end else {}
+        self.assertEqual(s.post("/api/sim/reset", body).status, 200)
+        self.assertEqual(s.post("/api/sim/resume", {}).status, 200)  # a reset keeps a pause
+        self.assertEqual(s.put("/api/sim/speed", {"speed": "max"}).status, 200)
+        events = []
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            m = ws.recv_json(timeout=10)
+            if m.get("type") == "event":
+                events.append(m)
+                if m["event"] == "end":
+                    break
+        kinds = [e["event"] for e in events]
+        self.assertIn("end", kinds, kinds)
+        return events, events[-1]
+
+    def start_with_ws(self):
+        s = self.start_server()
+        ws = s.ws()
+        self.addCleanup(ws.close_socket)
+        hello_of(ws)
+        return s, ws
+
+    def test_hold_stops_the_vehicle_before_any_wall(self):
+        s, ws = self.start_with_ws()
+        events, end = self.run_past_the_end(s, ws)
+        self.assertEqual(end["end"], "hold")
+        self.assertAlmostEqual(end["t"], 50.0, places=6)
+        self.assertEqual(end["setpoint"]["u"], 0.0)
+        # Table 4's last row is held: theta 20 deg.
+        self.assertEqual(end["setpoint"]["theta_deg"], 20.0)
+        # 40 s more: the vehicle stops and never touches a wall.
+        deadline = time.monotonic() + 60
+        while s.get("/api/health").json["sim"]["t"] < 90 and time.monotonic() < deadline:
+            m = ws.recv_json(timeout=10)
+            if m.get("type") == "event":
+                events.append(m)
+        st = s.get("/api/state").json
+        self.assertGreater(st["status"]["t"], 90)
+        self.assertNotIn("contact_begin", [e["event"] for e in events])
+        self.assertLess(abs(st["sample"]["u"]), 1e-3, st)
+        self.assertEqual(s.get("/api/config").json["live"]["schedule"][0]["u"], 0.0)
+
+    def test_pause_and_loop(self):
+        s, ws = self.start_with_ws()
+        _, end = self.run_past_the_end(s, ws, "pause")
+        self.assertEqual(end["end"], "pause")
+        time.sleep(0.3)
+        h = s.get("/api/health").json["sim"]
+        self.assertFalse(h["running"])
+        self.assertAlmostEqual(h["t"], 50.0, places=2)
+        _, end = self.run_past_the_end(s, ws, "loop")
+        self.assertEqual(end["end"], "loop")
+        # The next event is the loop's reset, by the schedule, back at t = 0.
+        m = ws.recv_json(timeout=10)
+        while m.get("type") != "event":
+            m = ws.recv_json(timeout=10)
+        self.assertEqual((m["event"], m["by"], m["scenario"]), ("reset", "schedule", "paper-table4"))
+        self.assertLess(s.get("/api/health").json["sim"]["t"], 50.0)
+
+    def test_a_bad_end_is_refused_and_changes_nothing(self):
+        s, _ = self.start_with_ws()
+        s.post("/api/sim/pause", {})
+        t0 = s.get("/api/health").json["sim"]["t"]
+        r = s.post("/api/sim/reset", {"end": "explode"})
+        self.assertError(r, 422, "invalid", "end")
+        self.assertEqual(s.get("/api/health").json["sim"]["t"], t0)
+
+
 def main():
     global BIN
-    BIN, args = binary_from_argv(sys.argv, "test_presets.py")
+    BIN, args = binary_from_argv(sys.argv, "test_workflow.py")
     prog = unittest.main(argv=args, exit=False, verbosity=2)
     return 0 if prog.result.wasSuccessful() else 1
 
