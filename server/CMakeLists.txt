@@ -21,6 +21,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_S
 
 add_library(auvtune_server STATIC
   live_sim.cpp
+  analysis_request.cpp
   batch_json.cpp
   render_service.cpp
   http_server.cpp
@@ -36,6 +37,7 @@ add_library(auvtune_server STATIC
   routes/sweep_routes.cpp
   routes/tune_routes.cpp
   routes/picture_routes.cpp
+  routes/analysis_routes.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi.cpp)
 target_include_directories(auvtune_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(auvtune_server PUBLIC auvtune_experiments auvtune_report Boost::headers Threads::Threads)

@@ -13,6 +13,7 @@
 #include "io/atomic_file.hpp"
 #include "report.hpp"
 #include "server_impl.hpp"
+#include "store_ids.hpp"
 
 namespace auvtune::server {
 using io::write_file_atomic;
@@ -74,6 +75,9 @@ Server::Impl::Impl(ServerOptions o) : opt(std::move(o)) {
   add_sweep_routes();
   add_tune_routes();
   add_picture_routes();
+  add_analysis_routes();
+  // The analysis thread yields to the live simulation as experiments and tunes do.
+  asio::post(analysis_pool, [] { lower_thread_priority(10); });
 }
 
 void Server::Impl::broadcast_batch(std::shared_ptr<const StateBatch> batch) {
@@ -117,7 +121,7 @@ Json Server::Impl::hello(const std::string& session) const {
   return {{"type", "hello"},
           {"protocol", kProtocolVersion},
           {"session", session},
-          {"capabilities", Json::array({"state", "events", "commands", "stream_rate", "experiments", "sweeps", "tunes", "pictures"})},
+          {"capabilities", Json::array({"state", "events", "commands", "stream_rate", "experiments", "sweeps", "tunes", "pictures", "analysis"})},
           {"config", cfg},
           {"controller", cfg["controller"]},
           {"gains", {{"pid", cfg["controllers"]["pid"]}, {"adaptive", cfg["controllers"]["adaptive"]}}},

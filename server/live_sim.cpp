@@ -99,6 +99,14 @@ void LiveSim::post(Command c) {
   wake_.notify_one();
 }
 
+void LiveSim::read_loop(std::function<void(LoopSnapshot)> done) {
+  {
+    std::lock_guard lock(mutex_);
+    loop_reads_.push_back(std::move(done));
+  }
+  wake_.notify_one();
+}
+
 std::vector<std::string> LiveSim::scenario_names() const {
   return io::scenario_names(config_dir_);
 }
@@ -225,12 +233,27 @@ void LiveSim::run() {
       std::chrono::duration<double>(kBatchPeriod_s));
   while (true) {
     std::deque<Command> commands;
+    std::deque<std::function<void(LoopSnapshot)>> reads;
     {
       std::lock_guard lock(mutex_);
       if (stopping_) break;
       commands.swap(queue_);
+      reads.swap(loop_reads_);
     }
     for (auto& c : commands) apply(c);
+    // After the commands taken with them: a read posted after a gain change sees the new gains.
+    // A copy of the config and the state (microseconds); the analysis runs elsewhere.
+    if (!reads.empty()) {
+      LoopSnapshot snap;
+      snap.config = sim_->config();
+      snap.state = sim_->loop_state();
+      snap.t_s = sim_->time_s();
+      snap.fault = sim_->fault();
+      const engine::SetpointSample sp = sim_->schedule().at(snap.t_s);
+      snap.setpoint_deg = sp.euler_d_rad * kRadToDeg;
+      snap.speed_mps = sp.u_d_mps;
+      for (auto& done : reads) done(snap);
+    }
 
     const double dt = sim_->config().physics.dt_s;
     if (running_ && !sim_->fault()) {
@@ -267,7 +290,7 @@ void LiveSim::run() {
     }
 
     std::unique_lock lock(mutex_);
-    if (!queue_.empty() || stopping_) continue;
+    if (!queue_.empty() || !loop_reads_.empty() || stopping_) continue;
     if (running_ && speed_ == 0.0 && !sim_->fault()) continue;
     auto wake_at = next_publish_;
     if (running_ && !sim_->fault()) {
@@ -276,7 +299,7 @@ void LiveSim::run() {
       wake_at = std::min(wake_at, anchor_wall_ + std::chrono::duration_cast<Clock::duration>(
                                                      std::chrono::duration<double>(next_step_s)));
     }
-    wake_.wait_until(lock, wake_at, [&] { return !queue_.empty() || stopping_; });
+    wake_.wait_until(lock, wake_at, [&] { return !queue_.empty() || !loop_reads_.empty() || stopping_; });
   }
 }
 

@@ -64,6 +64,17 @@ struct Command {
   std::function<void(CommandResult)> done;
 };
 
+// What the linear analysis of the live loop needs (GET /api/analysis), taken on the simulation
+// thread between two steps, so that the config, the state and the setpoint belong together.
+struct LoopSnapshot {
+  engine::Config config;                // as running: live gains, controller, plant, schedule
+  engine::Simulation::LoopState state;  // the loop's state after the last step
+  engine::Vec3 setpoint_deg = engine::Vec3::Zero();  // the desired (roll, pitch, yaw) held now
+  double speed_mps = 0.0;               // the desired surge speed now
+  double t_s = 0.0;
+  std::optional<std::string> fault;     // the run faulted: its state is not an operating point
+};
+
 struct LiveStatus {
   double t_s = 0.0;
   bool running = false;
@@ -90,6 +101,11 @@ class LiveSim {
   void start();
   void stop();
   void post(Command c);
+
+  // The loop's snapshot, taken between two steps after the commands posted before it (so it
+  // sees a gain change already acknowledged). `done` is called on the simulation thread and
+  // must not block: post the work elsewhere. Any thread.
+  void read_loop(std::function<void(LoopSnapshot)> done);
 
   // Snapshots, safe from any thread.
   Json config_json() const;  // the resolved config now (live gains, controller, schedule)
@@ -178,6 +194,7 @@ class LiveSim {
   mutable std::mutex mutex_;
   std::condition_variable wake_;
   std::deque<Command> queue_;
+  std::deque<std::function<void(LoopSnapshot)>> loop_reads_;  // read_loop's, served in run()
   bool stopping_ = false;
   Json config_snapshot_;
   Json state_snapshot_;

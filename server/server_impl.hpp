@@ -3,6 +3,7 @@
 // the one I/O thread unless it says otherwise.
 #pragma once
 
+#include <atomic>
 #include <deque>
 #include <functional>
 #include <map>
@@ -58,6 +59,10 @@ struct Server::Impl {
   std::optional<engine::ControlSample> scene_latest;
   std::deque<std::pair<double, engine::Vec3>> scene_trail;  // (t, p_N)
   asio::thread_pool disk_pool{1};  // experiment requests: fsyncs and file reads
+  // GET /api/analysis: one thread at nice +10, at most kMaxAnalyses waiting or running.
+  asio::thread_pool analysis_pool{1};
+  static constexpr int kMaxAnalyses = 4;
+  std::atomic<int> analyses_waiting{0};
   std::unique_ptr<LiveSim> live;
   std::set<std::shared_ptr<WsSession>> clients;
   size_t connections = 0;
@@ -72,12 +77,14 @@ struct Server::Impl {
 
   explicit Impl(ServerOptions o);
   void accept();
-  // One file per domain (routes/): the live simulation, experiments, sweeps, tunes, pictures.
+  // One file per domain (routes/): the live simulation, experiments, sweeps, tunes, pictures,
+  // the linear analysis.
   void add_live_routes();
   void add_experiment_routes();
   void add_sweep_routes();
   void add_tune_routes();
   void add_picture_routes();
+  void add_analysis_routes();
   // A command for the simulation thread; its answer is sent from the session's executor.
   void command(const std::shared_ptr<HttpSessionBase>& s, const Request& req, std::string type, Json body);
   // Experiment and sweep requests touch the disk (fsyncs, result files): `work` runs on the disk

@@ -64,6 +64,50 @@ std::optional<std::string> query_param(const std::string& target, const std::str
   return std::nullopt;
 }
 
+namespace {
+
+std::optional<std::string> percent_decoded(const std::string& s) {
+  auto hex = [](char c) -> int {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
+  };
+  std::string out;
+  for (size_t i = 0; i < s.size(); ++i) {
+    if (s[i] == '+') {
+      out += ' ';
+    } else if (s[i] == '%') {
+      if (i + 2 >= s.size()) return std::nullopt;
+      const int hi = hex(s[i + 1]), lo = hex(s[i + 2]);
+      if (hi < 0 || lo < 0) return std::nullopt;
+      out += static_cast<char>(hi * 16 + lo);
+      i += 2;
+    } else {
+      out += s[i];
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+std::optional<std::vector<std::pair<std::string, std::string>>> decode_query(const std::string& target) {
+  std::vector<std::pair<std::string, std::string>> out;
+  const auto q = target.find('?');
+  if (q == std::string::npos) return out;
+  std::stringstream ss(target.substr(q + 1));
+  for (std::string kv; std::getline(ss, kv, '&');) {
+    if (kv.empty()) continue;  // "a=1&&b=2", a trailing "&"
+    const auto eq = kv.find('=');
+    auto key = percent_decoded(kv.substr(0, eq));
+    auto value = percent_decoded(eq == std::string::npos ? "" : kv.substr(eq + 1));
+    if (!key || !value) return std::nullopt;
+    out.emplace_back(std::move(*key), std::move(*value));
+  }
+  return out;
+}
+
 // The query without one parameter: "/x?token=T&a=1" -> "/x?a=1", "/?token=T" -> "/".
 std::string without_query_param(const std::string& target, const std::string& name) {
   const auto q = target.find('?');
