@@ -56,6 +56,11 @@ set_tests_properties(server_e2e_hardening PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
 add_test(NAME server_e2e_tunes
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_tunes.py $<TARGET_FILE:auvtune>)
 set_tests_properties(server_e2e_tunes PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+# GET /api/analysis (issue 14): the poles against the closed form, gain changes, bad queries,
+# the live simulation stepping on while an analysis runs.
+add_test(NAME server_e2e_analysis
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_analysis.py $<TARGET_FILE:auvtune>)
+set_tests_properties(server_e2e_analysis PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 
 # app/: the commands as a user runs them.
 auvtune_gtest(app test_cli auvtune_io)

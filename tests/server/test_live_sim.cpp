@@ -40,6 +40,12 @@ struct Harness {
     sim->post({type, std::move(body), "test", [&p](CommandResult r) { p.set_value(std::move(r)); }});
     return f.get();
   }
+  LoopSnapshot read_loop() {
+    std::promise<LoopSnapshot> p;
+    auto f = p.get_future();
+    sim->read_loop([&p](LoopSnapshot s) { p.set_value(std::move(s)); });
+    return f.get();
+  }
   std::vector<double> all_times() {
     std::lock_guard l(m);
     std::vector<double> t;
@@ -66,6 +72,32 @@ TEST(LiveSim, RefusedGainsChangeNothingAndGoodOnesApplyWhole) {
   ASSERT_FALSE(h.events.empty());
   EXPECT_EQ(h.events.back()["event"], "gains");
   EXPECT_EQ(h.events.back()["by"], "test");
+}
+
+TEST(LiveSim, LoopSnapshotFollowsTheCommandsBeforeItAndHoldsTogether) {
+  Harness h;
+  // An acknowledged gain change is in the next snapshot (GET /api/analysis after PUT gains).
+  ASSERT_TRUE(h.send("set_gains", {{"controller", "pid"}, {"gains", {{"kp", {70, 70, 50}}}}}).ok);
+  LoopSnapshot s = h.read_loop();
+  EXPECT_EQ(s.config.controllers.pid.kp, engine::Vec3(70, 70, 50));
+  EXPECT_FALSE(s.fault);
+  // Paused, it is still answered, and the time, the state and the status agree.
+  ASSERT_TRUE(h.send("pause").ok);
+  s = h.read_loop();
+  const LiveStatus st = h.sim->status();
+  EXPECT_EQ(s.t_s, st.t_s);
+  EXPECT_EQ(s.state.step, st.steps);
+  // The setpoint is the one held now: after a set_setpoint and its smoothing, the new one.
+  ASSERT_TRUE(h.send("resume").ok);
+  ASSERT_TRUE(h.send("set_speed", {{"speed", "max"}}).ok);
+  ASSERT_TRUE(h.send("set_setpoint", {{"theta_deg", 20.0}, {"u", 0.3}}).ok);
+  const double t_set = h.sim->status().t_s;
+  for (int i = 0; i < 500 && h.sim->status().t_s < t_set + 4.0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  s = h.read_loop();
+  EXPECT_NEAR(s.setpoint_deg.y(), 20.0, 1e-9);
+  EXPECT_NEAR(s.speed_mps, 0.3, 1e-12);
+  EXPECT_NEAR(s.state.x.w_B_radps.norm(), 0.0, 0.05);  // it holds the setpoint by now
 }
 
 TEST(LiveSim, PacesAtRealTimeWithoutGapsOrDuplicates) {
