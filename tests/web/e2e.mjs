@@ -616,6 +616,67 @@ try {
     await page.locator("#metrics-panel").screenshot({ path: join(shots, "14-tune-live-metrics.png") });
   });
 
+  await check("the Analysis panel: Analyse fills the poles and margins and draws the pole map and the Bode plot; a gain change (another client's, the gains panel's) refreshes it; an unstable k_d shows the warning banner", async () => {
+    const view = () => ui(page, () => window.auvtune.analysis());
+    const settled = (pred, ms = 15000) => until(async () => { const v = await view(); return !v.busy && pred(v) ? v : null; }, ms, 100);
+    const ink = (sel) => ui(page, (s) => {
+      let n = 0;
+      for (const c of document.querySelectorAll(s)) {
+        const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+        for (let i = 3; i < d.length; i += 4) if (d[i] > 0) n++;
+      }
+      return n;
+    }, sel);
+    const status = () => page.textContent("#an-status");
+    const banner = () => page.textContent("#an-banner");
+    const before = (await config()).controllers.pid; // the tuned gains of the check above
+    await page.locator("#analysis-panel").scrollIntoViewIfNeeded();
+    await page.selectOption("#an-controller", "pid");
+    // The default: the live state, with the setpoint it holds.
+    await page.click("#an-run");
+    const live = await settled((v) => v.done >= 1);
+    assert(live && live.poles >= 9, `no analysis shown: ${JSON.stringify(await view())} ${await status()} ${await page.textContent(".analysis .error-line")}`);
+    assert(/at the live state at t = /.test(await status()), `status: ${await status()}`);
+    // A level trim: deterministic, whatever the live run is doing (a step can clip the command).
+    await page.selectOption("#an-at", "trim");
+    const tuned = await settled((v) => v.done >= live.done + 1);
+    assert(tuned, "changing the operating point did not analyse again");
+    console.log(`    the tuned gains: ${tuned.level}: ${await banner()}`);
+    await page.locator("#analysis-panel").screenshot({ path: join(shots, "15-analysis-tuned.png") });
+    // Another client sets the paper's gains: the gains event brings the analysis up to date.
+    const paper = { kp: [60, 60, 45], kd: [35, 35, 25], ki: [10, 10, 5] };
+    assert((await rest(base, "PUT", "/api/gains/pid", { gains: paper })).status === 200, "PUT /api/gains/pid refused");
+    const trim = await settled((v) => v.done > tuned.done && JSON.stringify(v.gains?.kp) === JSON.stringify(paper.kp));
+    assert(trim, `not refreshed after another client's gain change: ${JSON.stringify(await view())}`);
+    assert(/pid gains set by rest:/.test(await status()), `status: ${await status()}`);
+    const poleRows = await page.locator("#an-poles-table tbody tr").count();
+    const marginRows = await page.locator("#an-margins-table tbody tr").count();
+    assert(poleRows === trim.poles && marginRows === 3, `${poleRows} pole rows for ${trim.poles} poles, ${marginRows} margin rows`);
+    assert(trim.level === "ok" && /Stable/.test(await banner()), `banner: ${await banner()}`);
+    assert(trim.mapPoints >= 9, `${trim.mapPoints} points on the pole map`);
+    const mapInk = await ink("#an-map"), bodeInk = await ink("#an-bode canvas");
+    assert(mapInk > 300 && bodeInk > 2000, `pole map ${mapInk}, Bode ${bodeInk} painted pixels`);
+    await page.locator("#analysis-panel").screenshot({ path: join(shots, "15-analysis.png") });
+    // A gain change through the gains panel: the analysis follows.
+    await page.fill("#gain-pid-kp-0", "80");
+    await page.click("#apply-pid");
+    const changed = await settled((v) => v.done > trim.done && v.gains?.kp?.[0] === 80);
+    assert(changed, `not refreshed after the gain change: ${JSON.stringify(await view())}`);
+    assert(/pid gains set by you/.test(await status()), `status: ${await status()}`);
+    // k_d = 5000 on roll at 1 kHz: the sampled loop is unstable, and the banner says so.
+    await page.fill("#gain-pid-kd-0", "5000");
+    await page.click("#apply-pid");
+    const bad = await settled((v) => v.level === "bad");
+    assert(bad && /unstable pole/.test(await banner()), `no unstable warning: ${await banner()}`);
+    assert((await page.locator("#an-banner.bad").count()) === 1, "the banner is not marked bad");
+    await page.locator("#analysis-panel").screenshot({ path: join(shots, "15-analysis-unstable.png") });
+    // Back to the tuned gains: the verdict of the start again.
+    const back = { kp: before.kp, kd: before.kd, ki: before.ki };
+    assert((await rest(base, "PUT", "/api/gains/pid", { gains: back })).status === 200, "PUT /api/gains/pid refused");
+    const again = await settled((v) => v.level === tuned.level && JSON.stringify(v.gains?.kd) === JSON.stringify(before.kd));
+    assert(again, `not back to the tuned gains' verdict: ${await banner()}`);
+  });
+
   await check("no CSP violation or script error over the whole run", async () => {
     assert(cspViolations.length === 0, cspViolations.join(" | "));
     assert(pageErrors.length === 0, pageErrors.join(" | "));

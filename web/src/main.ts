@@ -2,6 +2,7 @@
 // and draws at most once per animation frame, only when something changed.
 
 import "./style.css";
+import { AnalysisPanel } from "./analysis_panel";
 import { api } from "./api";
 import { Connection, type ConnState } from "./connection";
 import { byId, h, setText } from "./dom";
@@ -84,8 +85,9 @@ runs.onOverlayChange = (r) => {
 };
 const experiments = new ExperimentsPanel(tm, () => gains, () => config?.plant ?? null);
 const tunePanel = new TunePanel(send, () => controller, () => config?.scenario.schedule);
+const analysisPanel = new AnalysisPanel();
 const log = new EventLog();
-bench.append(gainPanels.pid.root, gainPanels.adaptive.root, plantPanel.root, schedule.root, runs.root, experiments.root, tunePanel.root, log.root);
+bench.append(gainPanels.pid.root, gainPanels.adaptive.root, analysisPanel.root, plantPanel.root, schedule.root, runs.root, experiments.root, tunePanel.root, log.root);
 
 simPanel.onStreamRate = (hz) => {
   wantedRate = hz;
@@ -229,6 +231,7 @@ function onHello(m: Hello): void {
   }
   board.configChanged();
   log.add(`hello: session ${m.session}, ${m.controller}, stream ${m.stream_rate_hz} Hz${conn.connects > 1 ? " (reconnected, resynchronised)" : ""}`);
+  if (conn.connects > 1) analysisPanel.changed("reconnected: the gains may have changed meanwhile");
   // The running/paused state and speed are not in hello; ask. So for sweeps' progress.
   void refreshStatus();
   void refreshSweeps();
@@ -294,6 +297,7 @@ function onEvent(m: EventMsg): void {
       gainPanels[c]?.setServer(m.gains as Gains);
       gainPanels[c]?.changedBy(String(m.by), t);
       log.add(`${c} gains set by ${who(m)}${at}`);
+      analysisPanel.changed(`${c} gains set by ${who(m)}`);
       break;
     }
     case "controller":
@@ -301,6 +305,7 @@ function onEvent(m: EventMsg): void {
       simPanel.setController(controller);
       tm.boundary("controller", t ?? tm.ring.lastT, controller);
       log.add(`controller ${controller} by ${who(m)}${at}`);
+      analysisPanel.changed(`controller ${controller} by ${who(m)}`);
       break;
     case "setpoint": {
       const row = m.setpoint as ScheduleRow;
@@ -325,6 +330,7 @@ function onEvent(m: EventMsg): void {
       simPanel.setFault(null);
       void refreshConfig();
       log.add(`reset (${m.scenario}) by ${who(m)}`);
+      analysisPanel.changed(`reset by ${who(m)}`);
       break;
     case "plant": {
       const p = m.plant as Plant;
@@ -334,6 +340,7 @@ function onEvent(m: EventMsg): void {
       const on = [p.hydrostatics.enabled && "hydrostatics", p.added_mass.enabled && "added mass", p.current.enabled && "current",
         disturbanceOn(p.disturbance) && "disturbance", p.sensors.enabled && "sensors", p.actuators.model === "thrusters" && "thrusters"].filter(Boolean);
       log.add(`plant set by ${who(m)}${at}: ${on.length ? on.join(", ") : "the paper's"}${on.length ? " on" : ""}`);
+      analysisPanel.changed(`plant set by ${who(m)}`);
       break;
     }
     case "paused":
@@ -493,6 +500,7 @@ window.auvtune = {
   offFrame: (cb: (now: number) => void) => frameListeners.delete(cb),
   controller: () => controller,
   tune: () => tunePanel.view(),
+  analysis: () => analysisPanel.view(),
 };
 
 conn.start();
