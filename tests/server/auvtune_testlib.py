@@ -654,6 +654,19 @@ def non_loopback_ipv4():
     return None
 
 
+def wait_for(pred, timeout, interval=0.05, what="condition"):
+    """pred()'s first truthy value, polled every `interval` s; AssertionError after `timeout` s.
+    A guard against a hang, not an assertion on time: tests never depend on how fast."""
+    deadline = time.monotonic() + timeout
+    while True:
+        v = pred()
+        if v:
+            return v
+        if time.monotonic() > deadline:
+            raise AssertionError("gave up after %.0f s waiting for %s" % (timeout, what))
+        time.sleep(interval)
+
+
 def binary_from_argv(argv, script):
     """(the auvtune binary, unittest's argv): the binary is the first argument, or AUVTUNE_BIN.
     Exits 2 with the usage line when neither names an executable."""

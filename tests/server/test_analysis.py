@@ -20,7 +20,7 @@ import time
 import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from auvtune_testlib import binary_from_argv, ServerProc  # noqa: E402
+from auvtune_testlib import binary_from_argv, ServerProc, wait_for  # noqa: E402
 
 BIN = None
 CONFIG_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "config")
@@ -65,18 +65,6 @@ def slowest_axis_poles(doc, axis, n=3):
         if p["pair"]:
             out.append(s.conjugate())
     return sorted(out, key=lambda s: (abs(s), s.imag))[:n]
-
-
-def wait_for(pred, timeout, interval=0.05, what="condition"):
-    # A guard against a hang, not an assertion on time.
-    deadline = time.monotonic() + timeout
-    while True:
-        v = pred()
-        if v:
-            return v
-        if time.monotonic() > deadline:
-            raise AssertionError("gave up after %.0f s waiting for %s" % (timeout, what))
-        time.sleep(interval)
 
 
 class AnalysisTest(unittest.TestCase):

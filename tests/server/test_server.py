@@ -22,7 +22,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from auvtune_testlib import (  # noqa: E402
     binary_from_argv,
     HandshakeRefused, ServerProc, StreamRecorder, WSClient, WSClosed,
-    build_frame, hello_of, non_loopback_ipv4, raw_http, seq_gaps, t_steps, tcp_send_queue)
+    build_frame, hello_of, non_loopback_ipv4, raw_http, seq_gaps, t_steps, tcp_send_queue,
+    wait_for as testlib_wait_for)
 
 BIN = None
 FIGURES = []  # (name, text) printed in the summary
@@ -51,14 +52,8 @@ def figure(name, text):
 
 
 def wait_for(pred, timeout, interval=0.02, what="condition"):
-    deadline = time.monotonic() + timeout
-    while True:
-        v = pred()
-        if v:
-            return v
-        if time.monotonic() > deadline:
-            raise AssertionError("timed out after %.1f s waiting for %s" % (timeout, what))
-        time.sleep(interval)
+    # The testlib's, polled more often: some checks here time what they wait for.
+    return testlib_wait_for(pred, timeout, interval, what)
 
 
 class ServerTestCase(unittest.TestCase):

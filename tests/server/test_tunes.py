@@ -15,11 +15,10 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import time
 import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from auvtune_testlib import binary_from_argv, hello_of, ServerProc, http_request  # noqa: E402
+from auvtune_testlib import binary_from_argv, hello_of, ServerProc, http_request, wait_for  # noqa: E402
 
 BIN = None
 
@@ -43,18 +42,6 @@ def tune_spec(budget=20, duration_s=10, seed=3):
             "scenarios": ["paper-table4"],
             "objective": [{"metric": "steps.settling_2pct_s", "reduce": "mean", "penalty": 5.0}],
             "optimizer": {"budget": budget, "seed": seed}}
-
-
-def wait_for(pred, timeout, interval=0.05, what="condition"):
-    # A guard against a hang, not an assertion on time: the tests never depend on how fast.
-    deadline = time.monotonic() + timeout
-    while True:
-        v = pred()
-        if v:
-            return v
-        if time.monotonic() > deadline:
-            raise AssertionError("gave up after %.0f s waiting for %s" % (timeout, what))
-        time.sleep(interval)
 
 
 def eval_keys(folder):
