@@ -2,6 +2,7 @@
 
 #include <Eigen/QR>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "runner.hpp"
@@ -178,9 +179,12 @@ OperatingPoint operating_point(const Config& user, const OperatingPointSpec& spe
   }
   op.attitude_deg = degrees(engine::euler_zyx_from_quat(op.state.x.q_NB));
   op.equilibrium = op.residual < kEquilibrium;
-  if (!op.equilibrium)
-    notes.push_back("not an equilibrium: the state moves by up to " + std::to_string(op.residual) +
+  if (!op.equilibrium) {
+    char moved[32];
+    std::snprintf(moved, sizeof moved, "%.2g", op.residual);
+    notes.push_back(std::string("not an equilibrium: the state moves by up to ") + moved +
                     " per control period; the linearisation holds along the motion for a short time only");
+  }
   op.notes.insert(op.notes.begin(), notes.begin(), notes.end());
   return op;
 }
