@@ -19,6 +19,10 @@ endforeach()
 # io/: the config schema and files, the one JSON reader.
 auvtune_gtest(io test_config auvtune_io)
 auvtune_gtest(io test_json_text auvtune_io)
+# The Foxglove channel catalogue: schemas, and messages that read back as the engine's doubles.
+auvtune_gtest(io test_foxglove_channels auvtune_io)
+# The MCAP writer read back by the spec's record layout (zstd to decompress its chunks).
+auvtune_gtest(io test_mcap_writer auvtune_io PkgConfig::ZSTD)
 
 # studies/: sweeps (spec, determinism across shards and a kill, merge equality), and a real
 # single-node Slurm cluster brought up by hand, an 8-task array, merged.
@@ -55,6 +59,10 @@ set_tests_properties(server_fuzz PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE)
 add_test(NAME server_e2e_hardening
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_hardening.py $<TARGET_FILE:auvtune>)
 set_tests_properties(server_e2e_hardening PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+# An experiment's MCAP recording (issue 15): run.mcap beside the CSV, GET .../run.mcap.
+add_test(NAME server_e2e_mcap
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_mcap_routes.py $<TARGET_FILE:auvtune>)
+set_tests_properties(server_e2e_mcap PROPERTIES TIMEOUT 300)
 # Tunes over REST (issue 13): small real tunes, their events, cancel, bad specs, resume.
 add_test(NAME server_e2e_tunes
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_tunes.py $<TARGET_FILE:auvtune>)
@@ -80,6 +88,12 @@ set_tests_properties(app_tune_cli PROPERTIES TIMEOUT 300)
 add_test(NAME app_analyze_cli
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/app/test_analyze_cli.py $<TARGET_FILE:auvtune>)
 set_tests_properties(app_analyze_cli PROPERTIES TIMEOUT 300)
+
+# mcap/: the MCAP recordings read by Foxglove's own readers (@mcap/core, @mcap/support; their
+# node_modules from setup_web.sh's npm ci): CRCs, channels, counts and attitudes against the CSV.
+add_test(NAME mcap_foxglove_readers
+         COMMAND node ${CMAKE_CURRENT_SOURCE_DIR}/mcap/check_mcap.mjs $<TARGET_FILE:auvtune>)
+set_tests_properties(mcap_foxglove_readers PROPERTIES TIMEOUT 300)
 
 # web/: unit tests (Vitest) and the browser end-to-end test (web/dist from setup_web.sh).
 add_test(NAME web_unit COMMAND npm --prefix ${PROJECT_SOURCE_DIR}/web test)
