@@ -8,7 +8,8 @@ add_library(auvtune_experiments STATIC
   experiment_request.cpp
   experiment_store.cpp
   sweep_store.cpp
-  tune_store.cpp)
+  tune_store.cpp
+  preset_store.cpp)
 target_include_directories(auvtune_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(auvtune_experiments PUBLIC auvtune_io auvtune_studies Threads::Threads)
 
@@ -21,6 +22,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_S
 
 add_library(auvtune_server STATIC
   live_sim.cpp
+  analysis_request.cpp
   batch_json.cpp
   render_service.cpp
   http_server.cpp
@@ -35,7 +37,9 @@ add_library(auvtune_server STATIC
   routes/experiment_routes.cpp
   routes/sweep_routes.cpp
   routes/tune_routes.cpp
+  routes/preset_routes.cpp
   routes/picture_routes.cpp
+  routes/analysis_routes.cpp
   routes/recording_routes.cpp
   live_recordings.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi.cpp)

@@ -13,6 +13,7 @@
 #include "io/atomic_file.hpp"
 #include "report.hpp"
 #include "server_impl.hpp"
+#include "store_ids.hpp"
 
 namespace auvtune::server {
 using io::write_file_atomic;
@@ -58,6 +59,7 @@ Server::Impl::Impl(ServerOptions o) : opt(std::move(o)) {
   sweeps->set_listener(to_clients);
   tunes = std::make_unique<TuneStore>(opt.data_dir, opt.config_dir, opt.workers);
   tunes->set_listener(to_clients);
+  presets = std::make_unique<PresetStore>(opt.data_dir);
   render = std::make_unique<RenderService>();
   // Live recordings (issue 15) read the batches and events on the I/O thread, after the clients.
   recordings = std::make_unique<LiveRecordings>(opt.data_dir, [this] {
@@ -86,6 +88,10 @@ Server::Impl::Impl(ServerOptions o) : opt(std::move(o)) {
   add_sweep_routes();
   add_tune_routes();
   add_picture_routes();
+  add_preset_routes();
+  add_analysis_routes();
+  // The analysis thread yields to the live simulation as experiments and tunes do.
+  asio::post(analysis_pool, [] { lower_thread_priority(10); });
   add_recording_routes();
 }
 
@@ -130,7 +136,7 @@ Json Server::Impl::hello(const std::string& session) const {
   return {{"type", "hello"},
           {"protocol", kProtocolVersion},
           {"session", session},
-          {"capabilities", Json::array({"state", "events", "commands", "stream_rate", "experiments", "sweeps", "tunes", "pictures"})},
+          {"capabilities", Json::array({"state", "events", "commands", "stream_rate", "experiments", "sweeps", "tunes", "pictures", "analysis"})},
           {"config", cfg},
           {"controller", cfg["controller"]},
           {"gains", {{"pid", cfg["controllers"]["pid"]}, {"adaptive", cfg["controllers"]["adaptive"]}}},

@@ -3,6 +3,7 @@
 // the one I/O thread unless it says otherwise.
 #pragma once
 
+#include <atomic>
 #include <deque>
 #include <functional>
 #include <map>
@@ -20,6 +21,7 @@
 #include "http_server.hpp"
 #include "live_recordings.hpp"
 #include "live_sim.hpp"
+#include "preset_store.hpp"
 #include "render_service.hpp"
 #include "scene/camera.hpp"
 #include "sweep_store.hpp"
@@ -51,6 +53,7 @@ struct Server::Impl {
   std::unique_ptr<ExperimentStore> experiments;
   std::unique_ptr<SweepStore> sweeps;
   std::unique_ptr<TuneStore> tunes;
+  std::unique_ptr<PresetStore> presets;  // disk thread only
   std::unique_ptr<RenderService> render;  // pictures: its own thread and OSMesa contexts
 
   // What a live snapshot shows, kept from the batches as they pass (I/O thread only): the latest
@@ -59,6 +62,10 @@ struct Server::Impl {
   std::optional<engine::ControlSample> scene_latest;
   std::deque<std::pair<double, engine::Vec3>> scene_trail;  // (t, p_N)
   asio::thread_pool disk_pool{1};  // experiment requests: fsyncs and file reads
+  // GET /api/analysis: one thread at nice +10, at most kMaxAnalyses waiting or running.
+  asio::thread_pool analysis_pool{1};
+  static constexpr int kMaxAnalyses = 4;
+  std::atomic<int> analyses_waiting{0};
   std::unique_ptr<LiveRecordings> recordings;  // before live: it outlives the batches' hooks
   std::unique_ptr<LiveSim> live;
   std::set<std::shared_ptr<WsSession>> clients;
@@ -74,12 +81,15 @@ struct Server::Impl {
 
   explicit Impl(ServerOptions o);
   void accept();
-  // One file per domain (routes/): the live simulation, experiments, sweeps, tunes, pictures.
+  // One file per domain (routes/): the live simulation, experiments, sweeps, tunes, pictures,
+  // presets, the linear analysis.
   void add_live_routes();
   void add_experiment_routes();
   void add_sweep_routes();
   void add_tune_routes();
   void add_picture_routes();
+  void add_preset_routes();
+  void add_analysis_routes();
   void add_recording_routes();
   // A command for the simulation thread; its answer is sent from the session's executor.
   void command(const std::shared_ptr<HttpSessionBase>& s, const Request& req, std::string type, Json body);
