@@ -3,17 +3,16 @@
 #include <pthread.h>
 
 #include <array>
-#include <limits>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
-
-#include "version.hpp"
 
 #include "io/config_json.hpp"
 #include "io/data_dirs.hpp"
 #include "io/foxglove/channels.hpp"
 #include "io/results_json.hpp"
+#include "version.hpp"
 
 namespace auvtune::io {
 namespace fs = std::filesystem;
@@ -40,13 +39,14 @@ std::string default_vehicle_mesh() {
 struct RunRecording::State {
   State(const fs::path& path, const Config& c, const RecordingOptions& o)
       : cfg(c),
-        writer(path, [&] {
-          mcap::WriterOptions w;
-          w.compression = o.compression;
-          w.chunk_size = o.chunk_size;
-          w.library = std::string("auvtune ") + engine::engine_version();
-          return w;
-        }()),
+        writer(path,
+               [&] {
+                 mcap::WriterOptions w;
+                 w.compression = o.compression;
+                 w.chunk_size = o.chunk_size;
+                 w.library = std::string("auvtune ") + engine::engine_version();
+                 return w;
+               }()),
         encoder(c) {
     channel.fill(0);
   }
@@ -123,7 +123,9 @@ void RunRecording::process(std::vector<Item>& batch) {
     switch (it.kind) {
       case Item::kConfig:
         e.reconfigure(*it.cfg);
-        if (it.scene) s.write(fg::Channel::kScene, s.last_ns, fg::scene_update_message(*it.cfg, s.mesh_obj, s.last_ns * 1e-9));
+        if (it.scene)
+          s.write(fg::Channel::kScene, s.last_ns,
+                  fg::scene_update_message(*it.cfg, s.mesh_obj, s.last_ns * 1e-9));
         continue;
       case Item::kEvent:
         // (foxglove timestamps are the log time, as /tf's)
@@ -296,7 +298,8 @@ void RunRecording::finish(const RunResult& r) {
   State& s = *st_;
   const ControllerKind controller = s.cfg.controller;
   for (const SegmentMetrics& m : r.metrics.segments)
-    s.write(fg::Channel::kMetrics, fg::time_ns(m.t_end_s), fg::segment_metrics_message(m, controller));
+    s.write(fg::Channel::kMetrics, fg::time_ns(m.t_end_s),
+            fg::segment_metrics_message(m, controller));
   if (r.fault) {
     const double t = r.steps * s.cfg.physics.dt_s;
     s.write(fg::Channel::kEvents, std::max(s.last_ns, fg::time_ns(t)),

@@ -37,10 +37,9 @@
 #include <thread>
 #include <vector>
 
-#include "runner.hpp"
-
 #include "io/engine_types.hpp"
 #include "io/mcap_writer.hpp"
+#include "runner.hpp"
 
 namespace auvtune::io {
 

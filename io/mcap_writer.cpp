@@ -48,7 +48,8 @@ constexpr CrcTables make_crc_tables() {
     t[0][i] = c;
   }
   for (int s = 1; s < 16; ++s)
-    for (std::uint32_t i = 0; i < 256; ++i) t[s][i] = (t[s - 1][i] >> 8) ^ t[0][t[s - 1][i] & 0xFFu];
+    for (std::uint32_t i = 0; i < 256; ++i)
+      t[s][i] = (t[s - 1][i] >> 8) ^ t[0][t[s - 1][i] & 0xFFu];
   return t;
 }
 constexpr CrcTables kCrc = make_crc_tables();
@@ -273,11 +274,12 @@ void Writer::close_chunk() {
   const char* compression = "";
   if (options_.compression == Compression::kZstd) {
     compressed_.resize(ZSTD_compressBound(chunk_.size()));
-    const size_t n = ZSTD_compressCCtx(static_cast<ZSTD_CCtx*>(zstd_), compressed_.data(),
-                                       compressed_.size(), chunk_.data(), chunk_.size(),
-                                       options_.zstd_level);
+    const size_t n =
+        ZSTD_compressCCtx(static_cast<ZSTD_CCtx*>(zstd_), compressed_.data(), compressed_.size(),
+                          chunk_.data(), chunk_.size(), options_.zstd_level);
     if (ZSTD_isError(n))
-      throw std::runtime_error(std::string("zstd: ") + ZSTD_getErrorName(n) + " for " + path_.string());
+      throw std::runtime_error(std::string("zstd: ") + ZSTD_getErrorName(n) + " for " +
+                               path_.string());
     records = std::string_view(compressed_.data(), n);
     compression = "zstd";
   }

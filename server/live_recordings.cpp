@@ -36,7 +36,9 @@ std::uintmax_t size_of(const fs::path& p) {
   return ec ? 0 : n;
 }
 
-void log_error(const std::string& what) { std::fprintf(stderr, "auvtune: recording: %s\n", what.c_str()); }
+void log_error(const std::string& what) {
+  std::fprintf(stderr, "auvtune: recording: %s\n", what.c_str());
+}
 
 }  // namespace
 
@@ -79,7 +81,8 @@ LiveRecordings::LiveRecordings(fs::path data_dir, ConfigSource config)
     found.emplace_back(e.finished, std::move(e));
   }
   if (!found.empty()) io::fsync_directory(dir_);
-  std::sort(found.begin(), found.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::sort(found.begin(), found.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
   for (auto& [t, e] : found) {
     e.seq = seq_++;
     entries_[e.id] = std::move(e);
@@ -113,14 +116,17 @@ Json LiveRecordings::start(const Json& body) {
   o.live = true;
   if (!body.is_null()) {
     if (!body.is_object())
-      throw engine::ConfigError("", "config error: the recording request is not a JSON object; valid: "
-                                    "{\"compression\": \"zstd\"|\"none\"}");
+      throw engine::ConfigError("",
+                                "config error: the recording request is not a JSON object; valid: "
+                                "{\"compression\": \"zstd\"|\"none\"}");
     for (auto it = body.begin(); it != body.end(); ++it)
       if (it.key() != "compression")
-        throw engine::ConfigError(it.key(), "config error: unknown key " + it.key() + "; valid: compression");
+        throw engine::ConfigError(it.key(),
+                                  "config error: unknown key " + it.key() + "; valid: compression");
     if (body.contains("compression")) {
       const Json& c = body["compression"];
-      const auto parsed = c.is_string() ? io::mcap::parse_compression(c.get<std::string>()) : std::nullopt;
+      const auto parsed =
+          c.is_string() ? io::mcap::parse_compression(c.get<std::string>()) : std::nullopt;
       if (!parsed)
         throw engine::ConfigError("compression", "config error: compression = " + c.dump() +
                                                      " is not known; valid: zstd, none");
@@ -157,7 +163,9 @@ Json LiveRecordings::start(const Json& body) {
   e.seq = seq_++;
   entries_[id] = e;
   active_ = std::move(a);
-  return {{"id", id}, {"status", "recording"}, {"started", e.started},
+  return {{"id", id},
+          {"status", "recording"},
+          {"started", e.started},
           {"compression", io::mcap::to_string(o.compression)}};
 }
 
@@ -179,9 +187,9 @@ Json LiveRecordings::stop() {
     throw;
   }
   const fs::path file = a->rec->path();
-  const Json result = {{"id", a->id}, {"status", "done"}, {"started", a->started},
-                       {"finished", finished}, {"bytes", size_of(file)},
-                       {"messages", a->rec->message_count()}};
+  const Json result = {
+      {"id", a->id},          {"status", "done"},       {"started", a->started},
+      {"finished", finished}, {"bytes", size_of(file)}, {"messages", a->rec->message_count()}};
   std::lock_guard lk(mu_);
   Entry& e = entries_[a->id];
   e.status = "done";

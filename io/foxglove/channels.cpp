@@ -141,8 +141,7 @@ std::vector<Channel> channels_of(const Config& cfg) {
 std::uint64_t time_ns(double t_s) {
   if (!(t_s > 0.0)) return 0;  // (and NaN)
   const double ns = std::round(t_s * 1e9);
-  return ns >= 1.8e19 ? std::numeric_limits<std::uint64_t>::max()
-                      : static_cast<std::uint64_t>(ns);
+  return ns >= 1.8e19 ? std::numeric_limits<std::uint64_t>::max() : static_cast<std::uint64_t>(ns);
 }
 
 SampleEncoder::SampleEncoder(const Config& cfg) {
@@ -180,7 +179,8 @@ void SampleEncoder::encode(const ControlSample& s, const ControllerTelemetry& c)
   const Quat& qb = s.x.q_NB;
   const Quat& qdes = s.setpoint.attitude.q_ND;
   format(q[0], qb.w()), format(q[1], qb.x()), format(q[2], qb.y()), format(q[3], qb.z());
-  format(qd[0], qdes.w()), format(qd[1], qdes.x()), format(qd[2], qdes.y()), format(qd[3], qdes.z());
+  format(qd[0], qdes.w()), format(qd[1], qdes.x()), format(qd[2], qdes.y()),
+      format(qd[3], qdes.z());
   {
     Out o(stamp_);  // the start of every auvtune.* message (the time is the log time too)
     o.lit("{\"t\":").num(t);
@@ -213,7 +213,8 @@ void SampleEncoder::encode(const ControlSample& s, const ControllerTelemetry& c)
     }
     if (disturbance_) o.lit(",\"torque_disturbance_Nm\":").xyz(s.plant.tau_disturbance_B_Nm);
     if (current_)
-      o.lit(",\"current_ned_mps\":").three("{\"n\":", ",\"e\":", ",\"d\":", s.plant.v_current_N_mps);
+      o.lit(",\"current_ned_mps\":")
+          .three("{\"n\":", ",\"e\":", ",\"d\":", s.plant.v_current_N_mps);
     o.lit("}");
   }
   {
@@ -269,9 +270,9 @@ void SampleEncoder::encode(const ControlSample& s, const ControllerTelemetry& c)
   events_.clear();
   if (s.contact != in_contact_) {
     in_contact_ = s.contact;
-    events_.push_back(log_message(s.t_s, s.contact ? LogLevel::kWarning : LogLevel::kInfo,
-                                  s.contact ? "contact with a tank wall began"
-                                            : "contact with the tank walls ended"));
+    events_.push_back(log_message(
+        s.t_s, s.contact ? LogLevel::kWarning : LogLevel::kInfo,
+        s.contact ? "contact with a tank wall began" : "contact with the tank walls ended"));
   }
 }
 
@@ -372,7 +373,8 @@ Json entity(const std::string& id, std::string_view frame, std::uint64_t t_ns, b
   e["lifetime"] = {{"sec", 0}, {"nsec", 0}};
   e["frame_locked"] = locked;
   e["metadata"] = Json::array();
-  for (const char* k : {"arrows", "cubes", "spheres", "cylinders", "lines", "triangles", "texts", "models"})
+  for (const char* k :
+       {"arrows", "cubes", "spheres", "cylinders", "lines", "triangles", "texts", "models"})
     e[k] = Json::array();
   return e;
 }
@@ -392,14 +394,16 @@ std::string scene_update_message(const Config& cfg, std::string_view mesh_obj, d
       size[axis] = th;
       Vec3 centre = cfg.tank.center_m;
       centre[axis] += side * (half_inner[axis] + 0.5 * th);
-      tank["cubes"].push_back({{"pose", identity_pose(centre)},
-                               {"size", vec_json(size)},
-                               {"color", color(0.55, 0.7, 0.8, axis == 2 && side > 0 ? 0.6 : 0.15)}});
+      tank["cubes"].push_back(
+          {{"pose", identity_pose(centre)},
+           {"size", vec_json(size)},
+           {"color", color(0.55, 0.7, 0.8, axis == 2 && side > 0 ? 0.6 : 0.15)}});
     }
   }
-  tank["metadata"].push_back({{"key", "inner_size_m"},
-                              {"value", Json::array({cfg.tank.size_m.x(), cfg.tank.size_m.y(),
-                                                     cfg.tank.size_m.z()}).dump()}});
+  tank["metadata"].push_back(
+      {{"key", "inner_size_m"},
+       {"value",
+        Json::array({cfg.tank.size_m.x(), cfg.tank.size_m.y(), cfg.tank.size_m.z()}).dump()}});
 
   Json vehicle = entity("vehicle", kBodyFrame, t_ns, true);
   const Vec3& box = cfg.vehicle.size_m;

@@ -36,11 +36,10 @@
 #include <string_view>
 #include <vector>
 
-#include "metrics.hpp"
-#include "simulation.hpp"
-
 #include "io/config_json.hpp"
 #include "io/engine_types.hpp"
+#include "metrics.hpp"
+#include "simulation.hpp"
 
 namespace auvtune::io::foxglove {
 
@@ -82,7 +81,14 @@ std::vector<Channel> channels_of(const Config& cfg);
 std::uint64_t time_ns(double t_s);
 
 // foxglove.Log levels.
-enum class LogLevel : int { kUnknown = 0, kDebug = 1, kInfo = 2, kWarning = 3, kError = 4, kFatal = 5 };
+enum class LogLevel : int {
+  kUnknown = 0,
+  kDebug = 1,
+  kInfo = 2,
+  kWarning = 3,
+  kError = 4,
+  kFatal = 5
+};
 
 // The per-sample messages of one control sample, written as JSON text directly (no JSON object
 // is built: this runs at the control rate). Numbers are written with at most 9 decimals (fixed
@@ -98,7 +104,10 @@ class SampleEncoder {
   // What a live session changes under a recording: the plant's parts and the controller (the
   // contact state and the time offset are kept).
   void reconfigure(const Config& cfg);
-  void set_adaptive(bool adaptive) { adaptive_ = adaptive; if (!adaptive) theta_hat_.clear(); }
+  void set_adaptive(bool adaptive) {
+    adaptive_ = adaptive;
+    if (!adaptive) theta_hat_.clear();
+  }
   // Added to every timestamp and log time (a live recording across resets runs on).
   void set_time_offset_ns(std::uint64_t ns) { offset_ns_ = ns; }
   std::uint64_t time_offset_ns() const { return offset_ns_; }
@@ -120,7 +129,8 @@ class SampleEncoder {
 
  private:
   bool sensors_ = false, disturbance_ = false, current_ = false, adaptive_ = false;
-  bool actuators_modelled_ = false;  // the plant's torque differs from the command (thrusters, a tighter box)
+  bool actuators_modelled_ =
+      false;  // the plant's torque differs from the command (thrusters, a tighter box)
   int thrusters_count_ = 0;
   bool in_contact_ = false;
   std::uint64_t t_ns_ = 0, offset_ns_ = 0;
