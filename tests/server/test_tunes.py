@@ -320,14 +320,18 @@ class TuneApiTests(TuneTestCase):
 
     def test_restart_resumes_a_tune_to_the_same_result(self):
         s = self.start_server(args=["--workers", "2"])
-        spec = tune_spec(budget=24, duration_s=50, seed=5)
+        # A budget the tune needs seconds for (a 50 s run takes about 25 ms): killed after 4
+        # evaluations, it must still be running when the kill lands.
+        budget = 160
+        spec = tune_spec(budget=budget, duration_s=50, seed=5)
         tid = s.post("/api/tunes", {"spec": spec}).json["id"]
         at = wait_for(lambda: (lambda j: j if j["progress"]["done"] >= 4 else None)(self.get_tune(s, tid)),
                       120, 0.02, "4 evaluations")
         s.kill9()
-        self.assertLess(at["progress"]["done"], 24, "the kill came too late")
+        self.assertLess(at["progress"]["done"], budget, "the kill came too late")
         folder = os.path.join(s.data_dir, "tunes", tid)
         kept = len(eval_keys(folder))
+        self.assertLess(kept, budget, "the tune had ended before the kill")
         s2 = self.start_server(data_dir=s.data_dir, args=["--workers", "2"])
         j = self.wait_status(s2, tid, ("done", "failed", "cancelled"))
         self.assertEqual(j["status"], "done", j.get("error"))
