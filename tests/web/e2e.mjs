@@ -635,7 +635,9 @@ try {
     // The default: the live state, with the setpoint it holds.
     await page.click("#an-run");
     const live = await settled((v) => v.done >= 1);
-    assert(live && live.poles >= 9, `no analysis shown: ${JSON.stringify(await view())} ${await status()} ${await page.textContent(".analysis .error-line")}`);
+    // A PID loop has 12 eigenvalues and a complex pair takes one row: at least 6 rows, whatever
+    // the gains the earlier checks left (tuned gains give four pairs here).
+    assert(live && live.poles >= 6, `no analysis shown: ${JSON.stringify(await view())} ${await status()} ${await page.textContent(".analysis .error-line")}`);
     assert(/at the live state at t = /.test(await status()), `status: ${await status()}`);
     // A level trim: deterministic, whatever the live run is doing (a step can clip the command).
     await page.selectOption("#an-at", "trim");
