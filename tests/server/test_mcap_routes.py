@@ -19,21 +19,10 @@ import unittest
 import zlib
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from auvtune_testlib import binary_from_argv, ServerProc  # noqa: E402
+from auvtune_testlib import binary_from_argv, ServerProc, wait_for  # noqa: E402
 
 BIN = None
 MAGIC = b"\x89MCAP0\r\n"
-
-
-def wait_for(pred, timeout, interval=0.05, what="condition"):
-    deadline = time.monotonic() + timeout
-    while True:
-        v = pred()
-        if v:
-            return v
-        if time.monotonic() > deadline:
-            raise AssertionError("timed out after %.1f s waiting for %s" % (timeout, what))
-        time.sleep(interval)
 
 
 def mcap_string(b, at):
