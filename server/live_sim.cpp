@@ -1,5 +1,6 @@
 #include "live_sim.hpp"
 
+#include <pthread.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -228,6 +229,8 @@ void LiveSim::run() {
   // Best effort: ask the scheduler to favour the thread that must keep real time (works as
   // root or with CAP_SYS_NICE; otherwise nothing changes).
   ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), -10);
+  // Named so that `top -H`, gdb and the tests can tell it from the worker pools' threads.
+  ::pthread_setname_np(::pthread_self(), "auvtune-live");
   next_publish_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                      std::chrono::duration<double>(kBatchPeriod_s));
   const auto batch_period = std::chrono::duration_cast<Clock::duration>(

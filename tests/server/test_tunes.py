@@ -74,10 +74,16 @@ def cli_tune(spec, out_dir):
 
 
 def thread_nice_values(pid):
-    """{thread id: nice} of a process, from /proc (field 19 of stat)."""
+    """{thread id: nice} of a process's worker threads, from /proc (field 19 of stat).
+
+    The live simulation's thread ("auvtune-live") is left out: it runs at nice -10 on
+    purpose and may start after a first sample, so it would read as a new thread."""
     out = {}
     for tid in os.listdir("/proc/%d/task" % pid):
         try:
+            with open("/proc/%d/task/%s/comm" % (pid, tid)) as f:
+                if f.read().strip() == "auvtune-live":
+                    continue
             with open("/proc/%d/task/%s/stat" % (pid, tid)) as f:
                 fields = f.read().rsplit(")", 1)[1].split()
         except OSError:
