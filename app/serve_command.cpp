@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "commands.hpp"
+#include "foxglove/protocol.hpp"
 #include "http_server.hpp"
 #include "io/config_json.hpp"
 #include "io/data_dirs.hpp"
@@ -34,6 +35,17 @@ server::ServerOptions serve_options(const Flags& f) {
   o.allow_hosts = f.all("--allow-host");
   o.allow_origins = f.all("--allow-origin");
   if (auto v = f.get("--stream-rate")) o.stream_rate_hz = number("--stream-rate", *v, 1, 100000);
+  for (const auto& spec : f.all("--foxglove-rate")) {
+    // TOPIC=HZ, checked as the server reads it, so that a bad one is a usage error (exit 2).
+    std::map<server::foxglove::Channel, double> checked;
+    try {
+      server::foxglove::parse_rate(spec, checked);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
+    const auto eq = spec.find('=');
+    o.foxglove_rates_hz[spec.substr(0, eq)] = checked.begin()->second;
+  }
   if (auto v = f.get("--workers")) o.workers = static_cast<int>(whole_number("--workers", *v, 0, 256));
   auto& lim = o.experiment_limits;
   if (auto v = f.get("--max-steps")) lim.max_steps = static_cast<double>(whole_number("--max-steps", *v, 1, 1000000000000));
@@ -74,6 +86,7 @@ Command add_serve_command(CLI::App& app) {
       .list("--allow-host", "another Host name to accept (repeatable)")
       .list("--allow-origin", "another Origin, exactly scheme://host:port (repeatable)")
       .value("--stream-rate", "samples streamed per second, 1 to 100000 (default: every control sample)")
+      .list("--foxglove-rate", "a Foxglove channel's rate, TOPIC=HZ of simulated time, 0.1 to 1000 (default 100; repeatable)")
       .value("--workers", "experiment workers, 0 to 256 (default 0: one per core)")
       .value("--web", "the dashboard's files (default: $AUVTUNE_WEB_DIR, else the installed ones)")
       .value("--config-dir", "the config folder")

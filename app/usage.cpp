@@ -25,6 +25,7 @@ const char* usage_text() {
          "                 [--set PATH=JSON]... [--tune TUNE_DIR] --out DIR\n"
          "  auvtune serve [--host ADDR] [--port N] [--data DIR] [--scenario NAME|FILE]\n"
          "                [--allow-host NAME]... [--allow-origin ORIGIN]... [--stream-rate HZ]\n"
+         "                [--foxglove-rate TOPIC=HZ]...\n"
          "                [--workers N] [--web DIR] [--max-steps N] [--max-rows N]\n"
          "                [--max-data-bytes N] [--max-schedule-rows N] [--max-connections N]\n"
          "                [--max-connections-per-address N] [--request-timeout S] [--auth-timeout S]\n"

@@ -42,6 +42,10 @@ add_library(auvtune_server STATIC
   routes/analysis_routes.cpp
   routes/recording_routes.cpp
   live_recordings.cpp
+  live_parameters.cpp
+  foxglove/protocol.cpp
+  foxglove/hub.cpp
+  foxglove/session.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi.cpp)
 target_include_directories(auvtune_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(auvtune_server PUBLIC auvtune_experiments auvtune_report Boost::headers Threads::Threads)

@@ -7,6 +7,8 @@
 #include <cstdio>
 
 #include "batch_json.hpp"
+#include "foxglove/hub.hpp"
+#include "foxglove/protocol.hpp"
 #include "http/security.hpp"
 #include "http/session.hpp"
 #include "http/ws_session.hpp"
@@ -73,16 +75,30 @@ Server::Impl::Impl(ServerOptions o) : opt(std::move(o)) {
       LiveSim::Hooks{[this](std::shared_ptr<const StateBatch> b) {
                        asio::post(ioc, [this, b = std::move(b)] {
                          broadcast_batch(b);
+                         foxglove->on_batch(*b);
                          recordings->on_batch(*b);
                        });
                      },
                      [this](Json e) {
                        asio::post(ioc, [this, e = std::move(e)] {
                          broadcast_event(e);
+                         foxglove->on_event(e);
                          recordings->on_event(e);
                        });
                      }},
       opt.max_schedule_rows);
+  // The Foxglove endpoint (issue 15): its rates by topic, checked at start-up.
+  std::map<foxglove::Channel, double> rates;
+  for (const auto& [topic, hz] : opt.foxglove_rates_hz) {
+    char text[64];
+    std::snprintf(text, sizeof text, "%.17g", hz);
+    foxglove::parse_rate(topic + "=" + text, rates);
+  }
+  foxglove = std::make_unique<foxglove::Hub>(ioc, *live, std::move(rates), [this] {
+    Json c = live->config_json();
+    c.erase("live");
+    return io::config_from_json(c);
+  });
   add_live_routes();
   add_experiment_routes();
   add_sweep_routes();
@@ -263,16 +279,7 @@ void Server::Impl::snapshot_when_ready(std::shared_ptr<HttpSessionBase> s, const
     });
     return;
   }
-  render::SceneFrame frame;
-  frame.q_NB = scene_latest->x.q_NB;
-  frame.p_N_m = scene_latest->x.p_N_m;
-  frame.q_NB_desired = scene_latest->setpoint.attitude.q_ND;
-  frame.t_s = scene_latest->t_s;
-  for (const auto& [t, p] : scene_trail)
-    if (scene_latest->t_s - t <= trail_s) frame.trail_N_m.push_back(p);
-  frame.trail_N_m.push_back(frame.p_N_m);
-  // The batches carry the contact flag, not the points: the marker goes at the vehicle.
-  if (scene_latest->contact) frame.contacts_N_m.push_back(frame.p_N_m);
+  const render::SceneFrame frame = *live_frame(trail_s);
   Json cfg_doc = live->config_json();
   cfg_doc.erase("live");  // the running schedule, not part of a Config
   render_then_send(s, req.version(), req.keep_alive(),
@@ -288,6 +295,64 @@ void Server::Impl::snapshot_when_ready(std::shared_ptr<HttpSessionBase> s, const
     res.set("X-Auvtune-Sim-Time", t);
     return res;
   });
+}
+
+std::optional<render::SceneFrame> Server::Impl::live_frame(double trail_s) const {
+  if (!scene_latest) return std::nullopt;
+  render::SceneFrame frame;
+  frame.q_NB = scene_latest->x.q_NB;
+  frame.p_N_m = scene_latest->x.p_N_m;
+  frame.q_NB_desired = scene_latest->setpoint.attitude.q_ND;
+  frame.t_s = scene_latest->t_s;
+  for (const auto& [t, p] : scene_trail)
+    if (scene_latest->t_s - t <= trail_s) frame.trail_N_m.push_back(p);
+  frame.trail_N_m.push_back(frame.p_N_m);
+  // The batches carry the contact flag, not the points: the marker goes at the vehicle.
+  if (scene_latest->contact) frame.contacts_N_m.push_back(frame.p_N_m);
+  return frame;
+}
+
+void Server::Impl::foxglove_snapshot(const Json& request, std::function<void(bool, Json)> done) {
+  SnapshotParams sp;
+  if (auto e = snapshot_params(request, sp, {"output"}))
+    return done(false, {{"message", (e->field.empty() ? "" : e->field + ": ") + e->message}});
+  const std::string output = request.value("output", "base64");
+  if (output != "base64" && output != "path")
+    return done(false, {{"message", "output: = " + request["output"].dump() + " is not an output; valid: base64, path"}});
+  const auto frame = live_frame(sp.trail_s);
+  if (!frame) return done(false, {{"message", "no simulation sample yet; retry in a moment"}});
+  Json cfg_doc = live->config_json();
+  cfg_doc.erase("live");
+  const std::filesystem::path dir = opt.data_dir / "snapshots";
+  const bool queued = render->post([this, frame = *frame, sp, cfg_doc, output, dir, done](RenderService::Context& ctx) {
+    bool ok = true;
+    Json body;
+    try {
+      const engine::Config cfg = io::config_from_json(cfg_doc);
+      render::SceneSetup setup;
+      setup.tank = cfg.tank;
+      setup.vehicle = cfg.vehicle;
+      const auto png = render::encode_png(ctx.renderer(setup, sp.width_px, sp.height_px).render(frame, sp.camera));
+      const std::string bytes(png.begin(), png.end());
+      body = {{"t", frame.t_s}, {"media_type", "image/png"}, {"bytes", bytes.size()}};
+      if (output == "path") {
+        char name[64];
+        std::snprintf(name, sizeof name, "foxglove-%.3f-%s.png", frame.t_s, random_hex(3).c_str());
+        std::filesystem::create_directories(dir);
+        write_file_atomic(dir / name, bytes);
+        body["path"] = std::filesystem::absolute(dir / name).string();
+      } else {
+        body["png_base64"] = foxglove::base64(bytes);
+      }
+    } catch (const std::exception& e) {
+      ok = false;
+      body = {{"message", std::string("the snapshot failed: ") + e.what()}};
+    }
+    asio::post(ioc, [done, ok, body = std::move(body)] { done(ok, body); });
+  });
+  if (!queued)
+    done(false, {{"message", "the renderer has " + std::to_string(RenderService::kMaxQueued) +
+                                 " pictures queued; retry later"}});
 }
 
 std::optional<http::response<http::file_body>> Server::Impl::cached_report(const std::string& id,

@@ -3,7 +3,9 @@
 // handlers only post commands to LiveSim and read its snapshots.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -20,6 +22,10 @@ struct ServerOptions {
   std::vector<std::string> allow_hosts;      // extra Host names accepted
   std::vector<std::string> allow_origins;    // extra Origins accepted, exact scheme://host:port
   double stream_rate_hz = 1000.0;
+  // The Foxglove endpoint's per-sample channels (/auv/state, /auv/setpoint, /tf,
+  // /auv/theta_hat, /auv/thrusters) by topic: Hz of simulated time, 100 unless given
+  // (--foxglove-rate TOPIC=HZ).
+  std::map<std::string, double> foxglove_rates_hz;
   int workers = 0;                           // experiment workers; 0 = one per core
   std::filesystem::path web_dir;             // static files (the web build output)
   std::string config_dir;

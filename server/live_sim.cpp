@@ -11,6 +11,7 @@
 
 #include "io/results_json.hpp"
 #include "batch_json.hpp"
+#include "live_parameters.hpp"
 #include "io/sample_columns.hpp"
 
 namespace auvtune::server {
@@ -409,6 +410,7 @@ const std::map<std::string, LiveSim::CommandHandler>& LiveSim::command_handlers(
   static const std::map<std::string, CommandHandler> handlers = {
       {"set_controller", &LiveSim::on_set_controller},
       {"set_gains", &LiveSim::on_set_gains},
+      {"set_parameters", &LiveSim::on_set_parameters},
       {"set_plant", &LiveSim::on_set_plant},
       {"set_setpoint", &LiveSim::on_set_setpoint},
       {"set_schedule", &LiveSim::on_set_schedule},
@@ -455,6 +457,45 @@ void LiveSim::on_set_gains(const Command& c, CommandResult& r) {
     }
     r.body["gains"] = gains;
     event(c, "gains", {{"controller", engine::to_string(kind)}, {"gains", gains}});
+}
+
+// Parameters by config path (live_parameters.hpp; the Foxglove endpoint's setParameters): every
+// value is read and checked before anything changes, so one bad value refuses the whole set;
+// then the gains, the controller and the setpoint are applied by their own handlers (the same
+// readers as PUT /api/gains and PUT /api/setpoint), each with its event.
+void LiveSim::on_set_parameters(const Command& c, CommandResult& r) {
+  const Json& b = c.body;
+  check_keys(b, {"parameters"});
+  if (!b.is_object() || !b.contains("parameters"))
+    fail(422, "invalid", "parameters is missing; valid: an object {NAME: VALUE}", "parameters");
+  const ParameterPatch p = parameter_patch(b["parameters"]);
+  if (!p.pid.empty()) io::pid_gains_from_json(p.pid, sim_->config().controllers.pid, "controllers.pid");
+  if (!p.adaptive.empty())
+    io::adaptive_gains_from_json(p.adaptive, sim_->config().controllers.adaptive, "controllers.adaptive");
+  if (!p.setpoint.empty()) {
+    engine::ScheduleRow base = sim_->schedule().rows()[sim_->schedule().segment_at(sim_->time_s())];
+    base.t_s = 0.0;
+    io::schedule_row_from_json(p.setpoint, base, "setpoint");
+  }
+  CommandResult part;
+  Json applied = Json::array();
+  if (!p.pid.empty()) {
+    on_set_gains({"set_gains", {{"controller", "pid"}, {"gains", p.pid}}, c.by, {}}, part);
+    applied.push_back("controllers.pid");
+  }
+  if (!p.adaptive.empty()) {
+    on_set_gains({"set_gains", {{"controller", "adaptive"}, {"gains", p.adaptive}}, c.by, {}}, part);
+    applied.push_back("controllers.adaptive");
+  }
+  if (p.controller) {
+    on_set_controller({"set_controller", {{"controller", *p.controller}}, c.by, {}}, part);
+    applied.push_back("controllers.active");
+  }
+  if (!p.setpoint.empty()) {
+    on_set_setpoint({"set_setpoint", p.setpoint, c.by, {}}, part);
+    applied.push_back("setpoint");
+  }
+  r.body["applied"] = applied;
 }
 
 void LiveSim::on_set_plant(const Command& c, CommandResult& r) {

@@ -138,6 +138,7 @@ class LiveSim {
   static const std::map<std::string, CommandHandler>& command_handlers();
   void on_set_controller(const Command& c, CommandResult& r);
   void on_set_gains(const Command& c, CommandResult& r);
+  void on_set_parameters(const Command& c, CommandResult& r);
   void on_set_plant(const Command& c, CommandResult& r);
   void on_set_setpoint(const Command& c, CommandResult& r);
   void on_set_schedule(const Command& c, CommandResult& r);

@@ -30,6 +30,20 @@
 namespace auvtune::server {
 
 class WsSession;
+namespace foxglove {
+class Hub;
+}
+
+// What a live snapshot draws (POST /api/snapshot, the Foxglove snapshot service).
+struct SnapshotParams {
+  render::CameraPreset camera = render::CameraPreset::kIso;
+  int width_px = 1280, height_px = 720;
+  double trail_s = 120.0;
+};
+// The snapshot request's keys (camera, size, trail_s), each optional; a refusal names the field
+// and what is valid. `extra` keys are left to the caller.
+std::optional<ErrorBody> snapshot_params(const Json& body, SnapshotParams& out,
+                                         const std::vector<std::string>& extra = {});
 
 // A connection's place in the server's counts, by address; given back when the last of its
 // HTTP session or its WebSocket lets go of it (all on the I/O thread).
@@ -67,6 +81,7 @@ struct Server::Impl {
   static constexpr int kMaxAnalyses = 4;
   std::atomic<int> analyses_waiting{0};
   std::unique_ptr<LiveRecordings> recordings;  // before live: it outlives the batches' hooks
+  std::unique_ptr<foxglove::Hub> foxglove;     // /foxglove's fan-out; before live, likewise
   std::unique_ptr<LiveSim> live;
   std::set<std::shared_ptr<WsSession>> clients;
   size_t connections = 0;
@@ -108,6 +123,11 @@ struct Server::Impl {
   void broadcast_batch(std::shared_ptr<const StateBatch> batch);
   void broadcast_event(const Json& event);
   Json hello(const std::string& session) const;
+  // The live scene as a PNG for the Foxglove snapshot service: done(true, {"t", "media_type",
+  // "bytes", "png_base64" | "path"}) or done(false, {"message"}), on the I/O thread.
+  void foxglove_snapshot(const Json& request, std::function<void(bool, Json)> done);
+  // The latest sample's scene with trail_s seconds of path, or nothing before the first batch.
+  std::optional<render::SceneFrame> live_frame(double trail_s) const;
   void snapshot_when_ready(std::shared_ptr<HttpSessionBase> s, const Request& req,
                            render::CameraPreset camera, int w, int h, double trail_s, int tries_left);
   // The experiment's cached report page, streamed from disk, if there is one.

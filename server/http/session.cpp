@@ -5,6 +5,7 @@
 #include "http/body.hpp"
 #include "http/security.hpp"
 #include "http/ws_session.hpp"
+#include "foxglove/session.hpp"
 
 namespace auvtune::server {
 namespace {
@@ -123,6 +124,7 @@ class HttpSession : public HttpSessionBase {
   void upgrade(Request req) {
     const std::string target(req.target());
     const std::string path = target.substr(0, target.find('?'));
+    if (path == "/foxglove") return upgrade_foxglove(std::move(req));
     if (path != "/ws") {
       return send(json_response(http::status::not_found, error_json("not_found", "no WebSocket at " + path, ""),
                                 req.version(), false));
@@ -149,6 +151,38 @@ class HttpSession : public HttpSessionBase {
     auto ws = std::make_shared<WsSession>(stream_.release_socket(), srv_, std::move(slot_),
                                           "s-" + std::to_string(++srv_.session_counter) + "-" + random_hex(4));
     ws->run(std::move(req), authed);
+  }
+
+  // The Foxglove WebSocket protocol (issue 15): the same Host and Origin checks as /ws; the
+  // subprotocol must be offered; and since Foxglove clients can send no header nor an auth
+  // message, off loopback the token comes with the upgrade (?token=, the cookie or the bearer
+  // header) or the upgrade is refused.
+  void upgrade_foxglove(Request req) {
+    auto refuse = [&](http::status st, const std::string& code, const std::string& msg, const std::string& field) {
+      send(json_response(st, error_json(code, msg, field), req.version(), false));
+    };
+    if (auto err = srv_.check_host_origin(req, true)) return refuse(err->status, err->code, err->message, err->field);
+    bool offered = false;
+    for (auto it = req.find(http::field::sec_websocket_protocol);
+         it != req.end() && it->name() == http::field::sec_websocket_protocol; ++it) {
+      std::stringstream ss{std::string(it->value())};
+      for (std::string p; std::getline(ss, p, ',');) {
+        const auto b = p.find_first_not_of(" \t"), e = p.find_last_not_of(" \t");
+        if (b != std::string::npos && p.substr(b, e - b + 1) == foxglove::kSubprotocol) offered = true;
+      }
+    }
+    if (!offered)
+      return refuse(http::status::bad_request, "bad_subprotocol",
+                    std::string("Sec-WebSocket-Protocol does not offer ") + foxglove::kSubprotocol +
+                        "; valid: " + foxglove::kSubprotocol,
+                    "Sec-WebSocket-Protocol");
+    if (!srv_.authenticated(req))
+      return refuse(http::status::unauthorized, "unauthorized",
+                    "this server needs its token: ws://HOST:PORT/foxglove?token=TOKEN (printed at start-up)", "token");
+    stream_.expires_never();
+    auto fs = std::make_shared<foxglove::Session>(stream_.release_socket(), srv_, std::move(slot_),
+                                                  "f-" + std::to_string(++srv_.session_counter) + "-" + random_hex(4));
+    fs->run(std::move(req));
   }
 
   // ?token= on a page load: the token goes into an HttpOnly, SameSite=Strict cookie and the

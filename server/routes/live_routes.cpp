@@ -1,5 +1,6 @@
 // The live simulation over REST (PROTOCOL.md "Commands", "REST reads"): reads answer from the
 // simulation's snapshots; commands go to the simulation thread and come back with its answer.
+#include "foxglove/hub.hpp"
 #include "openapi.hpp"
 #include "routes/route_helpers.hpp"
 #include "version.hpp"
@@ -18,6 +19,9 @@ void Server::Impl::add_live_routes() {
     ok(s, req, {{"status", "ok"}, {"protocol", kProtocolVersion}, {"version", engine::engine_version()},
                 {"uptime_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count()},
                 {"clients", clients.size()},
+                {"foxglove", {{"clients", foxglove->clients()},
+                              {"fanout_us_max", foxglove->fanout_us_max()},
+                              {"fanout_us_mean", foxglove->fanout_us_mean()}}},
                 {"sim", {{"t", st.t_s}, {"running", st.running},
                          {"speed", st.speed == 0.0 ? Json("max") : Json(st.speed)},
                          {"fault", st.fault ? Json(*st.fault) : Json(nullptr)},

@@ -12,6 +12,38 @@
 namespace auvtune::server {
 using namespace routes;
 
+std::optional<ErrorBody> snapshot_params(const Json& body, SnapshotParams& out, const std::vector<std::string>& extra) {
+  auto invalid = [](std::string message, std::string field) {
+    return ErrorBody{http::status::unprocessable_entity, "invalid", std::move(message), std::move(field)};
+  };
+  for (const auto& [k, v] : body.items()) {
+    if (k == "camera") {
+      const auto c = v.is_string() ? render::parse_camera(v.get<std::string>()) : std::nullopt;
+      if (!c) return invalid("camera = " + v.dump() + " is not a camera; valid: iso, side, top, chase", "camera");
+      out.camera = *c;
+    } else if (k == "size") {
+      try {
+        if (!v.is_string()) throw std::invalid_argument("size = " + v.dump() + " is not a string \"WxH\"");
+        std::tie(out.width_px, out.height_px) = render::parse_size("size", v.get<std::string>());
+      } catch (const std::invalid_argument& e) {
+        return invalid(std::string(e.what()) + " (each side 1 to " + std::to_string(render::kMaxImageSidePx) + ")",
+                       "size");
+      }
+    } else if (k == "trail_s") {
+      if (!v.is_number() || !(v.get<double>() >= 0.0) || v.get<double>() > Server::Impl::kTrailSeconds)
+        return invalid("trail_s = " + v.dump() + " is out of range; valid: [0, " +
+                           std::to_string(int(Server::Impl::kTrailSeconds)) + "] s",
+                       "trail_s");
+      out.trail_s = v.get<double>();
+    } else if (std::find(extra.begin(), extra.end(), k) == extra.end()) {
+      std::string valid = "camera, size, trail_s";
+      for (const auto& e : extra) valid += ", " + e;
+      return invalid("unknown key " + k + "; valid keys: " + valid, k);
+    }
+  }
+  return std::nullopt;
+}
+
 void Server::Impl::add_picture_routes() {
   // Pictures (issue 5) run on the render thread (render_then_send); a full queue answers 503.
   router.add(http::verb::post, "/api/snapshot", [this](S s, const Request& req, P&) {
@@ -21,37 +53,9 @@ void Server::Impl::add_picture_routes() {
     if (!body.is_object())
       return err(s, req, http::status::bad_request, "malformed",
                  "the body must be an object {\"camera\", \"size\", \"trail_s\"} (all optional)");
-    render::CameraPreset camera = render::CameraPreset::kIso;
-    int w = 1280, h = 720;
-    double trail_s = kTrailSeconds;
-    for (const auto& [k, v] : body.items()) {
-      if (k == "camera") {
-        const auto c = v.is_string() ? render::parse_camera(v.get<std::string>()) : std::nullopt;
-        if (!c)
-          return err(s, req, http::status::unprocessable_entity, "invalid",
-                     "camera = " + v.dump() + " is not a camera; valid: iso, side, top, chase", "camera");
-        camera = *c;
-      } else if (k == "size") {
-        try {
-          if (!v.is_string()) throw std::invalid_argument("size = " + v.dump() + " is not a string \"WxH\"");
-          std::tie(w, h) = render::parse_size("size", v.get<std::string>());
-        } catch (const std::invalid_argument& e) {
-          return err(s, req, http::status::unprocessable_entity, "invalid",
-                     std::string(e.what()) + " (each side 1 to " + std::to_string(render::kMaxImageSidePx) + ")",
-                     "size");
-        }
-      } else if (k == "trail_s") {
-        if (!v.is_number() || !(v.get<double>() >= 0.0) || v.get<double>() > kTrailSeconds)
-          return err(s, req, http::status::unprocessable_entity, "invalid",
-                     "trail_s = " + v.dump() + " is out of range; valid: [0, " + std::to_string(int(kTrailSeconds)) + "] s",
-                     "trail_s");
-        trail_s = v.get<double>();
-      } else {
-        return err(s, req, http::status::unprocessable_entity, "invalid",
-                   "unknown key " + k + "; valid keys: camera, size, trail_s", k);
-      }
-    }
-    snapshot_when_ready(s, req, camera, w, h, trail_s, 10);
+    SnapshotParams sp;
+    if (auto e = snapshot_params(body, sp)) return err(s, req, e->status, e->code, e->message, e->field);
+    snapshot_when_ready(s, req, sp.camera, sp.width_px, sp.height_px, sp.trail_s, 10);
   });
   // A report is rendered once, on the render thread, and cached beside the experiment
   // (report.html); later requests stream that file. The render thread is serial, so a second
