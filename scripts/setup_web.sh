@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The web dashboard's set-up: Node.js, npm and Chromium from Debian where missing, the Node
 # packages from web/package-lock.json (npm ci, only when node_modules is missing or older than
-# the lock; likewise tests/mcap/'s), and the Vite build into web/dist (only when a source is
+# the lock; likewise tests/mcap/'s and tests/foxglove_ws/'s), and the Vite build into web/dist (only when a source is
 # newer than the build).
 # Sourced by setup.sh from the repository root after the C++ build; quiet when nothing changes.
 set -euo pipefail
@@ -30,9 +30,10 @@ auvtune_setup_web() {
     return 1
   fi
 
-  # web/ and tests/mcap/ (Foxglove's MCAP readers that check the recordings, issue 15).
+  # web/, tests/mcap/ (Foxglove's MCAP readers that check the recordings, issue 15) and
+  # tests/foxglove_ws/ (Foxglove's WebSocket client that checks /foxglove).
   local dir
-  for dir in "$web" "$root/tests/mcap"; do
+  for dir in "$web" "$root/tests/mcap" "$root/tests/foxglove_ws"; do
     if [[ ! -d "$dir/node_modules" || "$dir/package-lock.json" -nt "$dir/node_modules/.package-lock.json" ]]; then
       echo "setup: npm ci in ${dir#"$root"/}/"
       (cd "$dir" && npm ci --no-audit --no-fund --loglevel=error >/dev/null)

@@ -95,6 +95,12 @@ set_tests_properties(app_analyze_cli PROPERTIES TIMEOUT 300)
 add_test(NAME mcap_foxglove_readers
          COMMAND node ${CMAKE_CURRENT_SOURCE_DIR}/mcap/check_mcap.mjs $<TARGET_FILE:auvtune>)
 set_tests_properties(mcap_foxglove_readers PROPERTIES TIMEOUT 300)
+# foxglove_ws/: the Foxglove WebSocket endpoint driven by Foxglove's own client
+# (@foxglove/ws-protocol's FoxgloveClient over `ws`; node_modules from setup_web.sh's npm ci):
+# serverInfo, channels, 2 s of state in simulated time, parameters, services, the guards.
+add_test(NAME foxglove_ws_client
+         COMMAND node ${CMAKE_CURRENT_SOURCE_DIR}/foxglove_ws/check_foxglove_ws.mjs $<TARGET_FILE:auvtune>)
+set_tests_properties(foxglove_ws_client PROPERTIES TIMEOUT 300)
 
 # web/: unit tests (Vitest) and the browser end-to-end test (web/dist from setup_web.sh).
 add_test(NAME web_unit COMMAND npm --prefix ${PROJECT_SOURCE_DIR}/web test)
