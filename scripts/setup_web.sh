@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The web dashboard's set-up: Node.js, npm and Chromium from Debian where missing, the Node
 # packages from web/package-lock.json (npm ci, only when node_modules is missing or older than
-# the lock; likewise tests/mcap/'s and tests/foxglove_ws/'s), and the Vite build into web/dist (only when a source is
-# newer than the build).
+# the lock; likewise tests/mcap/'s and tests/foxglove_ws/'s), and the Vite build into web/dist
+# (only when a source is newer than the build).
 # Sourced by setup.sh from the repository root after the C++ build; quiet when nothing changes.
 set -euo pipefail
 

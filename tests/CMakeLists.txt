@@ -64,6 +64,11 @@ set_tests_properties(server_e2e_hardening PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
 add_test(NAME server_e2e_mcap
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_mcap_routes.py $<TARGET_FILE:auvtune>)
 set_tests_properties(server_e2e_mcap PROPERTIES TIMEOUT 300)
+# The Foxglove endpoint's answers to malformed messages (issue 15): statuses, service call
+# failures, the size limits, the upgrade's refusals; the connection and the server go on.
+add_test(NAME server_e2e_foxglove
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_foxglove_ws.py $<TARGET_FILE:auvtune>)
+set_tests_properties(server_e2e_foxglove PROPERTIES TIMEOUT 300)
 # Tunes over REST (issue 13): small real tunes, their events, cancel, bad specs, resume.
 add_test(NAME server_e2e_tunes
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/test_tunes.py $<TARGET_FILE:auvtune>)
