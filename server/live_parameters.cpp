@@ -37,7 +37,8 @@ Json live_parameter_values(const Json& config, double t_s) {
   for (const char* c : {"pid", "adaptive"}) {
     const Json& gains = config["controllers"][c];
     for (const auto& [key, value] : gains.items())
-      if (!derived(key)) out.push_back(parameter(std::string("controllers.") + c + "." + key, value));
+      if (!derived(key))
+        out.push_back(parameter(std::string("controllers.") + c + "." + key, value));
   }
   // The row in force: the last whose start (relative to schedule_start_s) is not after t_s.
   const Json& live = config["live"];
@@ -47,7 +48,8 @@ Json live_parameter_values(const Json& config, double t_s) {
     const Json* row = &rows[0];
     for (const Json& r : rows)
       if (start + r.value("t", 0.0) <= t_s + 1e-9) row = &r;
-    for (const char* k : kSetpointKeys) out.push_back(parameter(std::string("setpoint.") + k, (*row)[k]));
+    for (const char* k : kSetpointKeys)
+      out.push_back(parameter(std::string("setpoint.") + k, (*row)[k]));
   }
   return out;
 }
@@ -64,8 +66,9 @@ ParameterPatch parameter_patch(const Json& parameters) {
       continue;
     }
     bool known = false;
-    for (const auto& [prefix, patch] : {std::pair<std::string, Json*>{"controllers.pid.", &p.pid},
-                                        std::pair<std::string, Json*>{"controllers.adaptive.", &p.adaptive}}) {
+    for (const auto& [prefix, patch] :
+         {std::pair<std::string, Json*>{"controllers.pid.", &p.pid},
+          std::pair<std::string, Json*>{"controllers.adaptive.", &p.adaptive}}) {
       if (name.rfind(prefix, 0) == 0 && name.size() > prefix.size() && !derived(name)) {
         (*patch)[name.substr(prefix.size())] = value;
         known = true;

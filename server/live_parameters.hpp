@@ -31,9 +31,9 @@ Json live_parameter_values(const Json& config, double t_s);
 // checked by the gains and setpoint readers (io/config_json.hpp) that the commands use.
 struct ParameterPatch {
   std::optional<std::string> controller;  // "pid" | "adaptive"
-  Json pid = Json::object();               // a partial gain object
+  Json pid = Json::object();              // a partial gain object
   Json adaptive = Json::object();
-  Json setpoint = Json::object();          // {phi_deg, theta_deg, psi_deg, u}, each optional
+  Json setpoint = Json::object();  // {phi_deg, theta_deg, psi_deg, u}, each optional
 };
 ParameterPatch parameter_patch(const Json& parameters);
 

@@ -26,7 +26,10 @@ int index(Channel c) { return static_cast<int>(c); }
 
 Hub::Hub(asio::io_context& ioc, LiveSim& live, std::map<Channel, double> rates,
          std::function<engine::Config()> config)
-    : ioc_(ioc), live_(live), config_(std::move(config)), mesh_obj_(io::default_vehicle_mesh()),
+    : ioc_(ioc),
+      live_(live),
+      config_(std::move(config)),
+      mesh_obj_(io::default_vehicle_mesh()),
       session_id_(new_session_id()) {
   for (Channel c : kRated) {
     const auto it = rates.find(c);
@@ -34,7 +37,8 @@ Hub::Hub(asio::io_context& ioc, LiveSim& live, std::map<Channel, double> rates,
     period_ns_[index(c)] = static_cast<std::uint64_t>(std::llround(1e9 / hz));
   }
   reconfigure(false);
-  for (const Json& p : live_parameter_values(live_.config_json(), live_.status().t_s)) last_parameters_[p["name"]] = p;
+  for (const Json& p : live_parameter_values(live_.config_json(), live_.status().t_s))
+    last_parameters_[p["name"]] = p;
 }
 
 Hub::~Hub() { *alive_ = false; }
@@ -59,7 +63,9 @@ void Hub::subscribed(Session& s, Channel c) {
   if (c == Channel::kScene && scene_) s.send_data(c, time_ns_, scene_);
 }
 
-Json Hub::parameters() const { return live_parameter_values(live_.config_json(), live_.status().t_s); }
+Json Hub::parameters() const {
+  return live_parameter_values(live_.config_json(), live_.status().t_s);
+}
 
 void Hub::reconfigure(bool scene) {
   engine::Config cfg;
@@ -76,11 +82,13 @@ void Hub::reconfigure(bool scene) {
   }
   adaptive_ = cfg.controller == engine::ControllerKind::kAdaptive;
   encoder_->set_adaptive(adaptive_);
-  scene_ = std::make_shared<const std::string>(fg::scene_update_message(cfg, mesh_obj_, last_t_s_ < 0 ? 0.0 : last_t_s_));
+  scene_ = std::make_shared<const std::string>(
+      fg::scene_update_message(cfg, mesh_obj_, last_t_s_ < 0 ? 0.0 : last_t_s_));
   if (scene) broadcast(Channel::kScene, time_ns_, scene_);
 }
 
-void Hub::broadcast(Channel c, std::uint64_t t_ns, const std::shared_ptr<const std::string>& payload) {
+void Hub::broadcast(Channel c, std::uint64_t t_ns,
+                    const std::shared_ptr<const std::string>& payload) {
   for (const auto& s : sessions_) s->send_data(c, t_ns, payload);
 }
 
@@ -111,8 +119,9 @@ void Hub::on_batch(const StateBatch& b) {
   for (const auto& s : sessions_)
     for (Channel c : kRated)
       if (s->subscription(c)) wanted[index(c)] = any = true;
-  const long cap = std::max<long>(1, std::lround(kMaxWallFactor * LiveSim::kBatchPeriod_s * 1e9 /
-                                                 static_cast<double>(period_ns_[index(Channel::kState)])));
+  const long cap =
+      std::max<long>(1, std::lround(kMaxWallFactor * LiveSim::kBatchPeriod_s * 1e9 /
+                                    static_cast<double>(period_ns_[index(Channel::kState)])));
   std::array<long, fg::kChannelCount> sent{};
   engine::ControllerTelemetry tel;
   tel.restoring_hat_Nm = std::numeric_limits<double>::quiet_NaN();  // not streamed
@@ -149,7 +158,8 @@ void Hub::on_batch(const StateBatch& b) {
   const auto frame = std::make_shared<const std::string>(time_frame(time_ns_));
   for (const auto& s : sessions_) s->send_time(frame);
   if (any) {
-    const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+    const double us =
+        std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
     fanout_us_max_ = std::max(fanout_us_max_, us);
     fanout_us_sum_ += us;
     ++batches_;
@@ -183,7 +193,8 @@ void Hub::on_event(const Json& event) {
   if (!rest.empty()) text += " " + rest.dump(-1, ' ', false, Json::error_handler_t::replace);
   const double t = event.value("t", last_t_s_ < 0 ? 0.0 : last_t_s_);
   broadcast(Channel::kEvents, fg::time_ns(t),
-            std::make_shared<const std::string>(fg::log_message(t, static_cast<fg::LogLevel>(level), text)));
+            std::make_shared<const std::string>(
+                fg::log_message(t, static_cast<fg::LogLevel>(level), text)));
   if (name == "gains" || name == "controller" || name == "setpoint" || name == "schedule" ||
       name == "reset" || name == "segment" || name == "end")
     refresh_parameters();

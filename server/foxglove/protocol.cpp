@@ -28,7 +28,9 @@ struct ServiceSpec {
   Json request, response;  // JSON Schemas
 };
 
-Json number_field(const char* description) { return {{"type", "number"}, {"description", description}}; }
+Json number_field(const char* description) {
+  return {{"type", "number"}, {"description", description}};
+}
 
 Json object_schema(const char* title, Json properties, Json required = Json::array()) {
   return {{"$schema", "https://json-schema.org/draft/2020-12/schema"},
@@ -43,47 +45,87 @@ const std::vector<ServiceSpec>& specs() {
   static const std::vector<ServiceSpec> v = [] {
     const Json ok = {{"type", "boolean"}, {"description", "true: the command was applied"}};
     const Json t = number_field("simulated time after the command, s");
-    auto ack = [&](const char* title) { return object_schema(title, {{"ok", ok}, {"t", t}}, {"ok", "t"}); };
+    auto ack = [&](const char* title) {
+      return object_schema(title, {{"ok", ok}, {"t", t}}, {"ok", "t"});
+    };
     std::vector<ServiceSpec> s;
     s.push_back({Service::kPause, "pause", "auvtune/Pause",
-                 object_schema("auvtune.PauseRequest", Json::object()), ack("auvtune.PauseResponse")});
+                 object_schema("auvtune.PauseRequest", Json::object()),
+                 ack("auvtune.PauseResponse")});
     s.push_back({Service::kResume, "resume", "auvtune/Resume",
-                 object_schema("auvtune.ResumeRequest", Json::object()), ack("auvtune.ResumeResponse")});
-    s.push_back({Service::kStep, "step", "auvtune/Step",
-                 object_schema("auvtune.StepRequest",
-                               {{"steps",
-                                 {{"type", "integer"},
-                                  {"minimum", 1},
-                                  {"maximum", 100000},
-                                  {"description", "control steps to advance while paused (default 1), each 1/controllers.rate_hz s"}}}}),
-                 object_schema("auvtune.StepResponse",
-                               {{"ok", ok}, {"t", t}, {"steps", {{"type", "integer"}, {"description", "control steps advanced"}}}},
-                               {"ok", "t", "steps"})});
-    s.push_back({Service::kReset, "reset", "auvtune/Reset",
-                 object_schema("auvtune.ResetRequest",
-                               {{"scenario", {{"type", "string"}, {"description", "a scenario of the server's config folder (default: the running one)"}}},
-                                {"end", {{"type", "string"}, {"enum", {"hold", "pause", "loop"}}, {"description", "what the run does at the scenario's end"}}}}),
-                 object_schema("auvtune.ResetResponse",
-                               {{"ok", ok}, {"t", t}, {"sessionId", {{"type", "string"}, {"description", "the serverInfo sessionId of the new run"}}}},
-                               {"ok", "t", "sessionId"})});
+                 object_schema("auvtune.ResumeRequest", Json::object()),
+                 ack("auvtune.ResumeResponse")});
+    s.push_back(
+        {Service::kStep, "step", "auvtune/Step",
+         object_schema("auvtune.StepRequest", {{"steps",
+                                                {{"type", "integer"},
+                                                 {"minimum", 1},
+                                                 {"maximum", 100000},
+                                                 {"description",
+                                                  "control steps to advance while paused (default "
+                                                  "1), each 1/controllers.rate_hz s"}}}}),
+         object_schema(
+             "auvtune.StepResponse",
+             {{"ok", ok},
+              {"t", t},
+              {"steps", {{"type", "integer"}, {"description", "control steps advanced"}}}},
+             {"ok", "t", "steps"})});
+    s.push_back(
+        {Service::kReset, "reset", "auvtune/Reset",
+         object_schema("auvtune.ResetRequest",
+                       {{"scenario",
+                         {{"type", "string"},
+                          {"description",
+                           "a scenario of the server's config folder (default: the running one)"}}},
+                        {"end",
+                         {{"type", "string"},
+                          {"enum", {"hold", "pause", "loop"}},
+                          {"description", "what the run does at the scenario's end"}}}}),
+         object_schema(
+             "auvtune.ResetResponse",
+             {{"ok", ok},
+              {"t", t},
+              {"sessionId",
+               {{"type", "string"}, {"description", "the serverInfo sessionId of the new run"}}}},
+             {"ok", "t", "sessionId"})});
     s.push_back({Service::kSetController, "set_controller", "auvtune/SetController",
                  object_schema("auvtune.SetControllerRequest",
-                               {{"controller", {{"type", "string"}, {"enum", {"pid", "adaptive"}}, {"description", "the controller to run from now"}}}},
+                               {{"controller",
+                                 {{"type", "string"},
+                                  {"enum", {"pid", "adaptive"}},
+                                  {"description", "the controller to run from now"}}}},
                                {"controller"}),
                  ack("auvtune.SetControllerResponse")});
-    s.push_back({Service::kSnapshot, "snapshot", "auvtune/Snapshot",
-                 object_schema("auvtune.SnapshotRequest",
-                               {{"camera", {{"type", "string"}, {"enum", {"iso", "side", "top", "chase"}}, {"description", "camera preset (default iso)"}}},
-                                {"size", {{"type", "string"}, {"description", "WxH in pixels, each side 1 to 4096 (default 1280x720)"}}},
-                                {"trail_s", number_field("seconds of path drawn behind the vehicle, 0 to 120 (default 120)")},
-                                {"output", {{"type", "string"}, {"enum", {"base64", "path"}}, {"description", "base64: the PNG in the response (default); path: written under the server's data folder"}}}}),
-                 object_schema("auvtune.SnapshotResponse",
-                               {{"ok", ok}, {"t", number_field("simulated time of the picture, s")},
-                                {"media_type", {{"type", "string"}, {"description", "image/png"}}},
-                                {"png_base64", {{"type", "string"}, {"description", "the PNG, base64 (output base64)"}}},
-                                {"path", {{"type", "string"}, {"description", "the PNG's file on the server (output path)"}}},
-                                {"bytes", {{"type", "integer"}, {"description", "the PNG's size, bytes"}}}},
-                               {"ok", "t", "media_type", "bytes"})});
+    s.push_back(
+        {Service::kSnapshot, "snapshot", "auvtune/Snapshot",
+         object_schema(
+             "auvtune.SnapshotRequest",
+             {{"camera",
+               {{"type", "string"},
+                {"enum", {"iso", "side", "top", "chase"}},
+                {"description", "camera preset (default iso)"}}},
+              {"size",
+               {{"type", "string"},
+                {"description", "WxH in pixels, each side 1 to 4096 (default 1280x720)"}}},
+              {"trail_s",
+               number_field("seconds of path drawn behind the vehicle, 0 to 120 (default 120)")},
+              {"output",
+               {{"type", "string"},
+                {"enum", {"base64", "path"}},
+                {"description",
+                 "base64: the PNG in the response (default); path: written under the server's data "
+                 "folder"}}}}),
+         object_schema(
+             "auvtune.SnapshotResponse",
+             {{"ok", ok},
+              {"t", number_field("simulated time of the picture, s")},
+              {"media_type", {{"type", "string"}, {"description", "image/png"}}},
+              {"png_base64",
+               {{"type", "string"}, {"description", "the PNG, base64 (output base64)"}}},
+              {"path",
+               {{"type", "string"}, {"description", "the PNG's file on the server (output path)"}}},
+              {"bytes", {{"type", "integer"}, {"description", "the PNG's size, bytes"}}}},
+             {"ok", "t", "media_type", "bytes"})});
     return s;
   }();
   return v;
@@ -114,7 +156,8 @@ void parse_rate(const std::string& spec, std::map<Channel, double>& rates) {
     if (s.topic == topic && rate_settable(s.id)) found = &s;
   if (eq == std::string::npos || !found)
     throw std::invalid_argument("--foxglove-rate " + spec + ": " + topic +
-                                " is not a topic with a rate; valid: TOPIC=HZ with TOPIC one of " + valid);
+                                " is not a topic with a rate; valid: TOPIC=HZ with TOPIC one of " +
+                                valid);
   const std::string hz = spec.substr(eq + 1);
   char* end = nullptr;
   const double v = std::strtod(hz.c_str(), &end);
@@ -124,7 +167,8 @@ void parse_rate(const std::string& spec, std::map<Channel, double>& rates) {
   rates[found->id] = v;
 }
 
-std::array<char, kMessageDataHeader> message_data_header(std::uint32_t subscription, std::uint64_t t_ns) {
+std::array<char, kMessageDataHeader> message_data_header(std::uint32_t subscription,
+                                                         std::uint64_t t_ns) {
   std::array<char, kMessageDataHeader> h{};
   h[0] = static_cast<char>(kOpMessageData);
   put_le(h.data() + 1, subscription);
@@ -139,8 +183,8 @@ std::string time_frame(std::uint64_t t_ns) {
   return f;
 }
 
-std::string service_call_response(std::uint32_t service, std::uint32_t call, std::string_view encoding,
-                                  std::string_view payload) {
+std::string service_call_response(std::uint32_t service, std::uint32_t call,
+                                  std::string_view encoding, std::string_view payload) {
   std::string f(13, '\0');
   f[0] = static_cast<char>(kOpServiceCallResponse);
   put_le(f.data() + 1, service);
@@ -158,16 +202,20 @@ std::optional<ServiceCallRequest> parse_service_call(std::string_view frame, std
   }
   const auto op = static_cast<std::uint8_t>(frame[0]);
   if (op == kClientOpMessageData) {
-    error = "client publishing (binary opcode 0x01) is not supported: the server has no clientPublish capability";
+    error =
+        "client publishing (binary opcode 0x01) is not supported: the server has no clientPublish "
+        "capability";
     return std::nullopt;
   }
   if (op != kClientOpServiceCallRequest) {
-    error = "binary opcode " + std::to_string(op) + " is not known; valid: 0x02 (service call request)";
+    error =
+        "binary opcode " + std::to_string(op) + " is not known; valid: 0x02 (service call request)";
     return std::nullopt;
   }
   if (frame.size() < 13) {
-    error = "a service call request of " + std::to_string(frame.size()) +
-            " bytes is too short; valid: at least 13 (opcode, service id, call id, encoding length)";
+    error =
+        "a service call request of " + std::to_string(frame.size()) +
+        " bytes is too short; valid: at least 13 (opcode, service id, call id, encoding length)";
     return std::nullopt;
   }
   ServiceCallRequest r;
@@ -175,8 +223,8 @@ std::optional<ServiceCallRequest> parse_service_call(std::string_view frame, std
   r.call = get_u32_le(frame.data() + 5);
   const std::uint32_t n = get_u32_le(frame.data() + 9);
   if (n > frame.size() - 13) {
-    error = "the service call's encoding length " + std::to_string(n) + " runs past the message's " +
-            std::to_string(frame.size()) + " bytes";
+    error = "the service call's encoding length " + std::to_string(n) +
+            " runs past the message's " + std::to_string(frame.size()) + " bytes";
     return std::nullopt;
   }
   r.encoding.assign(frame.substr(13, n));
@@ -221,7 +269,10 @@ Json advertise_services() {
   Json services = Json::array();
   for (const auto& s : specs()) {
     auto schema = [](const Json& j) {
-      return Json{{"encoding", "json"}, {"schemaName", j["title"]}, {"schemaEncoding", "jsonschema"}, {"schema", j.dump()}};
+      return Json{{"encoding", "json"},
+                  {"schemaName", j["title"]},
+                  {"schemaEncoding", "jsonschema"},
+                  {"schema", j.dump()}};
     };
     // The `request` / `response` objects of the current spec, and the older requestSchema /
     // responseSchema strings (the schema text) for clients that predate them.
@@ -241,13 +292,15 @@ Json status(int level, const std::string& message) {
 }
 
 std::string base64(std::string_view in) {
-  static constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  static constexpr char kAlphabet[] =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   std::string out;
   out.reserve((in.size() + 2) / 3 * 4);
   for (std::size_t i = 0; i < in.size(); i += 3) {
     const std::size_t n = std::min<std::size_t>(3, in.size() - i);
     std::uint32_t v = 0;
-    for (std::size_t k = 0; k < 3; ++k) v = (v << 8) | (k < n ? static_cast<unsigned char>(in[i + k]) : 0u);
+    for (std::size_t k = 0; k < 3; ++k)
+      v = (v << 8) | (k < n ? static_cast<unsigned char>(in[i + k]) : 0u);
     for (std::size_t k = 0; k < 4; ++k) out += k <= n ? kAlphabet[(v >> (18 - 6 * k)) & 63] : '=';
   }
   return out;

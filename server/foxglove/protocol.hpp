@@ -48,10 +48,11 @@ bool rate_settable(Channel c);
 // the rate and what is valid.
 void parse_rate(const std::string& spec, std::map<Channel, double>& rates);
 
-std::array<char, kMessageDataHeader> message_data_header(std::uint32_t subscription, std::uint64_t t_ns);
+std::array<char, kMessageDataHeader> message_data_header(std::uint32_t subscription,
+                                                         std::uint64_t t_ns);
 std::string time_frame(std::uint64_t t_ns);
-std::string service_call_response(std::uint32_t service, std::uint32_t call, std::string_view encoding,
-                                  std::string_view payload);
+std::string service_call_response(std::uint32_t service, std::uint32_t call,
+                                  std::string_view encoding, std::string_view payload);
 
 struct ServiceCallRequest {
   std::uint32_t service = 0, call = 0;
@@ -63,7 +64,14 @@ std::optional<ServiceCallRequest> parse_service_call(std::string_view frame, std
 
 // The services (PROTOCOL.md): the live commands pause, resume, step, reset, set_controller, and
 // snapshot (a PNG of the live scene). JSON requests and responses with jsonschema schemas.
-enum class Service : std::uint32_t { kPause = 1, kResume, kStep, kReset, kSetController, kSnapshot };
+enum class Service : std::uint32_t {
+  kPause = 1,
+  kResume,
+  kStep,
+  kReset,
+  kSetController,
+  kSnapshot
+};
 inline constexpr std::uint32_t kServiceCount = 6;
 std::optional<Service> service_of_id(std::uint32_t id);
 const char* service_name(Service s);

@@ -6,7 +6,8 @@
 
 namespace auvtune::server::foxglove {
 
-Session::Session(tcp::socket socket, Server::Impl& srv, std::shared_ptr<ConnectionSlot> slot, std::string id)
+Session::Session(tcp::socket socket, Server::Impl& srv, std::shared_ptr<ConnectionSlot> slot,
+                 std::string id)
     : ws_(std::move(socket)), srv_(srv), slot_(std::move(slot)), id_(std::move(id)) {}
 
 void Session::run(Request req) {
@@ -38,7 +39,8 @@ void Session::on_accept(beast::error_code ec) {
 }
 
 void Session::read() {
-  ws_.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, size_t) { self->on_read(ec); });
+  ws_.async_read(buffer_,
+                 [self = shared_from_this()](beast::error_code ec, size_t) { self->on_read(ec); });
 }
 
 void Session::on_read(beast::error_code ec) {
@@ -75,7 +77,9 @@ void Session::handle_text(const std::string& text) {
   if (op == "subscribeParameterUpdates") return on_parameter_subscription(m, true);
   if (op == "unsubscribeParameterUpdates") return on_parameter_subscription(m, false);
   if (op == "advertise" || op == "unadvertise")
-    return error("op " + op + " (client publishing) is not supported: the server has no clientPublish capability");
+    return error(
+        "op " + op +
+        " (client publishing) is not supported: the server has no clientPublish capability");
   error("op " + m["op"].dump() +
         " is not known; valid: subscribe, unsubscribe, getParameters, setParameters, "
         "subscribeParameterUpdates, unsubscribeParameterUpdates");
@@ -110,7 +114,9 @@ std::optional<std::string> request_id(const Json& m) {
 
 void Session::on_subscribe(const Json& m) {
   if (!m.contains("subscriptions") || !m["subscriptions"].is_array())
-    return error("subscribe: subscriptions is missing or not an array; valid: [{\"id\": u32, \"channelId\": u32}, ...]");
+    return error(
+        "subscribe: subscriptions is missing or not an array; valid: [{\"id\": u32, \"channelId\": "
+        "u32}, ...]");
   for (const Json& s : m["subscriptions"]) {
     if (!s.is_object() || !s.contains("id") || !u32(s["id"]) || !s.contains("channelId") ||
         !s["channelId"].is_number_integer()) {
@@ -118,19 +124,22 @@ void Session::on_subscribe(const Json& m) {
       continue;
     }
     const auto sub = s["id"].get<std::uint32_t>();
-    const auto ch = channel_of_id(s["channelId"].get<long long>() < 0 ? 0 : s["channelId"].get<std::uint64_t>());
+    const auto ch = channel_of_id(
+        s["channelId"].get<long long>() < 0 ? 0 : s["channelId"].get<std::uint64_t>());
     if (!ch) {
       error("subscribe: channelId " + s["channelId"].dump() + " is not advertised; valid: 1 to " +
             std::to_string(io::foxglove::kChannelCount));
       continue;
     }
     if (subs_.count(sub)) {
-      error("subscribe: subscription id " + std::to_string(sub) + " is in use; unsubscribe it first");
+      error("subscribe: subscription id " + std::to_string(sub) +
+            " is in use; unsubscribe it first");
       continue;
     }
     if (by_channel_.count(*ch)) {
-      error("subscribe: channel " + std::to_string(channel_id(*ch)) + " is already subscribed (subscription " +
-            std::to_string(by_channel_[*ch]) + "); a client has one subscription per channel");
+      error("subscribe: channel " + std::to_string(channel_id(*ch)) +
+            " is already subscribed (subscription " + std::to_string(by_channel_[*ch]) +
+            "); a client has one subscription per channel");
       continue;
     }
     subs_[sub] = *ch;
@@ -169,8 +178,10 @@ void Session::on_get_parameters(const Json& m) {
   if (!unknown.empty()) {
     std::string list;
     for (const auto& n : unknown) list += (list.empty() ? "" : ", ") + n;
-    send_json(status(kWarning, "getParameters: no parameter " + list +
-                                   "; valid: controllers.active, controllers.pid.*, controllers.adaptive.*, setpoint.*"));
+    send_json(status(
+        kWarning,
+        "getParameters: no parameter " + list +
+            "; valid: controllers.active, controllers.pid.*, controllers.adaptive.*, setpoint.*"));
   }
   send_json(parameter_values(std::move(out), request_id(m)));
 }
@@ -184,7 +195,8 @@ void Session::on_set_parameters(const Json& m) {
     if (!self) return;
     Json out = Json::array();
     for (const Json& p : self->srv_.foxglove->parameters())
-      if (std::find(names.begin(), names.end(), p["name"].get<std::string>()) != names.end()) out.push_back(p);
+      if (std::find(names.begin(), names.end(), p["name"].get<std::string>()) != names.end())
+        out.push_back(p);
     self->send_json(parameter_values(std::move(out), id));
   };
   if (!m.contains("parameters") || !m["parameters"].is_array()) {
@@ -194,13 +206,15 @@ void Session::on_set_parameters(const Json& m) {
   Json set = Json::object();
   for (const Json& p : m["parameters"]) {
     if (!p.is_object() || !p.contains("name") || !p["name"].is_string()) {
-      error("setParameters: " + p.dump() + " is not {\"name\": string, \"value\": ...}; nothing was changed");
+      error("setParameters: " + p.dump() +
+            " is not {\"name\": string, \"value\": ...}; nothing was changed");
       return answer(names);
     }
     const std::string name = p["name"];
     names.push_back(name);
     if (!p.contains("value") || p["value"].is_null()) {
-      error("setParameters: " + name + " has no value; live parameters cannot be unset; nothing was changed");
+      error("setParameters: " + name +
+            " has no value; live parameters cannot be unset; nothing was changed");
       return answer(names);
     }
     if (p.contains("type") && p["type"] == "byte_array") {
@@ -210,14 +224,17 @@ void Session::on_set_parameters(const Json& m) {
     set[name] = p["value"];
   }
   auto ex = ws_.get_executor();
-  srv_.live->post({"set_parameters", {{"parameters", set}}, "foxglove:" + id_,
+  srv_.live->post({"set_parameters",
+                   {{"parameters", set}},
+                   "foxglove:" + id_,
                    [weak = weak_from_this(), ex, answer, names](CommandResult r) {
                      asio::post(ex, [weak, answer, names, r = std::move(r)] {
                        auto self = weak.lock();
                        if (!self) return;
                        if (!r.ok)
                          self->error("setParameters refused, nothing was changed: " +
-                                     (r.error.field.empty() ? "" : r.error.field + ": ") + r.error.message);
+                                     (r.error.field.empty() ? "" : r.error.field + ": ") +
+                                     r.error.message);
                        answer(names);
                      });
                    }});
@@ -247,16 +264,18 @@ void Session::handle_binary(const std::string& frame) {
   const auto svc = service_of_id(r->service);
   if (!svc)
     return service_failure(r->service, r->call,
-                           "service " + std::to_string(r->service) + " is not advertised; valid: 1 to " +
-                               std::to_string(kServiceCount));
+                           "service " + std::to_string(r->service) +
+                               " is not advertised; valid: 1 to " + std::to_string(kServiceCount));
   if (r->encoding != "json")
-    return service_failure(r->service, r->call, "encoding " + r->encoding + " is not supported; valid: json");
+    return service_failure(r->service, r->call,
+                           "encoding " + r->encoding + " is not supported; valid: json");
   Json request = Json::object();
   if (!r->payload.empty()) {
     try {
       request = io::parse_json(std::string(r->payload));
     } catch (const io::JsonTextError& e) {
-      return service_failure(r->service, r->call, std::string("the request is not JSON: ") + e.what());
+      return service_failure(r->service, r->call,
+                             std::string("the request is not JSON: ") + e.what());
     }
   }
   if (!request.is_object())
@@ -264,8 +283,12 @@ void Session::handle_binary(const std::string& frame) {
   call_service(*r, std::move(request));
 }
 
-void Session::service_failure(std::uint32_t service, std::uint32_t call, const std::string& message) {
-  send_json({{"op", "serviceCallFailure"}, {"serviceId", service}, {"callId", call}, {"message", message}});
+void Session::service_failure(std::uint32_t service, std::uint32_t call,
+                              const std::string& message) {
+  send_json({{"op", "serviceCallFailure"},
+             {"serviceId", service},
+             {"callId", call},
+             {"message", message}});
 }
 
 void Session::call_service(const ServiceCallRequest& r, Json request) {
@@ -275,15 +298,17 @@ void Session::call_service(const ServiceCallRequest& r, Json request) {
     auto self = weak.lock();
     if (!self) return;
     body["ok"] = true;
-    self->send_binary(std::make_shared<const std::string>(service_call_response(service, call, "json", body.dump())));
+    self->send_binary(std::make_shared<const std::string>(
+        service_call_response(service, call, "json", body.dump())));
   };
   if (svc == Service::kSnapshot) {
-    return srv_.foxglove_snapshot(request, [weak = weak_from_this(), respond, service, call](bool ok, Json body) {
-      auto self = weak.lock();
-      if (!self) return;
-      if (ok) return respond(std::move(body));
-      self->service_failure(service, call, body.value("message", "snapshot failed"));
-    });
+    return srv_.foxglove_snapshot(
+        request, [weak = weak_from_this(), respond, service, call](bool ok, Json body) {
+          auto self = weak.lock();
+          if (!self) return;
+          if (ok) return respond(std::move(body));
+          self->service_failure(service, call, body.value("message", "snapshot failed"));
+        });
   }
   auto ex = ws_.get_executor();
   srv_.live->post({service_name(svc), std::move(request), "foxglove:" + id_,
@@ -293,16 +318,20 @@ void Session::call_service(const ServiceCallRequest& r, Json request) {
                        if (!self) return;
                        if (!res.ok)
                          return self->service_failure(
-                             service, call, (res.error.field.empty() ? "" : res.error.field + ": ") + res.error.message);
+                             service, call,
+                             (res.error.field.empty() ? "" : res.error.field + ": ") +
+                                 res.error.message);
                        Json body = res.body;
                        // The reset event came before this answer: the hub has the new run's id.
-                       if (svc == Service::kReset) body["sessionId"] = self->srv_.foxglove->session_id();
+                       if (svc == Service::kReset)
+                         body["sessionId"] = self->srv_.foxglove->session_id();
                        respond(std::move(body));
                      });
                    }});
 }
 
-void Session::send_data(Channel c, std::uint64_t t_ns, const std::shared_ptr<const std::string>& payload) {
+void Session::send_data(Channel c, std::uint64_t t_ns,
+                        const std::shared_ptr<const std::string>& payload) {
   const auto sub = subscription(c);
   if (!sub || !open_) return;
   Item it;
@@ -326,7 +355,8 @@ void Session::send_time(const std::shared_ptr<const std::string>& frame) {
 void Session::send_json(const Json& j) {
   if (!open_) return;
   Item it;
-  it.body = std::make_shared<const std::string>(j.dump(-1, ' ', false, Json::error_handler_t::replace));
+  it.body =
+      std::make_shared<const std::string>(j.dump(-1, ' ', false, Json::error_handler_t::replace));
   push(std::move(it));
 }
 
@@ -376,8 +406,8 @@ void Session::pump() {
   if (inflight_.droppable) --queued_droppable_;
   writing_ = true;
   ws_.binary(inflight_.binary);
-  const std::array<asio::const_buffer, 2> buffers = {asio::buffer(inflight_.header.data(), inflight_.header_len),
-                                                     asio::buffer(*inflight_.body)};
+  const std::array<asio::const_buffer, 2> buffers = {
+      asio::buffer(inflight_.header.data(), inflight_.header_len), asio::buffer(*inflight_.body)};
   ws_.async_write(buffers, [self = shared_from_this()](beast::error_code ec, size_t) {
     self->writing_ = false;
     self->inflight_ = {};

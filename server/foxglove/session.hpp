@@ -19,19 +19,22 @@ namespace auvtune::server::foxglove {
 
 class Session : public std::enable_shared_from_this<Session> {
  public:
-  Session(tcp::socket socket, Server::Impl& srv, std::shared_ptr<ConnectionSlot> slot, std::string id);
+  Session(tcp::socket socket, Server::Impl& srv, std::shared_ptr<ConnectionSlot> slot,
+          std::string id);
   void run(Request req);
 
   const std::string& id() const { return id_; }
   // The client's subscription to channel c, if it has one.
   std::optional<std::uint32_t> subscription(Channel c) const;
-  bool subscribed_to_parameter(const std::string& name) const { return param_subs_.count(name) > 0; }
+  bool subscribed_to_parameter(const std::string& name) const {
+    return param_subs_.count(name) > 0;
+  }
 
   // A message on channel c (nothing when the client is not subscribed to it). Droppable.
   void send_data(Channel c, std::uint64_t t_ns, const std::shared_ptr<const std::string>& payload);
   void send_time(const std::shared_ptr<const std::string>& frame);  // droppable
-  void send_json(const Json& j);                                     // never dropped
-  void send_binary(std::shared_ptr<const std::string> frame);        // never dropped
+  void send_json(const Json& j);                                    // never dropped
+  void send_binary(std::shared_ptr<const std::string> frame);       // never dropped
 
   // Messages (data and time frames) this client has lost to a full queue.
   long dropped() const { return dropped_; }
@@ -69,7 +72,7 @@ class Session : public std::enable_shared_from_this<Session> {
   std::shared_ptr<ConnectionSlot> slot_;
   std::string id_;
   beast::flat_buffer buffer_;
-  std::map<std::uint32_t, Channel> subs_;     // subscription id -> channel
+  std::map<std::uint32_t, Channel> subs_;  // subscription id -> channel
   std::map<Channel, std::uint32_t> by_channel_;
   std::set<std::string> param_subs_;
   std::deque<Item> queue_;
