@@ -85,8 +85,11 @@ Command add_serve_command(CLI::App& app) {
       .value("--scenario", "the live scenario (default paper-table4)")
       .list("--allow-host", "another Host name to accept (repeatable)")
       .list("--allow-origin", "another Origin, exactly scheme://host:port (repeatable)")
-      .value("--stream-rate", "samples streamed per second, 1 to 100000 (default: every control sample)")
-      .list("--foxglove-rate", "a Foxglove channel's rate, TOPIC=HZ of simulated time, 0.1 to 1000 (default 100; repeatable)")
+      .value("--stream-rate",
+             "samples streamed per second, 1 to 100000 (default: every control sample)")
+      .list("--foxglove-rate",
+            "a Foxglove channel's rate, TOPIC=HZ of simulated time, 0.1 to 1000 (default 100; "
+            "repeatable)")
       .value("--workers", "experiment workers, 0 to 256 (default 0: one per core)")
       .value("--web", "the dashboard's files (default: $AUVTUNE_WEB_DIR, else the installed ones)")
       .value("--config-dir", "the config folder")

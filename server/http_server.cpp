@@ -318,13 +318,15 @@ void Server::Impl::foxglove_snapshot(const Json& request, std::function<void(boo
     return done(false, {{"message", (e->field.empty() ? "" : e->field + ": ") + e->message}});
   const std::string output = request.value("output", "base64");
   if (output != "base64" && output != "path")
-    return done(false, {{"message", "output: = " + request["output"].dump() + " is not an output; valid: base64, path"}});
+    return done(false, {{"message", "output = " + request["output"].dump() +
+                                        " is not an output; valid: base64, path"}});
   const auto frame = live_frame(sp.trail_s);
   if (!frame) return done(false, {{"message", "no simulation sample yet; retry in a moment"}});
   Json cfg_doc = live->config_json();
   cfg_doc.erase("live");
   const std::filesystem::path dir = opt.data_dir / "snapshots";
-  const bool queued = render->post([this, frame = *frame, sp, cfg_doc, output, dir, done](RenderService::Context& ctx) {
+  const bool queued = render->post([this, frame = *frame, sp, cfg_doc, output, dir,
+                                    done](RenderService::Context& ctx) {
     bool ok = true;
     Json body;
     try {
@@ -332,7 +334,8 @@ void Server::Impl::foxglove_snapshot(const Json& request, std::function<void(boo
       render::SceneSetup setup;
       setup.tank = cfg.tank;
       setup.vehicle = cfg.vehicle;
-      const auto png = render::encode_png(ctx.renderer(setup, sp.width_px, sp.height_px).render(frame, sp.camera));
+      const auto png = render::encode_png(
+          ctx.renderer(setup, sp.width_px, sp.height_px).render(frame, sp.camera));
       const std::string bytes(png.begin(), png.end());
       body = {{"t", frame.t_s}, {"media_type", "image/png"}, {"bytes", bytes.size()}};
       if (output == "path") {

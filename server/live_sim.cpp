@@ -9,10 +9,10 @@
 #include <filesystem>
 #include <numbers>
 
-#include "io/results_json.hpp"
 #include "batch_json.hpp"
-#include "live_parameters.hpp"
+#include "io/results_json.hpp"
 #include "io/sample_columns.hpp"
+#include "live_parameters.hpp"
 
 namespace auvtune::server {
 namespace {
@@ -469,9 +469,11 @@ void LiveSim::on_set_parameters(const Command& c, CommandResult& r) {
   if (!b.is_object() || !b.contains("parameters"))
     fail(422, "invalid", "parameters is missing; valid: an object {NAME: VALUE}", "parameters");
   const ParameterPatch p = parameter_patch(b["parameters"]);
-  if (!p.pid.empty()) io::pid_gains_from_json(p.pid, sim_->config().controllers.pid, "controllers.pid");
+  if (!p.pid.empty())
+    io::pid_gains_from_json(p.pid, sim_->config().controllers.pid, "controllers.pid");
   if (!p.adaptive.empty())
-    io::adaptive_gains_from_json(p.adaptive, sim_->config().controllers.adaptive, "controllers.adaptive");
+    io::adaptive_gains_from_json(p.adaptive, sim_->config().controllers.adaptive,
+                                 "controllers.adaptive");
   if (!p.setpoint.empty()) {
     engine::ScheduleRow base = sim_->schedule().rows()[sim_->schedule().segment_at(sim_->time_s())];
     base.t_s = 0.0;
@@ -484,7 +486,8 @@ void LiveSim::on_set_parameters(const Command& c, CommandResult& r) {
     applied.push_back("controllers.pid");
   }
   if (!p.adaptive.empty()) {
-    on_set_gains({"set_gains", {{"controller", "adaptive"}, {"gains", p.adaptive}}, c.by, {}}, part);
+    on_set_gains({"set_gains", {{"controller", "adaptive"}, {"gains", p.adaptive}}, c.by, {}},
+                 part);
     applied.push_back("controllers.adaptive");
   }
   if (p.controller) {

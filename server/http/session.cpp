@@ -2,10 +2,10 @@
 
 #include <sstream>
 
+#include "foxglove/session.hpp"
 #include "http/body.hpp"
 #include "http/security.hpp"
 #include "http/ws_session.hpp"
-#include "foxglove/session.hpp"
 
 namespace auvtune::server {
 namespace {
@@ -158,17 +158,20 @@ class HttpSession : public HttpSessionBase {
   // message, off loopback the token comes with the upgrade (?token=, the cookie or the bearer
   // header) or the upgrade is refused.
   void upgrade_foxglove(Request req) {
-    auto refuse = [&](http::status st, const std::string& code, const std::string& msg, const std::string& field) {
+    auto refuse = [&](http::status st, const std::string& code, const std::string& msg,
+                      const std::string& field) {
       send(json_response(st, error_json(code, msg, field), req.version(), false));
     };
-    if (auto err = srv_.check_host_origin(req, true)) return refuse(err->status, err->code, err->message, err->field);
+    if (auto err = srv_.check_host_origin(req, true))
+      return refuse(err->status, err->code, err->message, err->field);
     bool offered = false;
     for (auto it = req.find(http::field::sec_websocket_protocol);
          it != req.end() && it->name() == http::field::sec_websocket_protocol; ++it) {
       std::stringstream ss{std::string(it->value())};
       for (std::string p; std::getline(ss, p, ',');) {
         const auto b = p.find_first_not_of(" \t"), e = p.find_last_not_of(" \t");
-        if (b != std::string::npos && p.substr(b, e - b + 1) == foxglove::kSubprotocol) offered = true;
+        if (b != std::string::npos && p.substr(b, e - b + 1) == foxglove::kSubprotocol)
+          offered = true;
       }
     }
     if (!offered)
@@ -177,11 +180,14 @@ class HttpSession : public HttpSessionBase {
                         "; valid: " + foxglove::kSubprotocol,
                     "Sec-WebSocket-Protocol");
     if (!srv_.authenticated(req))
-      return refuse(http::status::unauthorized, "unauthorized",
-                    "this server needs its token: ws://HOST:PORT/foxglove?token=TOKEN (printed at start-up)", "token");
+      return refuse(
+          http::status::unauthorized, "unauthorized",
+          "this server needs its token: ws://HOST:PORT/foxglove?token=TOKEN (printed at start-up)",
+          "token");
     stream_.expires_never();
-    auto fs = std::make_shared<foxglove::Session>(stream_.release_socket(), srv_, std::move(slot_),
-                                                  "f-" + std::to_string(++srv_.session_counter) + "-" + random_hex(4));
+    auto fs = std::make_shared<foxglove::Session>(
+        stream_.release_socket(), srv_, std::move(slot_),
+        "f-" + std::to_string(++srv_.session_counter) + "-" + random_hex(4));
     fs->run(std::move(req));
   }
 

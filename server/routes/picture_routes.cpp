@@ -12,25 +12,32 @@
 namespace auvtune::server {
 using namespace routes;
 
-std::optional<ErrorBody> snapshot_params(const Json& body, SnapshotParams& out, const std::vector<std::string>& extra) {
+std::optional<ErrorBody> snapshot_params(const Json& body, SnapshotParams& out,
+                                         const std::vector<std::string>& extra) {
   auto invalid = [](std::string message, std::string field) {
-    return ErrorBody{http::status::unprocessable_entity, "invalid", std::move(message), std::move(field)};
+    return ErrorBody{http::status::unprocessable_entity, "invalid", std::move(message),
+                     std::move(field)};
   };
   for (const auto& [k, v] : body.items()) {
     if (k == "camera") {
       const auto c = v.is_string() ? render::parse_camera(v.get<std::string>()) : std::nullopt;
-      if (!c) return invalid("camera = " + v.dump() + " is not a camera; valid: iso, side, top, chase", "camera");
+      if (!c)
+        return invalid("camera = " + v.dump() + " is not a camera; valid: iso, side, top, chase",
+                       "camera");
       out.camera = *c;
     } else if (k == "size") {
       try {
-        if (!v.is_string()) throw std::invalid_argument("size = " + v.dump() + " is not a string \"WxH\"");
+        if (!v.is_string())
+          throw std::invalid_argument("size = " + v.dump() + " is not a string \"WxH\"");
         std::tie(out.width_px, out.height_px) = render::parse_size("size", v.get<std::string>());
       } catch (const std::invalid_argument& e) {
-        return invalid(std::string(e.what()) + " (each side 1 to " + std::to_string(render::kMaxImageSidePx) + ")",
+        return invalid(std::string(e.what()) + " (each side 1 to " +
+                           std::to_string(render::kMaxImageSidePx) + ")",
                        "size");
       }
     } else if (k == "trail_s") {
-      if (!v.is_number() || !(v.get<double>() >= 0.0) || v.get<double>() > Server::Impl::kTrailSeconds)
+      if (!v.is_number() || !(v.get<double>() >= 0.0) ||
+          v.get<double>() > Server::Impl::kTrailSeconds)
         return invalid("trail_s = " + v.dump() + " is out of range; valid: [0, " +
                            std::to_string(int(Server::Impl::kTrailSeconds)) + "] s",
                        "trail_s");
@@ -54,7 +61,8 @@ void Server::Impl::add_picture_routes() {
       return err(s, req, http::status::bad_request, "malformed",
                  "the body must be an object {\"camera\", \"size\", \"trail_s\"} (all optional)");
     SnapshotParams sp;
-    if (auto e = snapshot_params(body, sp)) return err(s, req, e->status, e->code, e->message, e->field);
+    if (auto e = snapshot_params(body, sp))
+      return err(s, req, e->status, e->code, e->message, e->field);
     snapshot_when_ready(s, req, sp.camera, sp.width_px, sp.height_px, sp.trail_s, 10);
   });
   // A report is rendered once, on the render thread, and cached beside the experiment
