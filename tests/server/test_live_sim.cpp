@@ -7,6 +7,7 @@
 #include <future>
 
 #include "io/config_json.hpp"
+#include "live_parameters.hpp"
 #include "live_sim.hpp"
 
 namespace auvtune::server {
@@ -72,6 +73,61 @@ TEST(LiveSim, RefusedGainsChangeNothingAndGoodOnesApplyWhole) {
   ASSERT_FALSE(h.events.empty());
   EXPECT_EQ(h.events.back()["event"], "gains");
   EXPECT_EQ(h.events.back()["by"], "test");
+}
+
+// set_parameters (the Foxglove endpoint's setParameters): one bad value among good ones for
+// three different commands refuses the set and changes nothing; a good set applies all of it,
+// with each part's event, and the listing reads the new values back by the same names.
+TEST(LiveSim, SetParametersIsAllOrNothingAcrossGainsControllerAndSetpoint) {
+  Harness h;
+  h.send("pause");
+  const Json before = h.sim->config_json();
+  CommandResult r = h.send("set_parameters", {{"parameters",
+                                               {{"controllers.pid.kp", {70, 70, 50}},
+                                                {"controllers.active", "adaptive"},
+                                                {"setpoint.theta_deg", 20},
+                                                {"controllers.adaptive.gamma", {1, 1, 1, 1, 1, -1}}}}});
+  ASSERT_FALSE(r.ok);
+  EXPECT_EQ(r.error.status, 422);
+  EXPECT_EQ(r.error.field, "controllers.adaptive.gamma[5]");
+  EXPECT_EQ(h.sim->config_json(), before);
+  for (const Json& bad : {Json{{"controllers.pid.nope", 1}}, Json{{"controllers.pid.inertia_estimate_from", "vehicle"}},
+                          Json{{"controllers.active", "lqr"}}, Json{{"setpoint.t", 3}}, Json::object()}) {
+    r = h.send("set_parameters", {{"parameters", bad}});
+    EXPECT_FALSE(r.ok) << bad.dump();
+    EXPECT_EQ(h.sim->config_json(), before) << bad.dump();
+  }
+  {
+    std::lock_guard l(h.m);
+    h.events.clear();
+  }
+  r = h.send("set_parameters", {{"parameters",
+                                 {{"controllers.pid.kp", {70, 70, 50}},
+                                  {"controllers.active", "adaptive"},
+                                  {"setpoint.theta_deg", 20}}}});
+  ASSERT_TRUE(r.ok) << r.error.field << ": " << r.error.message;
+  const Json after = h.sim->config_json();
+  EXPECT_EQ(after["controllers"]["pid"]["kp"], Json::parse("[70.0, 70.0, 50.0]"));
+  EXPECT_EQ(after["controller"], "adaptive");
+  const Json values = live_parameter_values(after, h.sim->status().t_s);
+  auto value = [&](const std::string& name) {
+    for (const Json& p : values)
+      if (p["name"] == name) return p;
+    return Json();
+  };
+  EXPECT_EQ(value("controllers.pid.kp")["value"], Json::parse("[70.0, 70.0, 50.0]"));
+  EXPECT_EQ(value("controllers.pid.kp")["type"], "float64_array");
+  EXPECT_EQ(value("controllers.active")["value"], "adaptive");
+  EXPECT_EQ(value("setpoint.theta_deg")["value"], 20.0);
+  EXPECT_EQ(value("setpoint.theta_deg")["type"], "float64");
+  EXPECT_EQ(value("setpoint.psi_deg")["value"], before["live"]["schedule"][0]["psi_deg"]);
+  EXPECT_TRUE(value("controllers.pid.inertia_estimate_from").is_null());  // derived: not a parameter
+  std::vector<std::string> names;
+  {
+    std::lock_guard l(h.m);
+    for (const Json& e : h.events) names.push_back(e["event"]);
+  }
+  EXPECT_EQ(names, (std::vector<std::string>{"gains", "controller", "setpoint"}));
 }
 
 TEST(LiveSim, LoopSnapshotFollowsTheCommandsBeforeItAndHoldsTogether) {
