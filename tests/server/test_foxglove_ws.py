@@ -14,11 +14,13 @@ import json
 import os
 import struct
 import sys
+import threading
+import time
 import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from auvtune_testlib import (HandshakeRefused, ServerProc, WSClient, binary_from_argv,  # noqa: E402
-                             http_request)
+                             http_request, tcp_send_queue)
 
 BIN = None
 SUBPROTOCOL = {"Sec-WebSocket-Protocol": "foxglove.websocket.v1"}
@@ -189,6 +191,82 @@ class FoxgloveMalformedTests(unittest.TestCase):
             WSClient("127.0.0.1", self.server.port, path="/foxglove", headers=SUBPROTOCOL,
                      host_header="evil.example")
         self.assertEqual(e.exception.status, 400)
+
+
+class FoxgloveStalledClientTests(unittest.TestCase):
+    """A Foxglove client that stops reading loses its own oldest data frames (and is told how
+    many), while another client gets every message and the simulation keeps its deadlines."""
+
+    RATED = ["/auv/state", "/auv/setpoint", "/tf", "/auv/theta_hat"]
+
+    def test_a_stalled_client_drops_its_frames_and_nobody_else_notices(self):
+        # Every sample on four channels (about 2 MB/s) fills the stalled client's buffers soon.
+        args = ["--scenario", "paper-table4"]
+        for t in self.RATED:
+            args += ["--foxglove-rate", t + "=1000"]
+        srv = ServerProc(BIN, args=args).start()
+        try:
+            self.assertEqual(srv.put("/api/controller", {"controller": "adaptive"}).status, 200)
+            stalled = WSClient("127.0.0.1", srv.port, path="/foxglove", headers=SUBPROTOCOL, rcvbuf=4096)
+            channels = None
+            while channels is None:  # the greeting, then it stops reading
+                op, data = stalled.recv_message()
+                if op == WSClient.OP_TEXT and json.loads(data)["op"] == "advertise":
+                    channels = {c["topic"]: c["id"] for c in json.loads(data)["channels"]}
+            stalled.send_json({"op": "subscribe", "subscriptions": [
+                {"id": i, "channelId": channels[t]} for i, t in enumerate(self.RATED)]})
+            reader = WSClient("127.0.0.1", srv.port, path="/foxglove", headers=SUBPROTOCOL)
+            reader.send_json({"op": "subscribe", "subscriptions": [{"id": 1, "channelId": channels["/auv/state"]}]})
+            stamps, stop, errors = [], threading.Event(), []
+
+            def read():
+                try:
+                    while not stop.is_set():
+                        op, data = reader.recv_message(timeout=5.0)
+                        if op == WSClient.OP_BIN and data[0] == 1:
+                            stamps.append(struct.unpack_from("<Q", data, 5)[0])
+                except Exception as e:  # noqa: BLE001 - reported below
+                    errors.append(e)
+
+            t = threading.Thread(target=read)
+            t.start()
+            h0 = srv.health()
+            # Until the kernel's send queue towards the stalled client stops growing (it is full),
+            # then 1 s more: past that the server's own queue for it (512 frames) overflows.
+            start, last_q = time.monotonic(), None
+            while time.monotonic() - start < 20.0:
+                q = tcp_send_queue(srv.port, stalled.sock.getsockname()[1])
+                if q is not None and q > 0 and q == last_q and time.monotonic() - start > 2.0:
+                    break
+                last_q = q
+                time.sleep(0.25)
+            time.sleep(1.0)
+            h1 = srv.health()
+            stop.set()
+            t.join()
+            self.assertEqual(errors, [])
+            # The reading client has every sample: consecutive timestamps 1 ms apart.
+            steps = {b - a for a, b in zip(stamps, stamps[1:])}
+            self.assertEqual(steps, {1000000}, sorted(steps)[:5])
+            self.assertGreater(len(stamps), 2000)
+            # The simulation thread is not held up by a client (a miss or two from the OS, as in
+            # test_server's stalled /ws client, is allowed on a loaded machine).
+            self.assertLessEqual(h1["sim"]["missed_deadlines"] - h0["sim"]["missed_deadlines"], 2)
+            # The stalled client, reading again, is told that it lost frames.
+            warned = None
+            deadline = time.monotonic() + 20.0
+            while warned is None and time.monotonic() < deadline:
+                op, data = stalled.recv_message(timeout=10.0)
+                if op == WSClient.OP_TEXT:
+                    m = json.loads(data)
+                    if m["op"] == "status" and "dropped" in m["message"]:
+                        warned = m
+            self.assertIsNotNone(warned)
+            self.assertEqual(warned["level"], 1)
+            reader.close()
+            stalled.close()
+        finally:
+            srv.stop()
 
 
 def main():
