@@ -119,9 +119,11 @@ void Hub::on_batch(const StateBatch& b) {
   for (const auto& s : sessions_)
     for (Channel c : kRated)
       if (s->subscription(c)) wanted[index(c)] = any = true;
-  const long cap =
-      std::max<long>(1, std::lround(kMaxWallFactor * LiveSim::kBatchPeriod_s * 1e9 /
-                                    static_cast<double>(period_ns_[index(Channel::kState)])));
+  // Each channel's most messages in one batch (about kBatchPeriod_s of wall time).
+  auto cap = [&](int k) {
+    return std::max<long>(1, std::lround(kMaxWallFactor * LiveSim::kBatchPeriod_s * 1e9 /
+                                         static_cast<double>(period_ns_[k])));
+  };
   std::array<long, fg::kChannelCount> sent{};
   engine::ControllerTelemetry tel;
   tel.restoring_hat_Nm = std::numeric_limits<double>::quiet_NaN();  // not streamed
@@ -134,7 +136,7 @@ void Hub::on_batch(const StateBatch& b) {
       const int k = index(c);
       if (t_ns < next_due_ns_[k]) continue;
       next_due_ns_[k] = (t_ns / period_ns_[k] + 1) * period_ns_[k];
-      if (wanted[k] && sent[k] < cap) due[k] = any_due = true;
+      if (wanted[k] && sent[k] < cap(k)) due[k] = any_due = true;
     }
     if (!any || !any_due) continue;
     tel.theta_hat = i < b.theta_hat.size() ? b.theta_hat[i] : engine::Vec6::Zero().eval();
