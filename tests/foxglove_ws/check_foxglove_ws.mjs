@@ -12,7 +12,7 @@
 //     subprotocol required, the token required off loopback and accepted in the URL query.
 //
 // Usage: node check_foxglove_ws.mjs AUVTUNE_BINARY (node's test runner; tests/CMakeLists.txt).
-import { test } from "node:test";
+import { after, test } from "node:test";
 import assert from "node:assert/strict";
 import { spawn } from "node:child_process";
 import { mkdtempSync, rmSync } from "node:fs";
@@ -30,6 +30,10 @@ if (!binary) {
 }
 const work = mkdtempSync(join(tmpdir(), "auvtune-foxglove-"));
 const servers = [];
+// The servers' pipes would keep node running: they are stopped once the tests are done.
+after(() => {
+  for (const s of servers) s.kill("SIGTERM");
+});
 process.on("exit", () => {
   for (const s of servers) s.kill("SIGKILL");
   rmSync(work, { recursive: true, force: true });
@@ -109,6 +113,8 @@ function connect(url, options = {}) {
         waiters.splice(waiters.indexOf(w), 1);
         reject(new Error(`no ${kind} in ${ms} ms; saw ${[...new Set(events.map((e) => e.kind))].join(", ")}`));
       }, ms);
+      // A wait that loses a race (a service's response against its failure) must not hold node.
+      w.timer.unref();
       waiters.push(w);
     });
   };
@@ -119,9 +125,12 @@ function connect(url, options = {}) {
 function refusedStatus(url, options = {}, protocols = [FoxgloveClient.SUPPORTED_SUBPROTOCOL]) {
   return new Promise((resolve, reject) => {
     const ws = new WebSocket(url, protocols, options);
-    ws.on("unexpected-response", (_req, res) => {
+    ws.on("unexpected-response", (req, res) => {
       resolve(res.statusCode);
-      ws.terminate();
+      // Our side hangs up: the server half-closes after a refusal and would hold the socket
+      // (and so node) until its write timeout.
+      res.destroy();
+      req.destroy();
     });
     ws.on("open", () => {
       ws.close();
