@@ -13,6 +13,7 @@ well-behaved client never would); tests/foxglove_ws/ drives the endpoint with Fo
 import json
 import os
 import struct
+import subprocess
 import sys
 import threading
 import time
@@ -191,6 +192,21 @@ class FoxgloveMalformedTests(unittest.TestCase):
             WSClient("127.0.0.1", self.server.port, path="/foxglove", headers=SUBPROTOCOL,
                      host_header="evil.example")
         self.assertEqual(e.exception.status, 400)
+
+
+class FoxgloveRateFlagTests(unittest.TestCase):
+    def test_bad_rates_are_usage_errors_naming_the_topic_or_the_range(self):
+        for spec, words in [("/auv/nope=5", ["/auv/nope", "/auv/state", "/tf"]),
+                            ("/auv/events=5", ["/auv/events", "valid"]),
+                            ("/auv/state=0", ["0.1 to 1000"]),
+                            ("/auv/state=fast", ["fast", "0.1 to 1000"]),
+                            ("state", ["TOPIC=HZ"])]:
+            with self.subTest(spec=spec):
+                r = subprocess.run([BIN, "serve", "--port", "0", "--foxglove-rate", spec],
+                                   capture_output=True, text=True, timeout=30, stdin=subprocess.DEVNULL)
+                self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
+                for w in words:
+                    self.assertIn(w, r.stderr)
 
 
 class FoxgloveStalledClientTests(unittest.TestCase):
