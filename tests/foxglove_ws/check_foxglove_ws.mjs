@@ -7,7 +7,7 @@
 //   - parameters: read, set (seen in GET /api/config), a refused value that changes nothing and
 //     is answered with the current value, a change by REST pushed to a subscriber;
 //   - services: pause, step (the time moves by exactly the steps), a refused step, reset (a new
-//     session id), snapshot (a PNG);
+//     session id), snapshot (a PNG in the answer or a file);
 //   - the guards: a foreign Origin refused and one given with --allow-origin accepted, the
 //     subprotocol required, the token required off loopback and accepted in the URL query.
 //
@@ -15,7 +15,7 @@
 import { after, test } from "node:test";
 import assert from "node:assert/strict";
 import { spawn } from "node:child_process";
-import { mkdtempSync, rmSync } from "node:fs";
+import { mkdtempSync, readFileSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
 
@@ -292,6 +292,12 @@ test("serverInfo, channels, 2 s of state, parameters and services with FoxgloveC
   const png = Buffer.from(snap.png_base64, "base64");
   assert.equal(png.length, snap.bytes);
   assert.deepEqual([...png.subarray(0, 8)], [0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a]);
+  const onDisk = await callService(conn, services, "snapshot", { size: "32x24", camera: "top", output: "path" });
+  assert.equal(onDisk.png_base64, undefined);
+  const file = readFileSync(onDisk.path);
+  assert.equal(file.length, onDisk.bytes);
+  assert.deepEqual([...file.subarray(0, 4)], [0x89, 0x50, 0x4e, 0x47]);
+  await assert.rejects(callService(conn, services, "snapshot", { camera: "fisheye" }), /camera/);
 
   // Reset: a new session id, in the answer and in a new serverInfo.
   const fromReset = conn.events.length;
