@@ -5,7 +5,8 @@
 //   - 2 s and more of /auv/state decoded: timestamps that advance with the simulated time (the
 //     message's own "t"), 100 Hz by default, time frames that keep up; /tf's two frames; /scene;
 //   - parameters: read, set (seen in GET /api/config), a refused value that changes nothing and
-//     is answered with the current value, a change by REST pushed to a subscriber;
+//     is answered with the current value, changes by REST (a gain, the setpoint) pushed to
+//     subscribers;
 //   - services: pause, step (the time moves by exactly the steps), a refused step, reset (a new
 //     session id), snapshot (a PNG in the answer or a file);
 //   - the guards: a foreign Origin refused and one given with --allow-origin accepted, the
@@ -249,6 +250,15 @@ test("serverInfo, channels, 2 s of state, parameters and services with FoxgloveC
   assert.equal((await rest(port, "PUT", "/api/gains/pid", { kp: [80, 80, 60] })).status, 200);
   const pushed = await conn.next("parameterValues", (p) => p.id === undefined && param(p, "controllers.pid.kp"), 10000, fromRest);
   assert.deepEqual(param(pushed, "controllers.pid.kp").value, [80, 80, 60]);
+
+  // Subscribed to every parameter (an empty list): a setpoint put by REST comes as setpoint.*.
+  conn.client.subscribeParameterUpdates([]);
+  const fromSetpoint = conn.events.length;
+  assert.equal((await rest(port, "PUT", "/api/setpoint", { theta_deg: 15 })).status, 200);
+  const pushedSp = await conn.next("parameterValues", (p) => p.id === undefined && param(p, "setpoint.theta_deg"), 10000, fromSetpoint);
+  assert.equal(param(pushedSp, "setpoint.theta_deg").value, 15);
+  conn.client.unsubscribeParameterUpdates([]);
+  conn.client.subscribeParameterUpdates(["controllers.pid.kp"]);
 
   // A refused value: a status naming it, the current value in the answer, nothing changed;
   // with a good value beside it, that one is not applied either.
