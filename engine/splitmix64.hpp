@@ -3,9 +3,9 @@
 // a sweep that must give the same numbers on every machine uses a generator and transforms that
 // are written out here: SplitMix64 (Steele, Lea and Flood, "Fast splittable pseudorandom number
 // generators", OOPSLA 2014; the constants of Vigna's reference splitmix64.c), 53-bit uniforms,
-// and Box-Muller for normals. The only libm calls are log, sqrt and cos of the Box-Muller
-// transform; sqrt is exact in IEEE 754, log and cos are glibc's (faithfully rounded, the same on
-// every x86-64 and aarch64 glibc since 2.28).
+// Box-Muller for the sweeps' normals and a ziggurat for the plant's. The only libm calls are log,
+// sqrt, cos and exp; sqrt is exact in IEEE 754, the others are glibc's (faithfully rounded, the
+// same on every x86-64 and aarch64 glibc since 2.28).
 #pragma once
 
 #include <cmath>
@@ -52,31 +52,73 @@ class SplitMix64 {
   uint64_t state_;
 };
 
+// The layers of a 128-layer ziggurat for the standard normal (Marsaglia and Tsang, "The
+// ziggurat method for generating random variables", J. Stat. Softw. 5(8), 2000, in Doornik's
+// ZIGNOR form, "An improved ziggurat method to generate normal random samples", 2005): x[0] is
+// the base strip's pseudo-width V / f(R), x[1] = R, x[i] the right edge of strip i, x[128] = 0;
+// ratio[i] = x[i+1] / x[i]. Built once from exp, log and sqrt (glibc's, as above).
+struct ZigguratTable {
+  static constexpr int kLayers = 128;
+  static constexpr double kR = 3.442619855899;           // start of the tail
+  static constexpr double kV = 9.91256303526217e-3;       // area of each layer
+  double x[kLayers + 1];
+  double ratio[kLayers];
+  ZigguratTable() {
+    const double f = std::exp(-0.5 * kR * kR);
+    x[0] = kV / f;
+    x[1] = kR;
+    for (int i = 2; i < kLayers; ++i)
+      x[i] = std::sqrt(-2.0 * std::log(kV / x[i - 1] + std::exp(-0.5 * x[i - 1] * x[i - 1])));
+    x[kLayers] = 0.0;
+    for (int i = 0; i < kLayers; ++i) ratio[i] = x[i + 1] / x[i];
+  }
+  static const ZigguratTable& get() {
+    static const ZigguratTable table;
+    return table;
+  }
+};
+
 // Standard normals for the plant's noise (PLANT.md 3-5), where draws are many (a few per physics
-// step) and each stream has one consumer: Box-Muller keeping both outputs, the cosine one first
-// and the sine one at the next call. Half the libm work of SplitMix64::normal per draw; the
-// sequence is fixed by the seed and the number of draws, as PLANT.md asks.
+// step) and each stream has one consumer: the ziggurat above, exact (not an approximation: the
+// strips' rejection tests make the output N(0, 1) to double precision). One SplitMix64 output
+// usually makes one normal (its top 53 bits the uniform, its low 7 bits the strip), accepted
+// 98.8 % of the time with a multiply and a compare; Box-Muller needed a log and a sine or
+// cosine per two normals, three quarters of the plant run's noise cost (issue 17). The sequence
+// is fixed by the seed and the number of draws, as PLANT.md asks (how many outputs a draw takes
+// depends only on the stream).
 class GaussianStream {
  public:
-  explicit GaussianStream(uint64_t seed) : rng_(seed) {}
+  explicit GaussianStream(uint64_t seed) : rng_(seed), z_(&ZigguratTable::get()) {}
   double next() {
-    if (has_spare_) {
-      has_spare_ = false;
-      return spare_;
+    for (;;) {
+      const uint64_t r = rng_.next();
+      const int i = static_cast<int>(r & (ZigguratTable::kLayers - 1));
+      // Uniform in [-1, 1) on the 2^-52 grid from the top 53 bits.
+      const double u = static_cast<double>(r >> 11) * 0x1.0p-52 - 1.0;
+      if (std::abs(u) < z_->ratio[i]) return u * z_->x[i];  // inside the strip's rectangle
+      if (i == 0) return tail(u < 0.0);
+      // The wedge between the rectangle and the density: accept under f.
+      const double xx = u * z_->x[i];
+      const double f0 = std::exp(-0.5 * (z_->x[i] * z_->x[i] - xx * xx));
+      const double f1 = std::exp(-0.5 * (z_->x[i + 1] * z_->x[i + 1] - xx * xx));
+      if (f1 + rng_.uniform01() * (f0 - f1) < 1.0) return xx;
     }
-    const double u1 = 1.0 - rng_.uniform01();
-    const double u2 = rng_.uniform01();
-    const double r = std::sqrt(-2.0 * std::log(u1));
-    const double a = 2.0 * M_PI * u2;
-    spare_ = r * std::sin(a);
-    has_spare_ = true;
-    return r * std::cos(a);
   }
 
  private:
+  // Marsaglia's tail beyond R: 1 - u is in (0, 1], so the logs are finite.
+  double tail(bool negative) {
+    const double R = ZigguratTable::kR;
+    double x, y;
+    do {
+      x = std::log(1.0 - rng_.uniform01()) / R;  // <= 0
+      y = std::log(1.0 - rng_.uniform01());
+    } while (-2.0 * y < x * x);
+    return negative ? x - R : R - x;
+  }
+
   SplitMix64 rng_;
-  double spare_ = 0.0;
-  bool has_spare_ = false;
+  const ZigguratTable* z_;
 };
 
 }  // namespace auvtune::engine

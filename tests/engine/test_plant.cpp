@@ -365,6 +365,35 @@ TEST(PlantCurrent, VehicleDriftingWithTheWaterFeelsNothing) {
   EXPECT_LT(worst_w, 1e-12);
 }
 
+// The plant's normals (the ziggurat of splitmix64.hpp): 1e6 draws of a fixed seed against N(0, 1).
+// Standard errors: mean 0.001, variance 0.0014, fourth moment 0.0098; the share beyond the
+// ziggurat's tail start R = 3.4426 (2 (1 - Phi(R)) = 5.76e-4, through the tail branch) 2.4e-5,
+// and each share below a quantile at most 5e-4. The bounds are 4 to 5 of them, so a wrong strip
+// table, wedge test or tail shows and the fixed seed keeps the test deterministic.
+TEST(PlantNoise, ZigguratNormalsHaveTheNormalMomentsTailAndQuantiles) {
+  GaussianStream rng(2024);
+  const int n = 1000000;
+  double s1 = 0, s2 = 0, s4 = 0;
+  long beyond_R = 0;
+  const double q[] = {-1.959964, -1.0, 0.0, 0.674490, 2.575829};  // Phi = .025 .1587 .5 .75 .995
+  const double p[] = {0.025, 0.158655, 0.5, 0.75, 0.995};
+  long below[5] = {0, 0, 0, 0, 0};
+  for (int k = 0; k < n; ++k) {
+    const double z = rng.next();
+    s1 += z;
+    s2 += z * z;
+    s4 += z * z * z * z;
+    beyond_R += std::abs(z) > ZigguratTable::kR;
+    for (int j = 0; j < 5; ++j) below[j] += z < q[j];
+  }
+  EXPECT_NEAR(s1 / n, 0.0, 0.005);
+  EXPECT_NEAR(s2 / n, 1.0, 0.007);
+  EXPECT_NEAR(s4 / n, 3.0, 0.05);
+  EXPECT_NEAR(static_cast<double>(beyond_R) / n, 5.76e-4, 1.2e-4);
+  for (int j = 0; j < 5; ++j)
+    EXPECT_NEAR(static_cast<double>(below[j]) / n, p[j], 5 * std::sqrt(p[j] * (1 - p[j]) / n)) << j;
+}
+
 // PLANT.md 3: x_k+1 = a x_k + sigma sqrt(1 - a^2) N(0,1), a = exp(-dt / T), x_0 = 0: stationary
 // standard deviation sigma and lag-1 autocorrelation a. With T = dt (a = 1/e), 1e5 steps give
 // the sample sigma a standard error of about sqrt((1 + a^2) / (1 - a^2) / (2 N)) = 0.26 %, the
