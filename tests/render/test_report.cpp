@@ -548,8 +548,21 @@ TEST(PlantReport, ThrustFigureShowsThrustLimitsAndTheMissingRollTorque) {
     return n;
   };
   EXPECT_EQ(off_zero(roll, y0, achieved), 0) << "no roll torque is achieved";
-  EXPECT_GT(CountColour(f.image, {roll.x0_px, y0 - 1, roll.x1_px, y0 + 2}, achieved, 20),
-            (roll.x1_px - roll.x0_px) / 2);
+  // The achieved line on zero along most of the panel: columns with a dark neutral (black
+  // anti-aliased to grey, not the vermilion of the demand) pixel within a pixel of y(0). A 1 px
+  // line between two pixel rows is two greys of about 60 and 90, neither within 20 of black, so
+  // the test looks for darkness, not for the exact colour.
+  long on_zero = 0;
+  for (int x = roll.x0_px; x < roll.x1_px; ++x) {
+    bool dark = false;
+    for (int y = y0 - 1; y <= y0 + 1; ++y) {
+      const r::Rgba c = f.image.at(x, y);
+      const int lo = std::min({c.r, c.g, c.b}), hi = std::max({c.r, c.g, c.b});
+      dark = dark || (hi - lo <= 20 && (c.r + c.g + c.b) / 3 < 128);
+    }
+    on_zero += dark;
+  }
+  EXPECT_GT(on_zero, (roll.x1_px - roll.x0_px) / 2);  // (the dashed demand covers it near 0)
   long off_zero_demanded = 0;
   for (int y = roll.y0_px; y < roll.y1_px; ++y)
     if (std::abs(y - y0) > 3)
