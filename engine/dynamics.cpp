@@ -97,55 +97,125 @@ __attribute__((optimize("no-tree-slp-vectorize"))) void paper_derivative(
 }
 
 // PLANT.md 1-4: MODEL.md's equations with hydrostatics, the current (drag on v_r), the
-// disturbance torque and added mass. Kept apart from `derivative` so that a run with these parts
-// off computes exactly what it did before they existed. The parts that are on are template
-// arguments: rk4_step picks the instance once per step, so a stage neither tests the config
-// nor pays for a part that is off.
+// disturbance torque and added mass, on the packed layout one component at a time as
+// paper_derivative is (Eigen's three-vector expressions cost twice the instructions: issue 12's
+// BM_PoolRealistic). Kept apart from paper_derivative so that a run with these parts off computes
+// exactly what it did before they existed. The parts that are on are template arguments:
+// rk4_step picks the instance once per step, so a stage neither tests the config nor pays for a
+// part that is off.
+struct PlantStepConstants {
+  double inv_m[3];          // 1 / (M + A_1) per axis (1 / M without added mass)
+  double inv_j[3];          // 1 / (I + A_2) per axis (1 / I without added mass)
+  double j[3];              // I + A_2 per axis (I without added mass)
+  double mass_kg;           // M
+  double net_weight_N;      // W - B
+  double buoyancy_N;        // B
+  const double* r_B_m;      // centre of buoyancy, body
+  const double* A1_kg;      // A_1 diagonal
+  const double* v_c_N_mps;  // current, NED, held over the step
+  const double* tau_held_B_Nm;
+};
+
 template <bool kCurrent, bool kHydrostatics, bool kAddedMass>
-__attribute__((optimize("no-tree-slp-vectorize"))) Packed derivative_plant(const VehicleConfig& veh, const Vec3& inv_I, const Packed& s,
-                        const BodyWrench& actuator, const ContactSet* contacts,
-                        const ContactConfig& cp, const PlantStep& ps, const Vec3& tau_wave_B,
-                        const Vec3& inv_mass, const Vec3& inv_inertia) {
-  const PlantConfig& pc = *ps.plant;
-  const Vec3 v = s.segment<3>(3);
-  const Vec3 w = s.segment<3>(10);
-  const double qw = s[6];
-  const Vec3 qv = s.segment<3>(7);
+__attribute__((optimize("no-tree-slp-vectorize"))) void plant_derivative(
+    const VehicleConfig& veh, const PlantStepConstants& k, const double* s,
+    const BodyWrench& actuator, const ContactSet* contacts, const ContactConfig& cp,
+    const Vec3& tau_wave_B, double* d) {
+  const double vx = s[3], vy = s[4], vz = s[5];
+  const double qw = s[6], ux = s[7], uy = s[8], uz = s[9];
+  const double wx = s[10], wy = s[11], wz = s[12];
+  // 1 / |q|^2 once for the rotations below (the stage quaternion is not unit).
+  const double inv_n2 = 1.0 / (qw * qw + ((ux * ux + uy * uy) + uz * uz));
 
-  // R^T v_c: the current seen from the body (the conjugate rotates NED into body).
-  const Vec3 vc_B = kCurrent ? rotate_unnormalised(qw, -qv, ps.v_c_N_mps) : Vec3::Zero();
-  const Vec3 v_r = v - vc_B;
-  Vec3 force = actuator.f_B_N + drag_force_B(veh, v_r);
-  Vec3 torque = actuator.tau_B_Nm + disturbance_torque_B(veh, w) + ps.tau_held_B_Nm + tau_wave_B;
-  if constexpr (kHydrostatics) {
-    const Vec3 down_B = down_axis_B(qw, qv);
-    force += (ps.weight_N - pc.hydrostatics.buoyancy_N) * down_B;
-    torque += pc.hydrostatics.r_B_m.cross(-pc.hydrostatics.buoyancy_N * down_B);
+  // R^T v_c, the current seen from the body: v_c + 2/|q|^2 (-qw (u x v_c) + u x (u x v_c)).
+  double cbx = 0.0, cby = 0.0, cbz = 0.0;
+  if constexpr (kCurrent) {
+    const double cx = k.v_c_N_mps[0], cy = k.v_c_N_mps[1], cz = k.v_c_N_mps[2];
+    const double ax = uy * cz - uz * cy, ay = uz * cx - ux * cz, az = ux * cy - uy * cx;
+    const double kq = 2.0 * inv_n2;
+    cbx = cx + kq * ((uy * az - uz * ay) - qw * ax);
+    cby = cy + kq * ((uz * ax - ux * az) - qw * ay);
+    cbz = cz + kq * ((ux * ay - uy * ax) - qw * az);
   }
-  if (contacts && contacts->count > 0) add_contact_wrench(s, *contacts, cp, force, torque);
+  const double rx = vx - cbx, ry = vy - cby, rz = vz - cbz;  // v_r
 
-  const Vec3& I = veh.inertia_kgm2;
-  const double M = veh.mass_kg;
-  Packed d;
-  d.segment<3>(0) = rotate_unnormalised(qw, qv, v);
+  const Vec3& Dl = veh.drag_linear_Nspm;
+  const Vec3& Dq = veh.drag_quadratic_Ns2pm2;
+  const Vec3& a = veh.damping_quadratic_Nms2;
+  const Vec3& b = veh.damping_linear_Nms;
+  double fx = actuator.f_B_N.x() - (Dl.x() * rx + Dq.x() * (std::abs(rx) * rx));
+  double fy = actuator.f_B_N.y() - (Dl.y() * ry + Dq.y() * (std::abs(ry) * ry));
+  double fz = actuator.f_B_N.z() - (Dl.z() * rz + Dq.z() * (std::abs(rz) * rz));
+  double tx = actuator.tau_B_Nm.x() - (a.x() * (std::abs(wx) * wx) + b.x() * wx) +
+              (k.tau_held_B_Nm[0] + tau_wave_B.x());
+  double ty = actuator.tau_B_Nm.y() - (a.y() * (std::abs(wy) * wy) + b.y() * wy) +
+              (k.tau_held_B_Nm[1] + tau_wave_B.y());
+  double tz = actuator.tau_B_Nm.z() - (a.z() * (std::abs(wz) * wz) + b.z() * wz) +
+              (k.tau_held_B_Nm[2] + tau_wave_B.z());
+  if constexpr (kHydrostatics) {
+    // R^T e_3 (down in body axes), then f = (W - B) R^T e_3 and r_B x (-B R^T e_3).
+    const double ex = inv_n2 * (2.0 * (ux * uz - qw * uy));
+    const double ey = inv_n2 * (2.0 * (uy * uz + qw * ux));
+    const double ez = inv_n2 * (((qw * qw - ux * ux) - uy * uy) + uz * uz);
+    fx += k.net_weight_N * ex;
+    fy += k.net_weight_N * ey;
+    fz += k.net_weight_N * ez;
+    const double bx = -k.buoyancy_N * ex, by = -k.buoyancy_N * ey, bz = -k.buoyancy_N * ez;
+    const double* r = k.r_B_m;
+    tx += r[1] * bz - r[2] * by;
+    ty += r[2] * bx - r[0] * bz;
+    tz += r[0] * by - r[1] * bx;
+  }
+  if (contacts && contacts->count > 0) {
+    Vec3 force(fx, fy, fz), torque(tx, ty, tz);
+    add_contact_wrench(Eigen::Map<const Packed>(s), *contacts, cp, force, torque);
+    fx = force.x(), fy = force.y(), fz = force.z();
+    tx = torque.x(), ty = torque.y(), tz = torque.z();
+  }
+  // dp_N/dt = R v: v + 2/|q|^2 (qw (u x v) + u x (u x v)).
+  {
+    const double kq = 2.0 * inv_n2;
+    const double cx = uy * vz - uz * vy, cy = uz * vx - ux * vz, cz = ux * vy - uy * vx;
+    d[0] = vx + kq * (qw * cx + (uy * cz - uz * cy));
+    d[1] = vy + kq * (qw * cy + (uz * cx - ux * cz));
+    d[2] = vz + kq * (qw * cz + (ux * cy - uy * cx));
+  }
+  const double wvx = wy * vz - wz * vy, wvy = wz * vx - wx * vz, wvz = wx * vy - wy * vx;
+  const double hx = k.j[0] * wx, hy = k.j[1] * wy, hz = k.j[2] * wz;  // (I + A_2) w
+  const double whx = wy * hz - wz * hy, why = wz * hx - wx * hz, whz = wx * hy - wy * hx;
   if constexpr (kAddedMass) {
     // PLANT.md 2: (M + A_1) dv/dt = -M w x v - w x (A_1 v_r) - A_1 (w x R^T v_c) + F,
-    //             (I + A_2) dw/dt = -w x (I w) - w x (A_2 w) - v_r x (A_1 v_r) + T.
-    const Vec3& A1 = pc.added_mass.A1_kg;
-    const Vec3& A2 = pc.added_mass.A2_kgm2;
-    d.segment<3>(3) = (force - M * w.cross(v) - w.cross(A1.cwiseProduct(v_r)) -
-                       A1.cwiseProduct(w.cross(vc_B)))
-                          .cwiseProduct(inv_mass);
-    d.segment<3>(10) = (torque - w.cross(I.cwiseProduct(w)) - w.cross(A2.cwiseProduct(w)) -
-                        munk_term_B(A1, v_r))
-                           .cwiseProduct(inv_inertia);
+    //             (I + A_2) dw/dt = -w x ((I + A_2) w) - v_r x (A_1 v_r) + T.
+    const double* A1 = k.A1_kg;
+    const double px = A1[0] * rx, py = A1[1] * ry, pz = A1[2] * rz;  // A_1 v_r
+    const double wpx = wy * pz - wz * py, wpy = wz * px - wx * pz, wpz = wx * py - wy * px;
+    double gx = fx - k.mass_kg * wvx - wpx, gy = fy - k.mass_kg * wvy - wpy,
+           gz = fz - k.mass_kg * wvz - wpz;
+    if constexpr (kCurrent) {
+      gx -= A1[0] * (wy * cbz - wz * cby);
+      gy -= A1[1] * (wz * cbx - wx * cbz);
+      gz -= A1[2] * (wx * cby - wy * cbx);
+    }
+    d[3] = gx * k.inv_m[0];
+    d[4] = gy * k.inv_m[1];
+    d[5] = gz * k.inv_m[2];
+    // The Munk moment v_r x (A_1 v_r).
+    const double mx = ry * pz - rz * py, my = rz * px - rx * pz, mz = rx * py - ry * px;
+    d[10] = (tx - whx - mx) * k.inv_j[0];
+    d[11] = (ty - why - my) * k.inv_j[1];
+    d[12] = (tz - whz - mz) * k.inv_j[2];
   } else {
-    d.segment<3>(3) = force * (1.0 / M) - w.cross(v);
-    d.segment<3>(10) = (torque - w.cross(I.cwiseProduct(w))).cwiseProduct(inv_I);
+    d[3] = fx * k.inv_m[0] - wvx;
+    d[4] = fy * k.inv_m[1] - wvy;
+    d[5] = fz * k.inv_m[2] - wvz;
+    d[10] = (tx - whx) * k.inv_j[0];
+    d[11] = (ty - why) * k.inv_j[1];
+    d[12] = (tz - whz) * k.inv_j[2];
   }
-  d[6] = -0.5 * qv.dot(w);
-  d.segment<3>(7) = 0.5 * (qw * w + qv.cross(w));
-  return d;
+  d[6] = -0.5 * ((ux * wx + uy * wy) + uz * wz);
+  d[7] = 0.5 * (qw * wx + (uy * wz - uz * wy));
+  d[8] = 0.5 * (qw * wy + (uz * wx - ux * wz));
+  d[9] = 0.5 * (qw * wz + (ux * wy - uy * wx));
 }
 
 }  // namespace
@@ -202,32 +272,50 @@ template <bool kCurrent, bool kHydrostatics, bool kAddedMass>
 RigidBodyState rk4_step_plant(const VehicleConfig& veh, const RigidBodyState& x,
                               const BodyWrench& actuator, const ContactSet* contacts,
                               const ContactConfig& cp, double h, const PlantStep& ps) {
-  const Vec3 inv_I = veh.inertia_kgm2.cwiseInverse();
-  const Packed s0 = pack(x);
-  {
-    // The wave at the three distinct stage times t_k, t_k + h/2, t_k + h (PLANT.md 4).
-    Vec3 wave[3] = {Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
-    if (!ps.plant->disturbance.wave.empty()) {
-      for (int i = 0; i < 3; ++i)
-        wave[i] = wave_torque_B_Nm(ps.plant->disturbance.wave, ps.t0_s + 0.5 * h * i);
-    }
-    // 1 / (M + A_1) and 1 / (I + A_2) once per step rather than a division per stage.
-    Vec3 inv_m = Vec3::Zero(), inv_j = inv_I;
-    if constexpr (kAddedMass) {
-      inv_m = (ps.plant->added_mass.A1_kg + Vec3::Constant(veh.mass_kg)).cwiseInverse();
-      inv_j = (veh.inertia_kgm2 + ps.plant->added_mass.A2_kgm2).cwiseInverse();
-    }
-    auto f = [&](const Packed& s, const Vec3& wave_B) {
-      return derivative_plant<kCurrent, kHydrostatics, kAddedMass>(veh, inv_I, s, actuator, contacts, cp, ps, wave_B, inv_m, inv_j);
-    };
-    const Packed k1 = f(s0, wave[0]);
-    const Packed k2 = f(s0 + 0.5 * h * k1, wave[1]);
-    const Packed k3 = f(s0 + 0.5 * h * k2, wave[1]);
-    const Packed k4 = f(s0 + h * k3, wave[2]);
-    RigidBodyState out = unpack(s0 + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4));
-    out.q_NB.normalize();
-    return out;
+  const PlantConfig& pc = *ps.plant;
+  // The wave at the three distinct stage times t_k, t_k + h/2, t_k + h (PLANT.md 4).
+  Vec3 wave[3] = {Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
+  if (ps.wave_given) {
+    for (int i = 0; i < 3; ++i) wave[i] = ps.tau_wave_B_Nm[i];
+  } else if (!pc.disturbance.wave.empty()) {
+    for (int i = 0; i < 3; ++i)
+      wave[i] = wave_torque_B_Nm(pc.disturbance.wave, ps.t0_s + 0.5 * h * i);
   }
+  // What does not change over the step, once: 1 / (M + A_1), 1 / (I + A_2) and the
+  // hydrostatic coefficients.
+  PlantStepConstants k;
+  for (int i = 0; i < 3; ++i) {
+    const double m = kAddedMass ? veh.mass_kg + pc.added_mass.A1_kg[i] : veh.mass_kg;
+    k.j[i] = kAddedMass ? veh.inertia_kgm2[i] + pc.added_mass.A2_kgm2[i] : veh.inertia_kgm2[i];
+    k.inv_m[i] = 1.0 / m;
+    k.inv_j[i] = 1.0 / k.j[i];
+  }
+  k.mass_kg = veh.mass_kg;
+  k.net_weight_N = ps.weight_N - pc.hydrostatics.buoyancy_N;
+  k.buoyancy_N = pc.hydrostatics.buoyancy_N;
+  k.r_B_m = pc.hydrostatics.r_B_m.data();
+  k.A1_kg = pc.added_mass.A1_kg.data();
+  k.v_c_N_mps = ps.v_c_N_mps.data();
+  k.tau_held_B_Nm = ps.tau_held_B_Nm.data();
+
+  const auto f = [&](const double* s, const Vec3& wave_B, double* d) {
+    plant_derivative<kCurrent, kHydrostatics, kAddedMass>(veh, k, s, actuator, contacts, cp,
+                                                          wave_B, d);
+  };
+  double s0[13], s[13], k1[13], k2[13], k3[13], k4[13];
+  Eigen::Map<Packed>{s0} = pack(x);
+  const double half_h = 0.5 * h, sixth_h = h / 6.0;
+  f(s0, wave[0], k1);
+  for (int i = 0; i < 13; ++i) s[i] = s0[i] + half_h * k1[i];
+  f(s, wave[1], k2);
+  for (int i = 0; i < 13; ++i) s[i] = s0[i] + half_h * k2[i];
+  f(s, wave[1], k3);
+  for (int i = 0; i < 13; ++i) s[i] = s0[i] + h * k3[i];
+  f(s, wave[2], k4);
+  for (int i = 0; i < 13; ++i) s[i] = s0[i] + sixth_h * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+  RigidBodyState out = unpack(Eigen::Map<const Packed>(s));
+  out.q_NB.normalize();
+  return out;
 }
 }  // namespace
 

@@ -56,6 +56,10 @@ struct PlantStep {
   Vec3 v_c_N_mps = Vec3::Zero();          // water current, NED, held over the step (PLANT.md 3)
   Vec3 tau_held_B_Nm = Vec3::Zero();      // bias + pulses + random at t_k (PLANT.md 4)
   double t0_s = 0.0;                      // t_k, for the wave evaluated at each stage
+  // The wave at t_k, t_k + h/2, t_k + h when the caller has it (WaveStages); otherwise the step
+  // sums the waves of the config at those times itself.
+  bool wave_given = false;
+  Vec3 tau_wave_B_Nm[3] = {Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
 };
 
 // The step's constant part for a plant config (null when no physical part is on).

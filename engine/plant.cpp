@@ -42,9 +42,37 @@ Vec3 wave_torque_B_Nm(const std::vector<TorqueWave>& waves, double t_s) {
   Vec3 tau = Vec3::Zero();
   constexpr double kDeg = std::numbers::pi / 180.0;
   for (const TorqueWave& w : waves)
-    tau[w.axis] += w.amplitude_Nm * std::sin(2.0 * std::numbers::pi * w.frequency_hz * t_s +
+    tau[w.axis] += w.amplitude_Nm * std::sin((2.0 * std::numbers::pi * w.frequency_hz) * t_s +
                                               w.phase_deg * kDeg);
   return tau;
+}
+
+WaveStages::WaveStages(const std::vector<TorqueWave>& waves, double h_s) {
+  constexpr double kDeg = std::numbers::pi / 180.0;
+  for (const TorqueWave& w : waves) {
+    Wave o;
+    o.axis = w.axis;
+    o.amplitude_Nm = w.amplitude_Nm;
+    o.omega_radps = 2.0 * std::numbers::pi * w.frequency_hz;
+    o.phase_rad = w.phase_deg * kDeg;
+    o.sin_half = std::sin(0.5 * h_s * o.omega_radps);
+    o.cos_half = std::cos(0.5 * h_s * o.omega_radps);
+    o.sin_full = std::sin(h_s * o.omega_radps);
+    o.cos_full = std::cos(h_s * o.omega_radps);
+    waves_.push_back(o);
+  }
+}
+
+void WaveStages::at(double t_k_s, Vec3 out[3]) const {
+  out[0] = out[1] = out[2] = Vec3::Zero();
+  for (const Wave& w : waves_) {
+    // The argument as wave_torque_B_Nm forms it, so that out[0] is its value to the bit.
+    const double s = std::sin(w.omega_radps * t_k_s + w.phase_rad);
+    const double c = std::cos(w.omega_radps * t_k_s + w.phase_rad);
+    out[0][w.axis] += w.amplitude_Nm * s;
+    out[1][w.axis] += w.amplitude_Nm * (s * w.cos_half + c * w.sin_half);
+    out[2][w.axis] += w.amplitude_Nm * (s * w.cos_full + c * w.sin_full);
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -167,15 +195,22 @@ void ThrusterBank::set_thrust_N(const ThrustVector& f) {
 }
 
 Wrench6 ThrusterBank::update(const Wrench6& w_demanded) {
-  const ThrustVector f_alloc = B_pinv_ * w_demanded;
+  // B^+ w_d and B F as plain loops: Eigen's products of these run-time-sized matrices went
+  // through its general kernels, about twice the instructions for a 6 x 6 (issue 12).
+  const Eigen::Index n = f_.size();
   at_limit_mask_ = 0;
-  for (Eigen::Index i = 0; i < f_alloc.size(); ++i) {
-    f_cmd_[i] = std::clamp(f_alloc[i], f_min_[i], f_max_[i]);
-    if (f_cmd_[i] != f_alloc[i]) at_limit_mask_ |= 1u << i;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    double f_alloc = 0.0;
+    for (Eigen::Index j = 0; j < 6; ++j) f_alloc += B_pinv_(i, j) * w_demanded[j];
+    f_cmd_[i] = std::clamp(f_alloc, f_min_[i], f_max_[i]);
+    if (f_cmd_[i] != f_alloc) at_limit_mask_ |= 1u << i;
     // The exact first-order lag over one control period: F_k = f + (F_k-1 - f) exp(-T_c / T).
     f_[i] = f_cmd_[i] + (f_[i] - f_cmd_[i]) * lag_[i];
   }
-  return B_ * f_;
+  Wrench6 w = Wrench6::Zero();
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = 0; j < 6; ++j) w[j] += B_(j, i) * f_[i];
+  return w;
 }
 
 }  // namespace auvtune::engine

@@ -49,6 +49,28 @@ class DisturbanceModel {
 // Sum of the sinusoids at time t (PLANT.md 4).
 Vec3 wave_torque_B_Nm(const std::vector<TorqueWave>& waves, double t_s);
 
+// The same sum at one physics step's three distinct RK4 stage times t_k, t_k + h/2 and t_k + h,
+// with one sincos per wave: the phase at t_k by sincos, the other two by the angle-addition
+// formulas with the sine and cosine of the phase advances w h/2 and w h, computed once here.
+// Three sines per wave and step were 7 % of the realistic run (issue 12); the two derived values
+// differ from a direct sine by a few ulp of the amplitude.
+class WaveStages {
+ public:
+  WaveStages() = default;
+  WaveStages(const std::vector<TorqueWave>& waves, double h_s);
+  bool empty() const { return waves_.empty(); }
+  // out[0] at t_k (equal to wave_torque_B_Nm(waves, t_k)), out[1] at t_k + h/2, out[2] at t_k + h.
+  void at(double t_k_s, Vec3 out[3]) const;
+
+ private:
+  struct Wave {
+    int axis;
+    double amplitude_Nm, omega_radps, phase_rad;
+    double sin_half, cos_half, sin_full, cos_full;  // of w h/2 and w h
+  };
+  std::vector<Wave> waves_;
+};
+
 // What the controllers see (PLANT.md 5): gyro with white noise and a random-walk bias, an
 // attitude with a small random rotation, both delay_samples control periods late. Draws per sample
 // from one GaussianStream in the order gyro x, y, z, attitude x, y, z, then the bias walk x, y, z.

@@ -42,6 +42,8 @@ void Simulation::build_plant(const RigidBodyState& x_seen_before) {
   const PlantConfig& p = cfg_.plant;
   const double dt = cfg_.physics.dt_s;
   plant_step_ = make_plant_step(cfg_.vehicle, &cfg_.plant);
+  wave_stages_ = WaveStages(cfg_.plant.disturbance.wave, cfg_.physics.dt_s);
+  plant_step_.wave_given = !wave_stages_.empty();
   // The box clips only when it is tighter than the controller's own saturation.
   plant_telemetry_ = p.physics_on() || p.sensors.enabled || p.thrusters() ||
                      p.actuators.torque_limit_Nm < cfg_.controllers.torque_limit_Nm;
@@ -139,6 +141,7 @@ const ControlSample* Simulation::step() {
     plant_step_.t0_s = t;
     plant_step_.v_c_N_mps = cfg_.plant.current.velocity_ned_mps + current_.value();
     plant_step_.tau_held_B_Nm = disturbance_.held_B_Nm(t);
+    if (!wave_stages_.empty()) wave_stages_.at(t, plant_step_.tau_wave_B_Nm);
   }
 
   const ControlSample* produced = nullptr;
@@ -181,7 +184,7 @@ const ControlSample* Simulation::step() {
       if (plant_step_.plant) {
         pt.tau_disturbance_B_Nm = plant_step_.tau_held_B_Nm;
         if (!cfg_.plant.disturbance.wave.empty())
-          pt.tau_disturbance_B_Nm += wave_torque_B_Nm(cfg_.plant.disturbance.wave, t);
+          pt.tau_disturbance_B_Nm += plant_step_.tau_wave_B_Nm[0];
         pt.v_current_N_mps = plant_step_.v_c_N_mps;
       }
     }

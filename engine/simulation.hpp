@@ -125,6 +125,7 @@ class Simulation {
   bool plant_telemetry_ = false;  // some part beyond MODEL.md's plant is on
   GaussMarkov3 current_;
   DisturbanceModel disturbance_;
+  WaveStages wave_stages_;
   std::unique_ptr<SensorModel> sensors_;
   std::unique_ptr<ThrusterBank> thrusters_;
   int control_ratio_ = 1;

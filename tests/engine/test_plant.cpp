@@ -577,6 +577,33 @@ TEST(PlantDisturbance, BiasAndWaveIntegrateToTheirClosedForms) {
   EXPECT_LT(worst_q, 1e-12);
 }
 
+// The step's three stage values from one sincos per wave: the first is wave_torque_B_Nm's to the
+// bit (the telemetry's), the other two agree with a direct sine at the stage time to a few ulp
+// of the amplitudes, over a long run (t to 600 s, so the argument is large) and several waves,
+// two on one axis.
+TEST(PlantDisturbance, WaveStagesAreTheWaveAtTheStageTimes) {
+  const std::vector<TorqueWave> waves = {
+      {0, 2.0, 0.7, 30.0}, {1, 0.5, 0.2, -90.0}, {1, 0.25, 3.1, 12.5}, {2, 1.0, 0.05, 0.0}};
+  const double h = 1e-3;
+  const WaveStages stages(waves, h);
+  double worst = 0.0;
+  for (long k = 0; k < 600000; k += 997) {
+    const double t = k * h;
+    Vec3 out[3];
+    stages.at(t, out);
+    const Vec3 direct0 = wave_torque_B_Nm(waves, t);
+    for (int a = 0; a < 3; ++a) ASSERT_EQ(out[0][a], direct0[a]) << "t = " << t;
+    for (int i = 1; i < 3; ++i) {
+      const Vec3 direct = wave_torque_B_Nm(waves, t + 0.5 * h * i);
+      worst = std::max(worst, (out[i] - direct).cwiseAbs().maxCoeff());
+    }
+  }
+  // The argument w t reaches 1.2e4 rad, where one ulp is 2e-12: the stage time's own rounding
+  // in the direct sine is that large, so the bound is set by the argument, not the formula.
+  EXPECT_LT(worst, 2e-11);
+  EXPECT_TRUE(WaveStages({}, h).empty());
+}
+
 // ---------------------------------------------------------------------------------------------
 // PLANT.md 5: sensors
 
