@@ -67,10 +67,19 @@ Mat3 so3_exp(const Vec3& phi_rad) {
 }
 
 Quat quat_exp(const Vec3& phi_rad) {
-  const double angle = phi_rad.norm();
-  // sin(a/2)/a = 1/2 - a^2/48 + ...: the series below 1e-4 rad is exact to double precision.
-  const double half_sinc = angle < 1e-4 ? 0.5 - angle * angle / 48.0 : std::sin(0.5 * angle) / angle;
-  const Vec3 u = half_sinc * phi_rad;
+  const double a2 = phi_rad.squaredNorm();
+  if (a2 < 1e-4) {
+    // Below a = 0.01 rad the Taylor series to a^6, sin(a/2)/a = 1/2 - a^2/48 + a^4/3840 -
+    // a^6/645120 and cos(a/2) = 1 - a^2/8 + a^4/384 - a^6/46080, leave out less than 1e-23: exact
+    // to double precision, with no sqrt, sin or cos. The sensors' attitude noise (PLANT.md 5,
+    // sigma about 1e-3 rad) draws one of these per control sample.
+    const double half_sinc = 0.5 - a2 * (1.0 / 48.0 - a2 * (1.0 / 3840.0 - a2 * (1.0 / 645120.0)));
+    const double c = 1.0 - a2 * (1.0 / 8.0 - a2 * (1.0 / 384.0 - a2 * (1.0 / 46080.0)));
+    const Vec3 u = half_sinc * phi_rad;
+    return Quat(c, u.x(), u.y(), u.z());
+  }
+  const double angle = std::sqrt(a2);
+  const Vec3 u = (std::sin(0.5 * angle) / angle) * phi_rad;
   return Quat(std::cos(0.5 * angle), u.x(), u.y(), u.z());
 }
 
