@@ -365,6 +365,35 @@ TEST(PlantCurrent, VehicleDriftingWithTheWaterFeelsNothing) {
   EXPECT_LT(worst_w, 1e-12);
 }
 
+// The plant's normals (the ziggurat of splitmix64.hpp): 1e6 draws of a fixed seed against N(0, 1).
+// Standard errors: mean 0.001, variance 0.0014, fourth moment 0.0098; the share beyond the
+// ziggurat's tail start R = 3.4426 (2 (1 - Phi(R)) = 5.76e-4, through the tail branch) 2.4e-5,
+// and each share below a quantile at most 5e-4. The bounds are 4 to 5 of them, so a wrong strip
+// table, wedge test or tail shows and the fixed seed keeps the test deterministic.
+TEST(PlantNoise, ZigguratNormalsHaveTheNormalMomentsTailAndQuantiles) {
+  GaussianStream rng(2024);
+  const int n = 1000000;
+  double s1 = 0, s2 = 0, s4 = 0;
+  long beyond_R = 0;
+  const double q[] = {-1.959964, -1.0, 0.0, 0.674490, 2.575829};  // Phi = .025 .1587 .5 .75 .995
+  const double p[] = {0.025, 0.158655, 0.5, 0.75, 0.995};
+  long below[5] = {0, 0, 0, 0, 0};
+  for (int k = 0; k < n; ++k) {
+    const double z = rng.next();
+    s1 += z;
+    s2 += z * z;
+    s4 += z * z * z * z;
+    beyond_R += std::abs(z) > ZigguratTable::kR;
+    for (int j = 0; j < 5; ++j) below[j] += z < q[j];
+  }
+  EXPECT_NEAR(s1 / n, 0.0, 0.005);
+  EXPECT_NEAR(s2 / n, 1.0, 0.007);
+  EXPECT_NEAR(s4 / n, 3.0, 0.05);
+  EXPECT_NEAR(static_cast<double>(beyond_R) / n, 5.76e-4, 1.2e-4);
+  for (int j = 0; j < 5; ++j)
+    EXPECT_NEAR(static_cast<double>(below[j]) / n, p[j], 5 * std::sqrt(p[j] * (1 - p[j]) / n)) << j;
+}
+
 // PLANT.md 3: x_k+1 = a x_k + sigma sqrt(1 - a^2) N(0,1), a = exp(-dt / T), x_0 = 0: stationary
 // standard deviation sigma and lag-1 autocorrelation a. With T = dt (a = 1/e), 1e5 steps give
 // the sample sigma a standard error of about sqrt((1 + a^2) / (1 - a^2) / (2 N)) = 0.26 %, the
@@ -546,6 +575,33 @@ TEST(PlantDisturbance, BiasAndWaveIntegrateToTheirClosedForms) {
     worst_q = std::max(worst_q, std::abs(s.x.w_B_radps.y() - b * s.t_s / kInertia.y()));
   EXPECT_LT(worst_p, 1e-9);
   EXPECT_LT(worst_q, 1e-12);
+}
+
+// The step's three stage values from one sincos per wave: the first is wave_torque_B_Nm's to the
+// bit (the telemetry's), the other two agree with a direct sine at the stage time to a few ulp
+// of the amplitudes, over a long run (t to 600 s, so the argument is large) and several waves,
+// two on one axis.
+TEST(PlantDisturbance, WaveStagesAreTheWaveAtTheStageTimes) {
+  const std::vector<TorqueWave> waves = {
+      {0, 2.0, 0.7, 30.0}, {1, 0.5, 0.2, -90.0}, {1, 0.25, 3.1, 12.5}, {2, 1.0, 0.05, 0.0}};
+  const double h = 1e-3;
+  const WaveStages stages(waves, h);
+  double worst = 0.0;
+  for (long k = 0; k < 600000; k += 997) {
+    const double t = k * h;
+    Vec3 out[3];
+    stages.at(t, out);
+    const Vec3 direct0 = wave_torque_B_Nm(waves, t);
+    for (int a = 0; a < 3; ++a) ASSERT_EQ(out[0][a], direct0[a]) << "t = " << t;
+    for (int i = 1; i < 3; ++i) {
+      const Vec3 direct = wave_torque_B_Nm(waves, t + 0.5 * h * i);
+      worst = std::max(worst, (out[i] - direct).cwiseAbs().maxCoeff());
+    }
+  }
+  // The argument w t reaches 1.2e4 rad, where one ulp is 2e-12: the stage time's own rounding
+  // in the direct sine is that large, so the bound is set by the argument, not the formula.
+  EXPECT_LT(worst, 2e-11);
+  EXPECT_TRUE(WaveStages({}, h).empty());
 }
 
 // ---------------------------------------------------------------------------------------------
