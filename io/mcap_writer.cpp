@@ -4,6 +4,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 #include <zstd.h>
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 #include <array>
 #include <cerrno>
@@ -37,8 +40,8 @@ enum Op : std::uint8_t {
   kDataEnd = 0x0F,
 };
 
-// Slicing-by-16 tables of the reflected polynomial 0xEDB88320 (16 KiB: in the L1 cache). The
-// recording's CRC runs over every byte of every chunk, ~90 MB for the paper run.
+// Slicing-by-16 tables of the reflected polynomial 0xEDB88320 (16 KiB: in the L1 cache), for
+// hosts without a carry-less multiply and for the tails the folding below leaves.
 using CrcTables = std::array<std::array<std::uint32_t, 256>, 16>;
 constexpr CrcTables make_crc_tables() {
   CrcTables t{};
@@ -58,6 +61,95 @@ constexpr CrcTables kCrc = make_crc_tables();
 inline std::uint32_t le32(const unsigned char* p) {
   return p[0] | p[1] << 8 | p[2] << 16 | static_cast<std::uint32_t>(p[3]) << 24;
 }
+
+// The CRC register (no pre- or post-inversion) advanced over n bytes by the tables.
+std::uint32_t crc_tables(std::uint32_t c, const unsigned char* p, size_t n) {
+  const auto& T = kCrc;
+  while (n >= 16) {
+    const std::uint32_t a = c ^ le32(p), b = le32(p + 4), d = le32(p + 8), e = le32(p + 12);
+    c = T[15][a & 0xFF] ^ T[14][(a >> 8) & 0xFF] ^ T[13][(a >> 16) & 0xFF] ^ T[12][a >> 24] ^
+        T[11][b & 0xFF] ^ T[10][(b >> 8) & 0xFF] ^ T[9][(b >> 16) & 0xFF] ^ T[8][b >> 24] ^
+        T[7][d & 0xFF] ^ T[6][(d >> 8) & 0xFF] ^ T[5][(d >> 16) & 0xFF] ^ T[4][d >> 24] ^
+        T[3][e & 0xFF] ^ T[2][(e >> 8) & 0xFF] ^ T[1][(e >> 16) & 0xFF] ^ T[0][e >> 24];
+    p += 16;
+    n -= 16;
+  }
+  while (n--) c = T[0][(c ^ *p++) & 0xFF] ^ (c >> 8);
+  return c;
+}
+
+#if defined(__x86_64__)
+// x^n mod P in the reflected form of the CRC register (bit i is the coefficient of x^(31-i)):
+// x^0 is bit 31, and a multiplication by x is the register's shift right, reducing x^32 to
+// 0xEDB88320 (P without its x^32 term).
+constexpr std::uint64_t x_pow_mod_p(int n) {
+  std::uint32_t r = 0x80000000u;
+  for (int i = 0; i < n; ++i) r = (r & 1u) ? (r >> 1) ^ 0xEDB88320u : r >> 1;
+  return r;
+}
+
+// Folding with the carry-less multiply (PCLMULQDQ), ~10x the tables' speed: the CRC of the
+// paper run's 90 MB of records was 10 % of the recording's time with the tables.
+//
+// Sixteen bytes loaded little-endian are the polynomial whose bit j is the coefficient of
+// x^(127-j) (the message's first bit is its highest power): the low 64 bits are H x^64 and the
+// high ones L, H and L in the 64-bit reflected form. A block D bits before the end of another
+// counts as itself times x^D, and H x^(64+D) + L x^D mod P has at most 95 bits, which are XORed
+// into the later block in place of the earlier one; the CRC of what is left equals the CRC of
+// what was folded (the CRC only depends on the message mod P). The carry-less product of a
+// 64-bit reflected H and a 32-bit reflected constant comes out with bit m the coefficient of
+// x^(94-m), 33 powers below the block's x^(127-m): hence the constants x^(64+D-33) and x^(D-33).
+struct FoldConstants {
+  std::uint64_t high_part, low_part;  // for H (low qword) and L (high qword)
+};
+constexpr FoldConstants fold_by(int d_bits) {
+  return {x_pow_mod_p(64 + d_bits - 33), x_pow_mod_p(d_bits - 33)};
+}
+constexpr FoldConstants kFold512 = fold_by(512);  // four 16-byte lanes at once
+constexpr FoldConstants kFold128 = fold_by(128);  // one lane into the next
+
+__attribute__((target("pclmul,sse2"))) inline __m128i fold(__m128i x, __m128i k) {
+  return _mm_xor_si128(_mm_clmulepi64_si128(x, k, 0x00), _mm_clmulepi64_si128(x, k, 0x11));
+}
+
+__attribute__((target("pclmul,sse2"))) std::uint32_t crc_clmul(std::uint32_t c,
+                                                               const unsigned char* p, size_t n) {
+  auto load = [](const unsigned char* q) {
+    return _mm_loadu_si128(reinterpret_cast<const __m128i*>(q));
+  };
+  const __m128i k512 = _mm_set_epi64x(static_cast<long long>(kFold512.low_part),
+                                      static_cast<long long>(kFold512.high_part));
+  const __m128i k128 = _mm_set_epi64x(static_cast<long long>(kFold128.low_part),
+                                      static_cast<long long>(kFold128.high_part));
+  // The register's start value is the same as XORing it into the first four bytes.
+  __m128i x0 = _mm_xor_si128(load(p), _mm_cvtsi32_si128(static_cast<int>(c)));
+  __m128i x1 = load(p + 16), x2 = load(p + 32), x3 = load(p + 48);
+  p += 64;
+  n -= 64;
+  for (; n >= 64; p += 64, n -= 64) {
+    x0 = _mm_xor_si128(fold(x0, k512), load(p));
+    x1 = _mm_xor_si128(fold(x1, k512), load(p + 16));
+    x2 = _mm_xor_si128(fold(x2, k512), load(p + 32));
+    x3 = _mm_xor_si128(fold(x3, k512), load(p + 48));
+  }
+  x1 = _mm_xor_si128(fold(x0, k128), x1);
+  x2 = _mm_xor_si128(fold(x1, k128), x2);
+  x3 = _mm_xor_si128(fold(x2, k128), x3);
+  for (; n >= 16; p += 16, n -= 16) x3 = _mm_xor_si128(fold(x3, k128), load(p));
+  // The last 16 bytes stand for everything folded: the tables finish from a zero register.
+  alignas(16) unsigned char last[16];
+  _mm_store_si128(reinterpret_cast<__m128i*>(last), x3);
+  return crc_tables(crc_tables(0, last, 16), p, n);
+}
+
+bool has_clmul() {
+  static const bool yes = [] {
+    __builtin_cpu_init();  // (a static initialiser may run before libgcc's own)
+    return __builtin_cpu_supports("pclmul") != 0;
+  }();
+  return yes;
+}
+#endif
 
 // Little-endian fields appended to a record under construction.
 void u8(std::string& s, std::uint8_t v) { s.push_back(static_cast<char>(v)); }
@@ -115,21 +207,15 @@ std::optional<Compression> parse_compression(std::string_view name) {
 const char* to_string(Compression c) { return c == Compression::kZstd ? "zstd" : "none"; }
 
 std::uint32_t crc32(std::string_view bytes, std::uint32_t crc) {
-  std::uint32_t c = ~crc;
   const auto* p = reinterpret_cast<const unsigned char*>(bytes.data());
-  size_t n = bytes.size();
-  const auto& T = kCrc;
-  while (n >= 16) {
-    const std::uint32_t a = c ^ le32(p), b = le32(p + 4), d = le32(p + 8), e = le32(p + 12);
-    c = T[15][a & 0xFF] ^ T[14][(a >> 8) & 0xFF] ^ T[13][(a >> 16) & 0xFF] ^ T[12][a >> 24] ^
-        T[11][b & 0xFF] ^ T[10][(b >> 8) & 0xFF] ^ T[9][(b >> 16) & 0xFF] ^ T[8][b >> 24] ^
-        T[7][d & 0xFF] ^ T[6][(d >> 8) & 0xFF] ^ T[5][(d >> 16) & 0xFF] ^ T[4][d >> 24] ^
-        T[3][e & 0xFF] ^ T[2][(e >> 8) & 0xFF] ^ T[1][(e >> 16) & 0xFF] ^ T[0][e >> 24];
-    p += 16;
-    n -= 16;
-  }
-  while (n--) c = T[0][(c ^ *p++) & 0xFF] ^ (c >> 8);
-  return ~c;
+#if defined(__x86_64__)
+  if (bytes.size() >= 64 && has_clmul()) return ~crc_clmul(~crc, p, bytes.size());
+#endif
+  return ~crc_tables(~crc, p, bytes.size());
+}
+
+std::uint32_t crc32_tables(std::string_view bytes, std::uint32_t crc) {
+  return ~crc_tables(~crc, reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size());
 }
 
 Writer::Writer(fs::path path, WriterOptions options)

@@ -39,7 +39,10 @@ std::optional<Compression> parse_compression(std::string_view name);
 const char* to_string(Compression c);  // "none", "zstd"
 
 // CRC-32 (IEEE 802.3, reflected, as zlib and MCAP): crc32(b, crc32(a)) == crc32(a + b).
+// Folded with the carry-less multiply where the CPU has one (x86-64 PCLMULQDQ), else by tables.
 std::uint32_t crc32(std::string_view bytes, std::uint32_t crc = 0);
+// The same by the tables alone (for the tests, which check one against the other).
+std::uint32_t crc32_tables(std::string_view bytes, std::uint32_t crc = 0);
 
 using KeyValues = std::vector<std::pair<std::string, std::string>>;
 

@@ -20,7 +20,7 @@ install_missing() {
 
 install_missing g++ cmake make pkg-config python3 libeigen3-dev libbullet-dev nlohmann-json3-dev libcli11-dev libnlopt-dev libnlopt-cxx-dev \
   libgtest-dev libbenchmark-dev libboost1.81-dev libosmesa6-dev libpng-dev libfreetype-dev \
-  fonts-dejavu-core libzstd-dev
+  fonts-dejavu-core libzstd-dev zlib1g-dev
 
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j2

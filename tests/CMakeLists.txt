@@ -21,8 +21,10 @@ auvtune_gtest(io test_config auvtune_io)
 auvtune_gtest(io test_json_text auvtune_io)
 # The Foxglove channel catalogue: schemas, and messages that read back as the engine's doubles.
 auvtune_gtest(io test_foxglove_channels auvtune_io)
-# The MCAP writer read back by the spec's record layout (zstd to decompress its chunks).
-auvtune_gtest(io test_mcap_writer auvtune_io PkgConfig::ZSTD)
+# The MCAP writer read back by the spec's record layout (zstd to decompress its chunks; zlib's
+# crc32, Debian's zlib1g-dev, as the reference for the writer's own CRC-32).
+find_package(ZLIB REQUIRED)
+auvtune_gtest(io test_mcap_writer auvtune_io PkgConfig::ZSTD ZLIB::ZLIB)
 
 # studies/: sweeps (spec, determinism across shards and a kill, merge equality), and a real
 # single-node Slurm cluster brought up by hand, an 8-task array, merged.

@@ -4,12 +4,14 @@
 // footer, every CRC, a file with no messages, and the temporary file's life. The third-party
 // check (@mcap/core's readers) is tests/mcap/check_mcap.mjs.
 #include <gtest/gtest.h>
+#include <zlib.h>
 #include <zstd.h>
 
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <random>
 #include <unistd.h>
 #include <sstream>
 #include <string>
@@ -134,6 +136,36 @@ TEST(McapWriter, Crc32CheckValueAndChaining) {
   const std::string text = "MCAP chunks are checked with the same CRC as zlib's crc32().";
   for (size_t cut = 0; cut <= text.size(); ++cut)
     EXPECT_EQ(mcap::crc32(text.substr(cut), mcap::crc32(text.substr(0, cut))), mcap::crc32(text));
+}
+
+// The folded CRC (carry-less multiply, on hosts that have it) against zlib's crc32 and the
+// tables: every length to 1200 bytes (the four-lane loop, the single-lane loop, the tail and the
+// short inputs below 64 bytes) at every alignment, from zero and from a running CRC, on seeded
+// random bytes; then a megabyte in uneven pieces.
+TEST(McapWriter, Crc32FoldedAgreesWithZlib) {
+  std::mt19937 rng(15);
+  std::string bytes(1200 + 16, '\0');
+  for (char& b : bytes) b = static_cast<char>(rng());
+  auto zlib = [](std::string_view v, std::uint32_t crc) {
+    return static_cast<std::uint32_t>(
+        ::crc32(crc, reinterpret_cast<const Bytef*>(v.data()), static_cast<uInt>(v.size())));
+  };
+  for (size_t offset = 0; offset < 16; ++offset) {
+    for (size_t n = 0; n <= 1200; ++n) {
+      const std::string_view v = std::string_view(bytes).substr(offset, n);
+      const std::uint32_t start = n % 3 == 0 ? 0u : static_cast<std::uint32_t>(rng());
+      const std::uint32_t want = zlib(v, start);
+      ASSERT_EQ(mcap::crc32(v, start), want) << "offset " << offset << ", " << n << " bytes";
+      ASSERT_EQ(mcap::crc32_tables(v, start), want) << "offset " << offset << ", " << n << " bytes";
+    }
+  }
+  std::string big(1 << 20, '\0');
+  for (char& b : big) b = static_cast<char>(rng() % 7 == 0 ? rng() : 'a' + rng() % 3);
+  std::uint32_t crc = 0;
+  for (size_t at = 0, piece = 1; at < big.size(); at += piece, piece = piece * 3 + 1)
+    crc = mcap::crc32(std::string_view(big).substr(at, piece), crc);
+  EXPECT_EQ(crc, zlib(big, 0));
+  EXPECT_EQ(mcap::crc32(big), zlib(big, 0));
 }
 
 TEST(McapWriter, RecordsLayoutUncompressed) {
