@@ -1,5 +1,6 @@
 #include "io/foxglove/channels.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
@@ -34,6 +35,18 @@ void format_exact(Num& out, double v) {
   out.n = static_cast<unsigned char>(r.ptr - out.s);
 }
 
+// "00" to "99", two digits at a time.
+constexpr std::array<char, 200> make_digit_pairs() {
+  std::array<char, 200> t{};
+  for (int i = 0; i < 100; ++i) {
+    t[2 * i] = static_cast<char>('0' + i / 10);
+    t[2 * i + 1] = static_cast<char>('0' + i % 10);
+  }
+  return t;
+}
+constexpr std::array<char, 200> kDigitPairs = make_digit_pairs();
+inline void two_digits(char* p, std::uint32_t v) { std::memcpy(p, &kDigitPairs[2 * v], 2); }
+
 // At most 9 decimals, trailing zeros dropped ("0.4", "-12", "0.000046258"): nanometres,
 // nanoradians, nano-newton-metres, a fraction of the cost and half the bytes of the shortest
 // round-trip text (a recording at 1 kHz is mostly numbers). Rounded half away from zero from
@@ -49,30 +62,54 @@ void format(Num& out, double v) {
     return;
   }
   if (v < 0) *p++ = '-';
-  p = std::to_chars(p, out.s + sizeof out.s, n / 1000000000u).ptr;
-  std::uint64_t frac = n % 1000000000u;
+  const std::uint64_t whole = n / 1000000000u;
+  std::uint32_t frac = static_cast<std::uint32_t>(n - whole * 1000000000u);
+  if (whole < 10)  // (most numbers here: quaternions, rates, metres near the origin)
+    *p++ = static_cast<char>('0' + whole);
+  else
+    p = std::to_chars(p, out.s + sizeof out.s, whole).ptr;
   if (frac != 0) {
-    char d[9];
-    for (int i = 8; i >= 0; --i, frac /= 10) d[i] = static_cast<char>('0' + frac % 10);
-    int len = 9;
-    while (d[len - 1] == '0') --len;
-    *p++ = '.';
-    std::memcpy(p, d, len);
-    p += len;
+    // The nine decimals, then back over the trailing zeros (there is a non-zero one).
+    char* d = p + 1;
+    *p = '.';
+    d[0] = static_cast<char>('0' + frac / 100000000u);
+    frac %= 100000000u;
+    two_digits(d + 1, frac / 1000000u);
+    frac %= 1000000u;
+    two_digits(d + 3, frac / 10000u);
+    frac %= 10000u;
+    two_digits(d + 5, frac / 100u);
+    two_digits(d + 7, frac % 100u);
+    p = d + 9;
+    while (p[-1] == '0') --p;
   }
   out.n = static_cast<unsigned char>(p - out.s);
 }
 
-// Appends JSON text. Keys and punctuation are literals of the callers.
+// Appends JSON text to a message's buffer through a pointer, growing the buffer only when the
+// next piece might not fit. Keys and punctuation are literals of the callers.
 class Out {
  public:
-  explicit Out(std::string& s) : s_(s) { s_.clear(); }
-  Out& lit(std::string_view t) {
-    s_.append(t);
-    return *this;
+  explicit Out(detail::Text& t) : t_(t) {
+    if (t_.bytes.size() < kInitial) t_.bytes.resize(kInitial);
+    p_ = t_.bytes.data();
+    end_ = p_ + t_.bytes.size();
   }
-  Out& num(const Num& n) {
-    s_.append(n.s, n.n);
+  ~Out() { t_.size = static_cast<std::size_t>(p_ - t_.bytes.data()); }
+  Out(const Out&) = delete;
+  Out& operator=(const Out&) = delete;
+
+  // A string literal: its length is known here, so the copy is a few moves.
+  template <std::size_t N>
+  [[gnu::always_inline]] Out& lit(const char (&t)[N]) {
+    return put(t, N - 1);
+  }
+  Out& lit(std::string_view t) { return put(t.data(), t.size()); }
+  // The whole Num is copied (a fixed 32 bytes, no call) and the cursor moves by its length.
+  [[gnu::always_inline]] Out& num(const Num& n) {
+    room(sizeof n.s);
+    std::memcpy(p_, n.s, sizeof n.s);
+    p_ += n.n;
     return *this;
   }
   Out& num(double v) {
@@ -81,22 +118,23 @@ class Out {
     return num(n);
   }
   Out& integer(long long v) {
-    char b[24];
-    const auto r = std::to_chars(b, b + sizeof b, v);
-    s_.append(b, r.ptr);
+    room(24);
+    p_ = std::to_chars(p_, end_, v).ptr;
     return *this;
   }
-  Out& boolean(bool b) { return lit(b ? "true" : "false"); }
+  Out& boolean(bool b) { return b ? lit("true") : lit("false"); }
   // {"sec":S,"nsec":N}
   Out& stamp(std::uint64_t t_ns) {
     lit("{\"sec\":").integer(static_cast<long long>(t_ns / 1000000000u));
     return lit(",\"nsec\":").integer(static_cast<long long>(t_ns % 1000000000u)).lit("}");
   }
   // {"k0":a,"k1":b,"k2":c}, keys given as `{"k0":`, `,"k1":`, `,"k2":`.
-  Out& three(std::string_view k0, std::string_view k1, std::string_view k2, const Num* v) {
+  template <std::size_t N0, std::size_t N1, std::size_t N2>
+  Out& three(const char (&k0)[N0], const char (&k1)[N1], const char (&k2)[N2], const Num* v) {
     return lit(k0).num(v[0]).lit(k1).num(v[1]).lit(k2).num(v[2]).lit("}");
   }
-  Out& three(std::string_view k0, std::string_view k1, std::string_view k2, const Vec3& v) {
+  template <std::size_t N0, std::size_t N1, std::size_t N2>
+  Out& three(const char (&k0)[N0], const char (&k1)[N1], const char (&k2)[N2], const Vec3& v) {
     Num n[3];
     for (int i = 0; i < 3; ++i) format(n[i], v[i]);
     return three(k0, k1, k2, n);
@@ -104,7 +142,27 @@ class Out {
   Out& xyz(const Vec3& v) { return three("{\"x\":", ",\"y\":", ",\"z\":", v); }
 
  private:
-  std::string& s_;
+  static constexpr std::size_t kInitial = 1024;  // more than any message but /scene's
+  // Inlined (GCC would call it) so that a literal's copy has a known length.
+  [[gnu::always_inline]] Out& put(const char* t, std::size_t n) {
+    room(n);
+    std::memcpy(p_, t, n);
+    p_ += n;
+    return *this;
+  }
+  [[gnu::always_inline]] void room(std::size_t n) {
+    if (static_cast<std::size_t>(end_ - p_) < n) grow(n);
+  }
+  [[gnu::noinline]] void grow(std::size_t n) {
+    const std::size_t used = static_cast<std::size_t>(p_ - t_.bytes.data());
+    t_.bytes.resize(std::max(2 * t_.bytes.size(), used + n));
+    p_ = t_.bytes.data() + used;
+    end_ = t_.bytes.data() + t_.bytes.size();
+  }
+
+  detail::Text& t_;
+  char* p_;
+  char* end_;
 };
 
 constexpr std::array<ChannelSpec, kChannelCount> kSpecs = {{
@@ -144,11 +202,7 @@ std::uint64_t time_ns(double t_s) {
   return ns >= 1.8e19 ? std::numeric_limits<std::uint64_t>::max() : static_cast<std::uint64_t>(ns);
 }
 
-SampleEncoder::SampleEncoder(const Config& cfg) {
-  reconfigure(cfg);
-  for (std::string* s : {&state_, &setpoint_, &tf_body_, &tf_desired_, &theta_hat_, &thrusters_})
-    s->reserve(1024);
-}
+SampleEncoder::SampleEncoder(const Config& cfg) { reconfigure(cfg); }
 
 void SampleEncoder::reconfigure(const Config& cfg) {
   sensors_ = cfg.plant.sensors.enabled;
@@ -161,8 +215,8 @@ void SampleEncoder::reconfigure(const Config& cfg) {
                         cfg.plant.actuators.torque_limit_Nm < cfg.controllers.torque_limit_Nm;
   thrusters_count_ =
       cfg.plant.thrusters() ? static_cast<int>(cfg.plant.actuators.thrusters.size()) : 0;
-  theta_hat_.clear();
-  thrusters_.clear();
+  theta_hat_.size = 0;
+  thrusters_.size = 0;
 }
 
 void SampleEncoder::encode(const ControlSample& s, const ControllerTelemetry& c) {
@@ -190,7 +244,7 @@ void SampleEncoder::encode(const ControlSample& s, const ControllerTelemetry& c)
 
   {
     Out o(state_);
-    o.lit(stamp_).lit(",\"segment\":").integer(s.setpoint.segment);
+    o.lit(stamp_.view()).lit(",\"segment\":").integer(s.setpoint.segment);
     o.lit(",\"attitude\":{\"quaternion\":{\"w\":").num(q[0]).lit(",\"x\":").num(q[1]);
     o.lit(",\"y\":").num(q[2]).lit(",\"z\":").num(q[3]).lit("},\"euler_deg\":");
     o.three("{\"roll\":", ",\"pitch\":", ",\"yaw\":", eul);
@@ -220,7 +274,7 @@ void SampleEncoder::encode(const ControlSample& s, const ControllerTelemetry& c)
   {
     const Quat& qt = s.setpoint.q_target_ND;
     Out o(setpoint_);
-    o.lit(stamp_).lit(",\"segment\":").integer(s.setpoint.segment);
+    o.lit(stamp_.view()).lit(",\"segment\":").integer(s.setpoint.segment);
     o.lit(",\"surge_mps\":").num(s.setpoint.u_d_mps);
     o.lit(",\"attitude\":{\"quaternion\":{\"w\":").num(qd[0]).lit(",\"x\":").num(qd[1]);
     o.lit(",\"y\":").num(qd[2]).lit(",\"z\":").num(qd[3]).lit("},\"euler_deg\":");
@@ -230,7 +284,7 @@ void SampleEncoder::encode(const ControlSample& s, const ControllerTelemetry& c)
     o.lit(",\"target\":{\"quaternion\":{\"w\":").num(qt.w()).lit(",\"x\":").num(qt.x());
     o.lit(",\"y\":").num(qt.y()).lit(",\"z\":").num(qt.z()).lit("}}}");
   }
-  auto transform = [&](std::string& out, std::string_view child, const Num* rot) {
+  auto transform = [&](detail::Text& out, std::string_view child, const Num* rot) {
     Out o(out);
     o.lit("{\"timestamp\":").stamp(t_ns_).lit(",\"parent_frame_id\":\"").lit(kWorldFrame);
     o.lit("\",\"child_frame_id\":\"").lit(child).lit("\",\"translation\":");
@@ -244,7 +298,7 @@ void SampleEncoder::encode(const ControlSample& s, const ControllerTelemetry& c)
   if (adaptive_) {
     const Vec6& th = c.theta_hat;
     Out o(theta_hat_);
-    o.lit(stamp_).lit(",\"theta_hat\":{\"I_xx_kgm2\":").num(th[0]);
+    o.lit(stamp_.view()).lit(",\"theta_hat\":{\"I_xx_kgm2\":").num(th[0]);
     o.lit(",\"a_p_Nms2\":").num(th[1]).lit(",\"I_yy_kgm2\":").num(th[2]);
     o.lit(",\"a_q_Nms2\":").num(th[3]).lit(",\"I_zz_kgm2\":").num(th[4]);
     o.lit(",\"a_r_Nms2\":").num(th[5]).lit("},\"restoring_hat_Nm\":").num(c.restoring_hat_Nm);
@@ -252,7 +306,7 @@ void SampleEncoder::encode(const ControlSample& s, const ControllerTelemetry& c)
   }
   if (thrusters_count_ > 0) {
     Out o(thrusters_);
-    o.lit(stamp_).lit(",\"thrust_N\":[");
+    o.lit(stamp_.view()).lit(",\"thrust_N\":[");
     for (int i = 0; i < thrusters_count_; ++i) {
       if (i) o.lit(",");
       o.num(s.plant.thrust_N[i]);

@@ -90,6 +90,17 @@ enum class LogLevel : int {
   kFatal = 5
 };
 
+namespace detail {
+// A message's text: the first `size` bytes of `bytes`, which only grows. The encoder writes
+// through a pointer into it, without std::string's resize and capacity check per piece (those
+// were a fifth of the encoding's time).
+struct Text {
+  std::string bytes;
+  std::size_t size = 0;
+  std::string_view view() const { return {bytes.data(), size}; }
+};
+}  // namespace detail
+
 // The per-sample messages of one control sample, written as JSON text directly (no JSON object
 // is built: this runs at the control rate). Numbers are written with at most 9 decimals (fixed
 // point, trailing zeros dropped), except the Euler angles of the state's attitude and desired
@@ -106,7 +117,7 @@ class SampleEncoder {
   void reconfigure(const Config& cfg);
   void set_adaptive(bool adaptive) {
     adaptive_ = adaptive;
-    if (!adaptive) theta_hat_.clear();
+    if (!adaptive) theta_hat_.size = 0;
   }
   // Added to every timestamp and log time (a live recording across resets runs on).
   void set_time_offset_ns(std::uint64_t ns) { offset_ns_ = ns; }
@@ -117,13 +128,13 @@ class SampleEncoder {
   void encode(const ControlSample& s, const ControllerTelemetry& c);
 
   std::uint64_t log_time_ns() const { return t_ns_; }
-  std::string_view state() const { return state_; }
-  std::string_view setpoint() const { return setpoint_; }
-  std::string_view tf_body() const { return tf_body_; }
-  std::string_view tf_desired() const { return tf_desired_; }
+  std::string_view state() const { return state_.view(); }
+  std::string_view setpoint() const { return setpoint_.view(); }
+  std::string_view tf_body() const { return tf_body_.view(); }
+  std::string_view tf_desired() const { return tf_desired_.view(); }
   // Empty when the run publishes no such channel (channels_of).
-  std::string_view theta_hat() const { return theta_hat_; }
-  std::string_view thrusters() const { return thrusters_; }
+  std::string_view theta_hat() const { return theta_hat_.view(); }
+  std::string_view thrusters() const { return thrusters_.view(); }
   // foxglove.Log messages of this sample: contact began (warning) or ended (info). Usually none.
   const std::vector<std::string>& events() const { return events_; }
 
@@ -134,7 +145,7 @@ class SampleEncoder {
   int thrusters_count_ = 0;
   bool in_contact_ = false;
   std::uint64_t t_ns_ = 0, offset_ns_ = 0;
-  std::string stamp_, state_, setpoint_, tf_body_, tf_desired_, theta_hat_, thrusters_;
+  detail::Text stamp_, state_, setpoint_, tf_body_, tf_desired_, theta_hat_, thrusters_;
   std::vector<std::string> events_;
 };
 
