@@ -8,6 +8,7 @@
 #include <immintrin.h>
 #endif
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cstring>
@@ -192,6 +193,24 @@ void end_record(std::string& s, size_t at) {
   for (int i = 0; i < 8; ++i) s[at + i] = static_cast<char>(n >> (8 * i));
 }
 
+// A compression context with the options' level and hash table size. Throws
+// std::invalid_argument for a value libzstd refuses (naming it), std::bad_alloc.
+ZSTD_CCtx* make_zstd(const WriterOptions& o) {
+  ZSTD_CCtx* z = ZSTD_createCCtx();
+  if (!z) throw std::bad_alloc();
+  auto set = [z](ZSTD_cParameter param, int value, const char* name) {
+    const size_t rc = ZSTD_CCtx_setParameter(z, param, value);
+    if (ZSTD_isError(rc)) {
+      ZSTD_freeCCtx(z);
+      throw std::invalid_argument(std::string("MCAP writer: zstd ") + name + " " +
+                                  std::to_string(value) + ": " + ZSTD_getErrorName(rc));
+    }
+  };
+  set(ZSTD_c_compressionLevel, o.zstd_level, "level");
+  if (o.zstd_hash_log != 0) set(ZSTD_c_hashLog, o.zstd_hash_log, "hash_log");
+  return z;
+}
+
 [[noreturn]] void fail(const std::string& what, const fs::path& path, int err) {
   throw std::system_error(err, std::generic_category(), what + " " + path.string());
 }
@@ -236,8 +255,13 @@ Writer::Writer(fs::path path, WriterOptions options)
     fail("cannot chmod", tmp_, err);
   }
   if (options_.compression == Compression::kZstd) {
-    zstd_ = ZSTD_createCCtx();
-    if (!zstd_) throw std::bad_alloc();
+    try {
+      zstd_ = make_zstd(options_);
+    } catch (...) {  // (no destructor runs for a constructor that throws)
+      ::close(fd_);
+      ::unlink(tmp_.c_str());
+      throw;
+    }
   }
   file_buf_.reserve(1 << 20);
   chunk_.reserve(options_.chunk_size + (64 << 10));
@@ -319,6 +343,7 @@ std::uint16_t Writer::add_channel(std::uint16_t schema_id, std::string_view topi
   channel_records_.push_back(std::move(rec));
   channel_sequence_.push_back(0);
   channel_counts_.push_back(0);
+  chunk_messages_.emplace_back();
   return id;
 }
 
@@ -327,14 +352,23 @@ void Writer::write(std::uint16_t channel_id, std::uint64_t log_time, std::uint64
   check_open();
   if (channel_id == 0 || channel_id > channel_records_.size())
     throw std::invalid_argument("MCAP message on unknown channel " + std::to_string(channel_id));
-  chunk_messages_[channel_id].emplace_back(log_time, chunk_.size());
-  // opcode, length, channel_id, sequence, log_time, publish_time, data
-  u8(chunk_, kMessage);
-  u64(chunk_, 2 + 4 + 8 + 8 + data.size());
-  u16(chunk_, channel_id);
-  u32(chunk_, channel_sequence_[channel_id - 1]++);
-  u64(chunk_, log_time);
-  u64(chunk_, publish_time);
+  auto& index = chunk_messages_[channel_id - 1];
+  if (index.empty()) chunk_channels_.push_back(channel_id);
+  index.emplace_back(log_time, chunk_.size());
+  // opcode, length, channel_id, sequence, log_time, publish_time, data: the fixed fields put
+  // together here and appended at once (the recordings write ~250,000 messages a paper run).
+  char head[1 + 8 + 2 + 4 + 8 + 8];
+  char* p = head;
+  auto put = [&p](std::uint64_t v, int bytes) {
+    for (int i = 0; i < bytes; ++i) *p++ = static_cast<char>(v >> (8 * i));
+  };
+  put(kMessage, 1);
+  put(2 + 4 + 8 + 8 + data.size(), 8);
+  put(channel_id, 2);
+  put(channel_sequence_[channel_id - 1]++, 4);
+  put(log_time, 8);
+  put(publish_time, 8);
+  chunk_.append(head, sizeof head);
   chunk_.append(data);
   ++channel_counts_[channel_id - 1];
   if (!chunk_has_messages_) {
@@ -360,9 +394,8 @@ void Writer::close_chunk() {
   const char* compression = "";
   if (options_.compression == Compression::kZstd) {
     compressed_.resize(ZSTD_compressBound(chunk_.size()));
-    const size_t n =
-        ZSTD_compressCCtx(static_cast<ZSTD_CCtx*>(zstd_), compressed_.data(), compressed_.size(),
-                          chunk_.data(), chunk_.size(), options_.zstd_level);
+    const size_t n = ZSTD_compress2(static_cast<ZSTD_CCtx*>(zstd_), compressed_.data(),
+                                    compressed_.size(), chunk_.data(), chunk_.size());
     if (ZSTD_isError(n))
       throw std::runtime_error(std::string("zstd: ") + ZSTD_getErrorName(n) + " for " +
                                path_.string());
@@ -393,7 +426,9 @@ void Writer::close_chunk() {
   // A Message Index per channel with messages here, in channel order.
   const std::uint64_t index_start = offset_;
   std::string rec;
-  for (const auto& [channel, entries] : chunk_messages_) {
+  std::sort(chunk_channels_.begin(), chunk_channels_.end());
+  for (const std::uint16_t channel : chunk_channels_) {
+    std::vector<std::pair<std::uint64_t, std::uint64_t>>& entries = chunk_messages_[channel - 1];
     rec.clear();
     const size_t at = begin_record(rec, kMessageIndex);
     u16(rec, channel);
@@ -405,12 +440,13 @@ void Writer::close_chunk() {
     end_record(rec, at);
     ix.message_index_offsets.emplace_back(channel, offset_);
     append_file(rec);
+    entries.clear();  // (keeps its capacity for the next chunk)
   }
+  chunk_channels_.clear();
   ix.message_index_length = offset_ - index_start;
   chunks_.push_back(std::move(ix));
 
   chunk_.clear();
-  chunk_messages_.clear();
   chunk_has_messages_ = false;
   // The whole chunk reaches the file now: a recording cut short keeps every closed chunk.
   flush_file();

@@ -50,8 +50,13 @@ struct WriterOptions {
   Compression compression = Compression::kZstd;
   std::size_t chunk_size = 1 << 20;  // uncompressed bytes of records per chunk, about
   int zstd_level = 1;                // libzstd's fastest level that still shrinks JSON ~10x
-  std::string profile;               // the Header's profile ("": none of the well-known ones)
-  std::string library = "auvtune";   // the Header's library
+  // log2 of the entries of zstd's match-finding hash table; 0: the level's own (2^14 at level 1
+  // for 1 MB chunks). 2^11 entries (8 KiB) stay in the L1 cache, and the recordings' JSON, a
+  // few hundred keys repeated, still finds its matches there: on the paper run's records 25 %
+  // less time than 2^14 and 8 % fewer bytes (bench/mcap_bench.py, README).
+  int zstd_hash_log = 11;
+  std::string profile;              // the Header's profile ("": none of the well-known ones)
+  std::string library = "auvtune";  // the Header's library
 };
 
 class Writer {
@@ -121,7 +126,9 @@ class Writer {
   // The open chunk: its records, and per channel (log_time, offset in the records).
   std::string chunk_;
   std::string compressed_;
-  std::map<std::uint16_t, std::vector<std::pair<std::uint64_t, std::uint64_t>>> chunk_messages_;
+  // Per channel id - 1; the ids with messages in this chunk, in the order first seen.
+  std::vector<std::vector<std::pair<std::uint64_t, std::uint64_t>>> chunk_messages_;
+  std::vector<std::uint16_t> chunk_channels_;
   std::uint64_t chunk_start_ = 0, chunk_end_ = 0;
   bool chunk_has_messages_ = false;
 
