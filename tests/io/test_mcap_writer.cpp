@@ -452,6 +452,18 @@ TEST(McapWriter, AbandonedWriterLeavesNothing) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("x.mcap"), std::string::npos) << e.what();
   }
+  // A zstd parameter libzstd refuses: named in the message, and no temporary is left behind.
+  mcap::WriterOptions bad;
+  bad.zstd_hash_log = 99;
+  try {
+    mcap::Writer w(Scratch("bad-hash.mcap"), bad);
+    ADD_FAILURE() << "opened";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("zstd hash_log 99"), std::string::npos) << e.what();
+  }
+  for (const auto& entry : fs::directory_iterator(ScratchDir()))
+    EXPECT_EQ(entry.path().filename().string().find(".bad-hash.mcap"), std::string::npos)
+        << entry.path();
   EXPECT_EQ(mcap::parse_compression("zstd"), mcap::Compression::kZstd);
   EXPECT_EQ(mcap::parse_compression("none"), mcap::Compression::kNone);
   EXPECT_FALSE(mcap::parse_compression("lz4"));
