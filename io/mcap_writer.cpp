@@ -294,6 +294,7 @@ void Writer::append_file(std::string_view bytes) {
 void Writer::flush_file() {
   const char* p = file_buf_.data();
   size_t left = file_buf_.size();
+  const std::uint64_t start = offset_ - left;  // where these bytes go in the file
   while (left > 0) {
     const ssize_t n = ::write(fd_, p, left);
     if (n < 0) {
@@ -303,6 +304,11 @@ void Writer::flush_file() {
     p += n;
     left -= static_cast<size_t>(n);
   }
+  // Starts their writeback now, without waiting for it: close()'s fsync, on the caller's thread
+  // at the end of a run, then has only the last chunk to wait for (it took 17 to 42 ms for the
+  // paper run's 11 MB at once on this machine). Best effort: an error here is fsync's to report.
+  ::sync_file_range(fd_, static_cast<off_t>(start), static_cast<off_t>(file_buf_.size()),
+                    SYNC_FILE_RANGE_WRITE);
   file_buf_.clear();
 }
 
