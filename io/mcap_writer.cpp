@@ -307,8 +307,9 @@ void Writer::flush_file() {
   // Starts their writeback now, without waiting for it: close()'s fsync, on the caller's thread
   // at the end of a run, then has only the last chunk to wait for (it took 17 to 42 ms for the
   // paper run's 11 MB at once on this machine). Best effort: an error here is fsync's to report.
-  ::sync_file_range(fd_, static_cast<off_t>(start), static_cast<off_t>(file_buf_.size()),
-                    SYNC_FILE_RANGE_WRITE);
+  if (!file_buf_.empty())  // (a length of 0 would mean "to the end of the file")
+    ::sync_file_range(fd_, static_cast<off_t>(start), static_cast<off_t>(file_buf_.size()),
+                      SYNC_FILE_RANGE_WRITE);
   file_buf_.clear();
 }
 
