@@ -89,8 +89,8 @@ constexpr std::uint64_t x_pow_mod_p(int n) {
   return r;
 }
 
-// Folding with the carry-less multiply (PCLMULQDQ), ~10x the tables' speed: the CRC of the
-// paper run's 90 MB of records was 10 % of the recording's time with the tables.
+// Folding with the carry-less multiply (PCLMULQDQ), ~4x the tables' speed (the paper run's 84 MB
+// of records: 0.008 s against 0.030 s), whose CRC was 10 % of the recording's time.
 //
 // Sixteen bytes loaded little-endian are the polynomial whose bit j is the coefficient of
 // x^(127-j) (the message's first bit is its highest power): the low 64 bits are H x^64 and the

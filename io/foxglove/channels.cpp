@@ -142,7 +142,8 @@ class Out {
   Out& xyz(const Vec3& v) { return three("{\"x\":", ",\"y\":", ",\"z\":", v); }
 
  private:
-  static constexpr std::size_t kInitial = 1024;  // more than any message but /scene's
+  // More than a per-sample message needs (/auv/state is ~760 bytes); grown if ever short.
+  static constexpr std::size_t kInitial = 1024;
   // Inlined (GCC would call it) so that a literal's copy has a known length.
   [[gnu::always_inline]] Out& put(const char* t, std::size_t n) {
     room(n);
