@@ -4,7 +4,11 @@
 #include <sys/stat.h>
 #include <unistd.h>
 #include <zstd.h>
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cstring>
@@ -37,8 +41,8 @@ enum Op : std::uint8_t {
   kDataEnd = 0x0F,
 };
 
-// Slicing-by-16 tables of the reflected polynomial 0xEDB88320 (16 KiB: in the L1 cache). The
-// recording's CRC runs over every byte of every chunk, ~90 MB for the paper run.
+// Slicing-by-16 tables of the reflected polynomial 0xEDB88320 (16 KiB: in the L1 cache), for
+// hosts without a carry-less multiply and for the tails the folding below leaves.
 using CrcTables = std::array<std::array<std::uint32_t, 256>, 16>;
 constexpr CrcTables make_crc_tables() {
   CrcTables t{};
@@ -58,6 +62,95 @@ constexpr CrcTables kCrc = make_crc_tables();
 inline std::uint32_t le32(const unsigned char* p) {
   return p[0] | p[1] << 8 | p[2] << 16 | static_cast<std::uint32_t>(p[3]) << 24;
 }
+
+// The CRC register (no pre- or post-inversion) advanced over n bytes by the tables.
+std::uint32_t crc_tables(std::uint32_t c, const unsigned char* p, size_t n) {
+  const auto& T = kCrc;
+  while (n >= 16) {
+    const std::uint32_t a = c ^ le32(p), b = le32(p + 4), d = le32(p + 8), e = le32(p + 12);
+    c = T[15][a & 0xFF] ^ T[14][(a >> 8) & 0xFF] ^ T[13][(a >> 16) & 0xFF] ^ T[12][a >> 24] ^
+        T[11][b & 0xFF] ^ T[10][(b >> 8) & 0xFF] ^ T[9][(b >> 16) & 0xFF] ^ T[8][b >> 24] ^
+        T[7][d & 0xFF] ^ T[6][(d >> 8) & 0xFF] ^ T[5][(d >> 16) & 0xFF] ^ T[4][d >> 24] ^
+        T[3][e & 0xFF] ^ T[2][(e >> 8) & 0xFF] ^ T[1][(e >> 16) & 0xFF] ^ T[0][e >> 24];
+    p += 16;
+    n -= 16;
+  }
+  while (n--) c = T[0][(c ^ *p++) & 0xFF] ^ (c >> 8);
+  return c;
+}
+
+#if defined(__x86_64__)
+// x^n mod P in the reflected form of the CRC register (bit i is the coefficient of x^(31-i)):
+// x^0 is bit 31, and a multiplication by x is the register's shift right, reducing x^32 to
+// 0xEDB88320 (P without its x^32 term).
+constexpr std::uint64_t x_pow_mod_p(int n) {
+  std::uint32_t r = 0x80000000u;
+  for (int i = 0; i < n; ++i) r = (r & 1u) ? (r >> 1) ^ 0xEDB88320u : r >> 1;
+  return r;
+}
+
+// Folding with the carry-less multiply (PCLMULQDQ), ~4x the tables' speed (the paper run's 84 MB
+// of records: 0.008 s against 0.030 s), whose CRC was 10 % of the recording's time.
+//
+// Sixteen bytes loaded little-endian are the polynomial whose bit j is the coefficient of
+// x^(127-j) (the message's first bit is its highest power): the low 64 bits are H x^64 and the
+// high ones L, H and L in the 64-bit reflected form. A block D bits before the end of another
+// counts as itself times x^D, and H x^(64+D) + L x^D mod P has at most 95 bits, which are XORed
+// into the later block in place of the earlier one; the CRC of what is left equals the CRC of
+// what was folded (the CRC only depends on the message mod P). The carry-less product of a
+// 64-bit reflected H and a 32-bit reflected constant comes out with bit m the coefficient of
+// x^(94-m), 33 powers below the block's x^(127-m): hence the constants x^(64+D-33) and x^(D-33).
+struct FoldConstants {
+  std::uint64_t high_part, low_part;  // for H (low qword) and L (high qword)
+};
+constexpr FoldConstants fold_by(int d_bits) {
+  return {x_pow_mod_p(64 + d_bits - 33), x_pow_mod_p(d_bits - 33)};
+}
+constexpr FoldConstants kFold512 = fold_by(512);  // four 16-byte lanes at once
+constexpr FoldConstants kFold128 = fold_by(128);  // one lane into the next
+
+__attribute__((target("pclmul,sse2"))) inline __m128i fold(__m128i x, __m128i k) {
+  return _mm_xor_si128(_mm_clmulepi64_si128(x, k, 0x00), _mm_clmulepi64_si128(x, k, 0x11));
+}
+
+__attribute__((target("pclmul,sse2"))) std::uint32_t crc_clmul(std::uint32_t c,
+                                                               const unsigned char* p, size_t n) {
+  auto load = [](const unsigned char* q) {
+    return _mm_loadu_si128(reinterpret_cast<const __m128i*>(q));
+  };
+  const __m128i k512 = _mm_set_epi64x(static_cast<long long>(kFold512.low_part),
+                                      static_cast<long long>(kFold512.high_part));
+  const __m128i k128 = _mm_set_epi64x(static_cast<long long>(kFold128.low_part),
+                                      static_cast<long long>(kFold128.high_part));
+  // The register's start value is the same as XORing it into the first four bytes.
+  __m128i x0 = _mm_xor_si128(load(p), _mm_cvtsi32_si128(static_cast<int>(c)));
+  __m128i x1 = load(p + 16), x2 = load(p + 32), x3 = load(p + 48);
+  p += 64;
+  n -= 64;
+  for (; n >= 64; p += 64, n -= 64) {
+    x0 = _mm_xor_si128(fold(x0, k512), load(p));
+    x1 = _mm_xor_si128(fold(x1, k512), load(p + 16));
+    x2 = _mm_xor_si128(fold(x2, k512), load(p + 32));
+    x3 = _mm_xor_si128(fold(x3, k512), load(p + 48));
+  }
+  x1 = _mm_xor_si128(fold(x0, k128), x1);
+  x2 = _mm_xor_si128(fold(x1, k128), x2);
+  x3 = _mm_xor_si128(fold(x2, k128), x3);
+  for (; n >= 16; p += 16, n -= 16) x3 = _mm_xor_si128(fold(x3, k128), load(p));
+  // The last 16 bytes stand for everything folded: the tables finish from a zero register.
+  alignas(16) unsigned char last[16];
+  _mm_store_si128(reinterpret_cast<__m128i*>(last), x3);
+  return crc_tables(crc_tables(0, last, 16), p, n);
+}
+
+bool has_clmul() {
+  static const bool yes = [] {
+    __builtin_cpu_init();  // (a static initialiser may run before libgcc's own)
+    return __builtin_cpu_supports("pclmul") != 0;
+  }();
+  return yes;
+}
+#endif
 
 // Little-endian fields appended to a record under construction.
 void u8(std::string& s, std::uint8_t v) { s.push_back(static_cast<char>(v)); }
@@ -100,6 +193,24 @@ void end_record(std::string& s, size_t at) {
   for (int i = 0; i < 8; ++i) s[at + i] = static_cast<char>(n >> (8 * i));
 }
 
+// A compression context with the options' level and hash table size. Throws
+// std::invalid_argument for a value libzstd refuses (naming it), std::bad_alloc.
+ZSTD_CCtx* make_zstd(const WriterOptions& o) {
+  ZSTD_CCtx* z = ZSTD_createCCtx();
+  if (!z) throw std::bad_alloc();
+  auto set = [z](ZSTD_cParameter param, int value, const char* name) {
+    const size_t rc = ZSTD_CCtx_setParameter(z, param, value);
+    if (ZSTD_isError(rc)) {
+      ZSTD_freeCCtx(z);
+      throw std::invalid_argument(std::string("MCAP writer: zstd ") + name + " " +
+                                  std::to_string(value) + ": " + ZSTD_getErrorName(rc));
+    }
+  };
+  set(ZSTD_c_compressionLevel, o.zstd_level, "level");
+  if (o.zstd_hash_log != 0) set(ZSTD_c_hashLog, o.zstd_hash_log, "hash_log");
+  return z;
+}
+
 [[noreturn]] void fail(const std::string& what, const fs::path& path, int err) {
   throw std::system_error(err, std::generic_category(), what + " " + path.string());
 }
@@ -115,21 +226,15 @@ std::optional<Compression> parse_compression(std::string_view name) {
 const char* to_string(Compression c) { return c == Compression::kZstd ? "zstd" : "none"; }
 
 std::uint32_t crc32(std::string_view bytes, std::uint32_t crc) {
-  std::uint32_t c = ~crc;
   const auto* p = reinterpret_cast<const unsigned char*>(bytes.data());
-  size_t n = bytes.size();
-  const auto& T = kCrc;
-  while (n >= 16) {
-    const std::uint32_t a = c ^ le32(p), b = le32(p + 4), d = le32(p + 8), e = le32(p + 12);
-    c = T[15][a & 0xFF] ^ T[14][(a >> 8) & 0xFF] ^ T[13][(a >> 16) & 0xFF] ^ T[12][a >> 24] ^
-        T[11][b & 0xFF] ^ T[10][(b >> 8) & 0xFF] ^ T[9][(b >> 16) & 0xFF] ^ T[8][b >> 24] ^
-        T[7][d & 0xFF] ^ T[6][(d >> 8) & 0xFF] ^ T[5][(d >> 16) & 0xFF] ^ T[4][d >> 24] ^
-        T[3][e & 0xFF] ^ T[2][(e >> 8) & 0xFF] ^ T[1][(e >> 16) & 0xFF] ^ T[0][e >> 24];
-    p += 16;
-    n -= 16;
-  }
-  while (n--) c = T[0][(c ^ *p++) & 0xFF] ^ (c >> 8);
-  return ~c;
+#if defined(__x86_64__)
+  if (bytes.size() >= 64 && has_clmul()) return ~crc_clmul(~crc, p, bytes.size());
+#endif
+  return ~crc_tables(~crc, p, bytes.size());
+}
+
+std::uint32_t crc32_tables(std::string_view bytes, std::uint32_t crc) {
+  return ~crc_tables(~crc, reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size());
 }
 
 Writer::Writer(fs::path path, WriterOptions options)
@@ -150,8 +255,13 @@ Writer::Writer(fs::path path, WriterOptions options)
     fail("cannot chmod", tmp_, err);
   }
   if (options_.compression == Compression::kZstd) {
-    zstd_ = ZSTD_createCCtx();
-    if (!zstd_) throw std::bad_alloc();
+    try {
+      zstd_ = make_zstd(options_);
+    } catch (...) {  // (no destructor runs for a constructor that throws)
+      ::close(fd_);
+      ::unlink(tmp_.c_str());
+      throw;
+    }
   }
   file_buf_.reserve(1 << 20);
   chunk_.reserve(options_.chunk_size + (64 << 10));
@@ -184,6 +294,7 @@ void Writer::append_file(std::string_view bytes) {
 void Writer::flush_file() {
   const char* p = file_buf_.data();
   size_t left = file_buf_.size();
+  const std::uint64_t start = offset_ - left;  // where these bytes go in the file
   while (left > 0) {
     const ssize_t n = ::write(fd_, p, left);
     if (n < 0) {
@@ -193,6 +304,12 @@ void Writer::flush_file() {
     p += n;
     left -= static_cast<size_t>(n);
   }
+  // Starts their writeback now, without waiting for it: close()'s fsync, on the caller's thread
+  // at the end of a run, then has only the last chunk to wait for (it took 17 to 42 ms for the
+  // paper run's 11 MB at once on this machine). Best effort: an error here is fsync's to report.
+  if (!file_buf_.empty())  // (a length of 0 would mean "to the end of the file")
+    ::sync_file_range(fd_, static_cast<off_t>(start), static_cast<off_t>(file_buf_.size()),
+                      SYNC_FILE_RANGE_WRITE);
   file_buf_.clear();
 }
 
@@ -233,6 +350,7 @@ std::uint16_t Writer::add_channel(std::uint16_t schema_id, std::string_view topi
   channel_records_.push_back(std::move(rec));
   channel_sequence_.push_back(0);
   channel_counts_.push_back(0);
+  chunk_messages_.emplace_back();
   return id;
 }
 
@@ -241,14 +359,23 @@ void Writer::write(std::uint16_t channel_id, std::uint64_t log_time, std::uint64
   check_open();
   if (channel_id == 0 || channel_id > channel_records_.size())
     throw std::invalid_argument("MCAP message on unknown channel " + std::to_string(channel_id));
-  chunk_messages_[channel_id].emplace_back(log_time, chunk_.size());
-  // opcode, length, channel_id, sequence, log_time, publish_time, data
-  u8(chunk_, kMessage);
-  u64(chunk_, 2 + 4 + 8 + 8 + data.size());
-  u16(chunk_, channel_id);
-  u32(chunk_, channel_sequence_[channel_id - 1]++);
-  u64(chunk_, log_time);
-  u64(chunk_, publish_time);
+  auto& index = chunk_messages_[channel_id - 1];
+  if (index.empty()) chunk_channels_.push_back(channel_id);
+  index.emplace_back(log_time, chunk_.size());
+  // opcode, length, channel_id, sequence, log_time, publish_time, data: the fixed fields put
+  // together here and appended at once (the recordings write ~250,000 messages a paper run).
+  char head[1 + 8 + 2 + 4 + 8 + 8];
+  char* p = head;
+  auto put = [&p](std::uint64_t v, int bytes) {
+    for (int i = 0; i < bytes; ++i) *p++ = static_cast<char>(v >> (8 * i));
+  };
+  put(kMessage, 1);
+  put(2 + 4 + 8 + 8 + data.size(), 8);
+  put(channel_id, 2);
+  put(channel_sequence_[channel_id - 1]++, 4);
+  put(log_time, 8);
+  put(publish_time, 8);
+  chunk_.append(head, sizeof head);
   chunk_.append(data);
   ++channel_counts_[channel_id - 1];
   if (!chunk_has_messages_) {
@@ -274,9 +401,8 @@ void Writer::close_chunk() {
   const char* compression = "";
   if (options_.compression == Compression::kZstd) {
     compressed_.resize(ZSTD_compressBound(chunk_.size()));
-    const size_t n =
-        ZSTD_compressCCtx(static_cast<ZSTD_CCtx*>(zstd_), compressed_.data(), compressed_.size(),
-                          chunk_.data(), chunk_.size(), options_.zstd_level);
+    const size_t n = ZSTD_compress2(static_cast<ZSTD_CCtx*>(zstd_), compressed_.data(),
+                                    compressed_.size(), chunk_.data(), chunk_.size());
     if (ZSTD_isError(n))
       throw std::runtime_error(std::string("zstd: ") + ZSTD_getErrorName(n) + " for " +
                                path_.string());
@@ -307,7 +433,9 @@ void Writer::close_chunk() {
   // A Message Index per channel with messages here, in channel order.
   const std::uint64_t index_start = offset_;
   std::string rec;
-  for (const auto& [channel, entries] : chunk_messages_) {
+  std::sort(chunk_channels_.begin(), chunk_channels_.end());
+  for (const std::uint16_t channel : chunk_channels_) {
+    std::vector<std::pair<std::uint64_t, std::uint64_t>>& entries = chunk_messages_[channel - 1];
     rec.clear();
     const size_t at = begin_record(rec, kMessageIndex);
     u16(rec, channel);
@@ -319,12 +447,13 @@ void Writer::close_chunk() {
     end_record(rec, at);
     ix.message_index_offsets.emplace_back(channel, offset_);
     append_file(rec);
+    entries.clear();  // (keeps its capacity for the next chunk)
   }
+  chunk_channels_.clear();
   ix.message_index_length = offset_ - index_start;
   chunks_.push_back(std::move(ix));
 
   chunk_.clear();
-  chunk_messages_.clear();
   chunk_has_messages_ = false;
   // The whole chunk reaches the file now: a recording cut short keeps every closed chunk.
   flush_file();
