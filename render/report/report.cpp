@@ -55,7 +55,36 @@ std::string base64(const std::vector<std::uint8_t>& in) {
   return out;
 }
 
-// The markdown tables of metrics_tables.hpp as HTML (a header row, a rule, then body rows).
+// One line of markdown text as HTML: escaped, with `**bold**` and `` `code` `` spans (the only
+// inline markup the report's own markdown uses: run labels in bold, config keys in code). An
+// unpaired marker stays as typed, so nothing of the text is lost.
+std::string md_inline_to_html(const std::string& line) {
+  std::string out;
+  size_t i = 0;
+  while (i < line.size()) {
+    const bool bold = line.compare(i, 2, "**") == 0;
+    const bool code = !bold && line[i] == '`';
+    if (bold || code) {
+      const std::string mark = bold ? "**" : "`";
+      const size_t end = line.find(mark, i + mark.size());
+      if (end != std::string::npos && end > i + mark.size()) {
+        const char* tag = bold ? "strong" : "code";
+        out += std::string("<") + tag + ">" +
+               html_escape(line.substr(i + mark.size(), end - i - mark.size())) + "</" + tag + ">";
+        i = end + mark.size();
+        continue;
+      }
+    }
+    const size_t next = std::min(line.find("**", i + 1), line.find('`', i + 1));
+    const size_t stop = next == std::string::npos ? line.size() : next;
+    out += html_escape(line.substr(i, stop - i));
+    i = stop;
+  }
+  return out;
+}
+
+// The markdown tables of metrics_tables.hpp as HTML (a header row, a rule, then body rows);
+// other lines are paragraphs with md_inline_to_html's spans.
 std::string md_table_to_html(const std::string& md) {
   std::ostringstream out;
   std::istringstream in(md);
@@ -81,17 +110,17 @@ std::string md_table_to_html(const std::string& md) {
       if (open) out << "</tbody></table>\n";
       open = false;
       row = 0;
-      if (!line.empty()) out << "<p>" << html_escape(line) << "</p>\n";
+      if (!line.empty()) out << "<p>" << md_inline_to_html(line) << "</p>\n";
       continue;
     }
     if (row == 0) {
       out << "<table><thead><tr>";
-      for (const auto& c : cells(line)) out << "<th>" << html_escape(c) << "</th>";
+      for (const auto& c : cells(line)) out << "<th>" << md_inline_to_html(c) << "</th>";
       out << "</tr></thead><tbody>\n";
       open = true;
     } else if (row > 1) {
       out << "<tr>";
-      for (const auto& c : cells(line)) out << "<td>" << html_escape(c) << "</td>";
+      for (const auto& c : cells(line)) out << "<td>" << md_inline_to_html(c) << "</td>";
       out << "</tr>\n";
     }
     ++row;

@@ -308,6 +308,23 @@ TEST(Report, OneControllerGetsTheRunTable) {
   EXPECT_THROW(r::build_report({}, o), std::invalid_argument);
 }
 
+// Issue 16: the one-controller report's run labels came out as a literal "**PID**" in the page.
+TEST(Report, HtmlRendersTheMarkdownsBoldAndCodeAndKeepsUnpairedMarkers) {
+  r::Report rep;
+  rep.title = "t";
+  rep.metrics_md = "**PID** and **adaptive <x>**\n\n| `kp` | a ** b |\n|---|---|\n| **1** | 2 |\n\nnote: 2 ** 3\n";
+  const std::string page = r::report_html(rep, false);
+  EXPECT_NE(page.find("<p><strong>PID</strong> and <strong>adaptive &lt;x&gt;</strong></p>"), std::string::npos) << page;
+  EXPECT_NE(page.find("<th><code>kp</code></th><th>a ** b</th>"), std::string::npos) << page;
+  EXPECT_NE(page.find("<td><strong>1</strong></td>"), std::string::npos) << page;
+  EXPECT_NE(page.find("<p>note: 2 ** 3</p>"), std::string::npos) << page;
+  // A real one-controller report: its label is bold, never the markdown's asterisks.
+  const r::Report one = r::build_report({PaperRuns()[0]}, Sizes(64, 48, 400, 300));
+  const std::string html = r::report_html(one, false);
+  EXPECT_EQ(html.find("**"), std::string::npos);
+  EXPECT_NE(html.find("<strong>" + PaperRuns()[0].label + "</strong>"), std::string::npos);
+}
+
 // ---------------------------------------------------------------------------------------------
 // The plant's parts in the report (PLANT.md; issue 12): the thrust figure with thrusters, the
 // pulse metrics with disturbance pulses, the measured attitude with sensors; nothing for the paper.
