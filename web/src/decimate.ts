@@ -130,3 +130,20 @@ export function resample(src: OverlaySource, xs: readonly number[], offset: numb
   }
   return out;
 }
+
+/** `src` at run time `tr` by linear interpolation (the readout's value of an overlaid run); null outside the run. */
+export function valueAtTime(src: OverlaySource, tr: number): number | null {
+  const n = src.t.length;
+  if (n === 0 || !(tr >= src.t[0] && tr <= src.t[n - 1])) return null;
+  let lo = 0;
+  let hi = n - 1;
+  while (hi - lo > 1) {
+    const mid = (lo + hi) >> 1;
+    if (src.t[mid] <= tr) lo = mid;
+    else hi = mid;
+  }
+  const t0 = src.t[lo];
+  const t1 = src.t[hi];
+  const v = t1 > t0 ? src.y[lo] + ((src.y[hi] - src.y[lo]) * (tr - t0)) / (t1 - t0) : src.y[lo];
+  return Number.isNaN(v) ? null : v;
+}
