@@ -16,7 +16,8 @@
 import uPlot from "uplot";
 import "uplot/dist/uPlot.min.css";
 import { h, setText } from "./dom";
-import { decimate, resample, type PlotData } from "./decimate";
+import { decimate, resample, valueAtTime, type PlotData } from "./decimate";
+import { axisWidthPx, tickLabels } from "./format";
 import type { ColumnRing } from "./ring";
 import { thrustColumn, type Column, type KeptRun, type Telemetry } from "./telemetry";
 import type { Config } from "./protocol";
@@ -50,6 +51,8 @@ export interface PlotDef {
   available?: (cfg: Config | null) => boolean;
   guides?: (cfg: Config | null) => Guide[];
   yRange?: (min: number, max: number, cfg: Config | null) => [number, number];
+  /** The y range takes the guides in too (Θ̂ against its nominal values). */
+  fitGuides?: boolean;
   note?: string;
 }
 
@@ -61,7 +64,23 @@ const RED = "#d1495b";
 const GREEN = "#2e8b57";
 const BLUE = "#3b6fd8";
 const THETA_COLORS = ["#d1495b", "#e8a33d", "#2e8b57", "#1f9aa6", "#3b6fd8", "#8e5cc9"];
+// Θ = (Ixx, a_p, Iyy, a_q, Izz, a_r): inertias in kg m² and quadratic damping in N m s², drawn
+// in two plots (one unit per axis) with Θ's indices kept, so theta_hat_k is the same column.
+const INERTIA_IDX = [0, 2, 4];
+const DAMPING_IDX = [1, 3, 5];
 const THETA_LABELS = ["Îxx", "âp", "Îyy", "âq", "Îzz", "âr"];
+const thetaNominal = (cfg: Config | null, k: number): number => {
+  if (!cfg) return NaN;
+  const axis = k >> 1;
+  return k % 2 === 0 ? cfg.vehicle.inertia[axis] : cfg.vehicle.damping_quadratic[axis];
+};
+const thetaPlot = (key: string, title: string, unit: string, idx: number[]): PlotDef => ({
+  key, title, unit, digits: 4,
+  note: "adaptive controller only",
+  series: idx.map((k) => ({ label: THETA_LABELS[k], col: `theta_hat_${k}` as Column, color: THETA_COLORS[k] })),
+  guides: (cfg) => (cfg ? idx.map((k) => ({ y: thetaNominal(cfg, k), color: THETA_COLORS[k] })) : []),
+  fitGuides: true,
+});
 
 export const PLOT_DEFS: PlotDef[] = [
   {
@@ -78,7 +97,7 @@ export const PLOT_DEFS: PlotDef[] = [
   },
   {
     key: "error", title: "Geodesic attitude error 2 acos|w̃|", unit: "deg", digits: 3,
-    series: [{ label: "error", col: "err_deg", color: "#444", overlay: true }],
+    series: [{ label: "error", col: "err_deg", color: "#7a7f87", overlay: true }], // a grey that reads on both themes
     yRange: (min, max) => [Math.min(0, min), Math.max(max * 1.05, 0.5)],
   },
   {
@@ -170,19 +189,16 @@ export const PLOT_DEFS: PlotDef[] = [
       { label: "ωD", col: "omega_n_z", color: BLUE },
     ],
   },
-  {
-    key: "theta_hat", title: "Adaptive estimates Θ̂ against nominal (dashed)", unit: "kg m², N m s²", digits: 4,
-    note: "adaptive controller only",
-    series: THETA_LABELS.map((label, i) => ({ label, col: `theta_hat_${i}` as Column, color: THETA_COLORS[i] })),
-    guides: (cfg) => {
-      if (!cfg) return [];
-      const I = cfg.vehicle.inertia;
-      const a = cfg.vehicle.damping_quadratic;
-      const nominal = [I[0], a[0], I[1], a[1], I[2], a[2]];
-      return nominal.map((y, i) => ({ y, color: THETA_COLORS[i] }));
-    },
-  },
+  thetaPlot("theta_hat", "Adaptive estimates Θ̂: inertias Î against nominal (dashed)", "kg m²", INERTIA_IDX),
+  thetaPlot("theta_hat_a", "Adaptive estimates Θ̂: damping â against nominal (dashed)", "N m s²", DAMPING_IDX),
 ];
+
+/** The plots' axis, grid and background colours: the theme's CSS variables (style.css). */
+export function plotColors(): { axis: string; grid: string; tick: string; bg: string; ink: string } {
+  const cs = getComputedStyle(document.documentElement);
+  const v = (name: string, dflt: string) => cs.getPropertyValue(name).trim() || dflt;
+  return { axis: v("--plot-axis", "#555"), grid: v("--plot-grid", "#e6e6e6"), tick: v("--plot-tick", "#ccc"), bg: v("--panel", "#fff"), ink: v("--ink", "#1d2330") };
+}
 
 function withAlpha(hex: string, a: number): string {
   const n = parseInt(hex.slice(1), 16);
@@ -211,12 +227,14 @@ class Plot {
 
   constructor(readonly def: PlotDef, private readonly board: PlotBoard) {
     this.readout = h("span", { class: "readout" });
+    const png = h("button", { type: "button", class: "icon png", title: "save this plot as a PNG (what is on screen, with its title and legend)", "aria-label": `save ${def.key} as PNG`, "data-png": def.key }, "PNG");
+    png.addEventListener("click", () => this.exportPng());
     this.legend = h("div", { class: "legend" });
     this.chartHost = h("div", { class: "chart" });
     this.root = h(
       "section",
       { class: "plot", "data-plot": def.key },
-      h("div", { class: "plot-head" }, h("h3", {}, def.title, h("span", { class: "unit" }, ` [${def.unit}]`), def.note ? h("span", { class: "note" }, ` ${def.note}`) : null), this.readout),
+      h("div", { class: "plot-head" }, h("h3", {}, def.title, h("span", { class: "unit" }, ` [${def.unit}]`), def.note ? h("span", { class: "note" }, ` ${def.note}`) : null), png, this.readout),
       this.chartHost,
       this.legend,
     );
@@ -244,6 +262,7 @@ class Plot {
       });
     });
     const board = this.board;
+    const colors = plotColors();
     const opts: uPlot.Options = {
       width, height,
       legend: { show: false },
@@ -258,8 +277,8 @@ class Plot {
               return ys.length ? [Math.min(0, ...ys) * 1.2, Math.max(...ys) * 1.25] : [-1, 1];
             }
             let [lo, hi] = d.yRange ? d.yRange(min, max, board.config()) : [min, max];
-            for (const g of d.guides?.(board.config()) ?? []) {
-              if (d.key === "theta_hat") {
+            if (d.fitGuides) {
+              for (const g of d.guides?.(board.config()) ?? []) {
                 lo = Math.min(lo, g.y);
                 hi = Math.max(hi, g.y);
               }
@@ -274,8 +293,17 @@ class Plot {
         },
       },
       axes: [
-        { stroke: "#555", grid: { stroke: "#e6e6e6" }, ticks: { stroke: "#ccc" }, size: 28, values: (_u, vals) => vals.map((v) => `${+v.toFixed(2)}`) },
-        { stroke: "#555", grid: { stroke: "#e6e6e6" }, ticks: { stroke: "#ccc" }, size: 52, values: (_u, vals) => vals.map((v) => `${+v.toPrecision(4)}`) },
+        {
+          stroke: colors.axis, grid: { stroke: colors.grid }, ticks: { stroke: colors.tick }, size: 26,
+          label: "t [s]", labelSize: 16, labelFont: "11px system-ui, sans-serif", font: "11px system-ui, sans-serif",
+          values: (_u, vals) => tickLabels(vals),
+        },
+        {
+          stroke: colors.axis, grid: { stroke: colors.grid }, ticks: { stroke: colors.tick }, font: "11px system-ui, sans-serif",
+          // As wide as the longest label needs (a fixed 52 px cut "0.00005" to "00005").
+          size: (_u, values) => axisWidthPx(values),
+          values: (_u, vals) => tickLabels(vals),
+        },
       ],
       cursor: {
         sync: { key: "auvtune" },
@@ -388,16 +416,76 @@ class Plot {
     const t = left >= 0 ? u.posToVal(left, "x") : ring.lastT;
     const i = ring.nearest(t);
     if (i < 0) return;
-    const parts = [`${left >= 0 ? "cursor" : "latest"} t = ${ring.tAt(i).toFixed(3)} s`];
+    const ti = ring.tAt(i);
+    // Non-breaking spaces inside an item, plain ones between: a narrow plot wraps the readout
+    // between items onto its second line rather than cutting the last ones off (ψd at 1280 px).
+    const parts = [`${left >= 0 ? "cursor" : "latest"}\u00a0t\u00a0=\u00a0${ti.toFixed(3)}\u00a0s`];
     this.series.forEach((s, k) => {
       const v = ring.valueAt(this.cols[k], i);
-      parts.push(`${s.label} ${Number.isNaN(v) ? "–" : v.toFixed(this.def.digits)}`);
+      parts.push(`${s.label}\u00a0${Number.isNaN(v) ? "–" : v.toFixed(this.def.digits)}`);
     });
-    setText(this.readout, parts.join("   "));
+    // Overlaid runs at the same plot time, aligned as drawn (run time = t - offset).
+    const { offset } = this.board.source();
+    for (const o of this.overlays) {
+      const y = o.run.cols.get(o.def.col);
+      const v = y ? valueAtTime({ t: o.run.t, y }, ti - offset) : null;
+      if (v !== null) parts.push(`${o.def.label}#${o.run.id}\u00a0${v.toFixed(this.def.digits)}`);
+    }
+    setText(this.readout, parts.join("  "));
   }
 
   setSize(width: number, height: number): void {
     this.u?.setSize({ width, height });
+  }
+
+  /**
+   * The plot as a PNG: its title and unit, uPlot's canvas as drawn (axes, guides, series) and a
+   * legend of the series shown, on the theme's background (the canvas itself is transparent).
+   */
+  async exportPng(): Promise<void> {
+    const u = this.u;
+    if (!u) return;
+    const src = u.ctx.canvas;
+    const k = src.width / Math.max(1, u.width); // device pixels per CSS pixel
+    const c = plotColors();
+    const shown = u.series.map((s, i) => ({ s, i })).filter(({ s, i }) => i > 0 && s.show !== false);
+    const head = Math.round(22 * k);
+    const legend = Math.round(20 * k);
+    const out = document.createElement("canvas");
+    out.width = src.width;
+    out.height = src.height + head + legend;
+    const ctx = out.getContext("2d")!;
+    ctx.fillStyle = c.bg;
+    ctx.fillRect(0, 0, out.width, out.height);
+    ctx.fillStyle = c.ink;
+    ctx.font = `600 ${Math.round(13 * k)}px system-ui, sans-serif`;
+    ctx.textBaseline = "middle";
+    const { xMin, xMax } = this.board;
+    ctx.fillText(`${this.def.title} [${this.def.unit}]   t ${xMin.toFixed(2)} – ${xMax.toFixed(2)} s`, 8 * k, head / 2);
+    ctx.drawImage(src, 0, head);
+    ctx.font = `${Math.round(11 * k)}px system-ui, sans-serif`;
+    let x = 52 * k;
+    const y = head + src.height + legend / 2;
+    for (const { s } of shown) {
+      const label = String(s.label);
+      ctx.strokeStyle = String(s.stroke);
+      ctx.lineWidth = 2 * k;
+      ctx.setLineDash((s.dash ?? []).map((d) => d * k));
+      ctx.beginPath();
+      ctx.moveTo(x, y);
+      ctx.lineTo(x + 16 * k, y);
+      ctx.stroke();
+      ctx.fillStyle = c.ink;
+      ctx.fillText(label, x + 20 * k, y);
+      x += 28 * k + ctx.measureText(label).width;
+    }
+    const blob = await new Promise<Blob | null>((r) => out.toBlob(r, "image/png"));
+    if (!blob) return;
+    const a = h("a", { href: URL.createObjectURL(blob), download: `auvtune-${this.def.key}-${xMin.toFixed(2)}-${xMax.toFixed(2)}.png` });
+    document.body.append(a);
+    a.click();
+    a.remove();
+    setTimeout(() => URL.revokeObjectURL(a.href), 10_000);
   }
 }
 
@@ -418,7 +506,7 @@ export class PlotBoard {
   }
   private dirty = true;
   private overlayRuns: KeptRun[] = [];
-  private readonly plotHeight = 150;
+  private readonly plotHeight = 164; // 150 px of plot as before, and the x axis' "t [s]"
   onFreezeChange: (frozen: boolean) => void = () => {};
   renders = 0;
   lastRenderMs = 0;
