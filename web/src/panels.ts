@@ -5,6 +5,7 @@
 import { api, ApiError, apiText } from "./api";
 import { CommandError } from "./connection";
 import { ErrorLine, fmt, h, setText } from "./dom";
+import { fmtMetric, hasStep, settleText } from "./format";
 import { NumField } from "./fields";
 import { parseCsv } from "./csv";
 import { reportPath } from "./pictures";
@@ -192,18 +193,27 @@ export class SchedulePanel {
   private readonly status: HTMLElement;
   private readonly live: HTMLElement;
   private liveSchedule: LiveSchedule | null = null;
+  /** The table holds the user's rows (typed in, a preset, rows added or removed), not the live ones. */
+  private edited = false;
 
   constructor() {
     this.body = h("tbody");
+    this.body.addEventListener("input", () => (this.edited = true));
     const head = h("thead", {}, h("tr", {}, ...["t [s]", "u [m/s]", "φ [deg]", "θ [deg]", "ψ [deg]", ""].map((x) => h("th", {}, x))));
     this.smoothOn = h("input", { type: "checkbox", id: "smooth-on" });
     this.smoothDur = h("input", { type: "text", inputmode: "decimal", id: "smooth-dur", class: "num short", value: "1" });
     const preset = h("button", { type: "button", id: "preset-table4" }, "Table 4 preset");
-    preset.addEventListener("click", () => this.setRows(TABLE4));
+    preset.addEventListener("click", () => {
+      this.setRows(TABLE4);
+      this.edited = true;
+    });
     const fromLive = h("button", { type: "button", id: "schedule-from-live" }, "Load live");
-    fromLive.addEventListener("click", () => this.liveSchedule && this.setRows(this.liveSchedule.schedule, this.liveSchedule.smoothing));
+    fromLive.addEventListener("click", () => this.showLive());
     const add = h("button", { type: "button", id: "row-add" }, "Add row");
-    add.addEventListener("click", () => this.addRow());
+    add.addEventListener("click", () => {
+      this.addRow();
+      this.edited = true;
+    });
     const apply = h("button", { type: "button", class: "primary", id: "schedule-apply" }, "Apply schedule");
     apply.addEventListener("click", () => void this.apply());
     this.status = h("span", { class: "status", id: "schedule-status" });
@@ -220,10 +230,19 @@ export class SchedulePanel {
     this.setRows(TABLE4);
   }
 
+  /** The schedule running now. The table follows it (a setpoint is a one-row schedule) unless the user is editing rows. */
   setLive(s: LiveSchedule): void {
     this.liveSchedule = s;
+    if (!this.edited) this.showLive();
     this.live.textContent = `Running: ${s.schedule.length} row${s.schedule.length === 1 ? "" : "s"} from t = ${s.schedule_start_s.toFixed(2)} s` +
       (s.smoothing?.enabled ? `, smoothing ${s.smoothing.duration} s` : "") + ". Times count from when a schedule is applied.";
+  }
+
+  private showLive(): void {
+    if (!this.liveSchedule) return;
+    this.setRows(this.liveSchedule.schedule, this.liveSchedule.smoothing);
+    this.edited = false;
+    this.status.textContent = "";
   }
 
   setRows(rows: readonly ScheduleRow[], smoothing?: { enabled: boolean; duration: number }): void {
@@ -245,22 +264,29 @@ export class SchedulePanel {
       tr.append(h("td", {}, input));
     }
     const del = h("button", { type: "button", class: "icon", title: "remove this row", "aria-label": "remove row" }, "×");
-    del.addEventListener("click", () => tr.remove());
+    del.addEventListener("click", () => {
+      tr.remove();
+      this.edited = true;
+    });
     tr.append(h("td", {}, del));
     this.body.append(tr);
   }
 
-  private read(): { rows: ScheduleRow[]; cells: HTMLInputElement[][] } {
+  private read(): { rows: ScheduleRow[]; cells: HTMLInputElement[][]; shown: Map<string, string> } {
     const rows: ScheduleRow[] = [];
     const cells: HTMLInputElement[][] = [];
+    const shown = new Map<string, string>(); // "schedule[2].t" -> what is typed there
     for (const tr of Array.from(this.body.rows)) {
       const inputs = Array.from(tr.querySelectorAll<HTMLInputElement>("input.cell"));
       const r = {} as ScheduleRow;
-      inputs.forEach((inp) => (r[inp.dataset.key as keyof ScheduleRow] = parseNumber(inp.value)));
+      inputs.forEach((inp) => {
+        r[inp.dataset.key as keyof ScheduleRow] = parseNumber(inp.value);
+        shown.set(`schedule[${rows.length}].${inp.dataset.key}`, inp.value);
+      });
       rows.push(r);
       cells.push(inputs);
     }
-    return { rows, cells };
+    return { rows, cells, shown };
   }
 
   private mark(cells: HTMLInputElement[][], fields: { field: string; message: string }[]): void {
@@ -276,9 +302,10 @@ export class SchedulePanel {
   }
 
   async apply(): Promise<void> {
-    const { rows, cells } = this.read();
+    const { rows, cells, shown } = this.read();
+    shown.set("smoothing.duration", this.smoothDur.value);
     const smoothing = { enabled: this.smoothOn.checked, duration: parseNumber(this.smoothDur.value) };
-    const errs = validateSchedule(rows, smoothing);
+    const errs = validateSchedule(rows, smoothing, shown);
     if (errs.length) {
       this.mark(cells, errs);
       this.status.textContent = "not sent: fix the marked cells";
@@ -290,6 +317,7 @@ export class SchedulePanel {
       const body: Record<string, unknown> = { schedule: rows };
       if (smoothing.enabled || this.liveSchedule?.smoothing?.enabled) body.smoothing = smoothing.enabled ? smoothing : { enabled: false, duration: this.liveSchedule?.smoothing?.duration ?? 1 };
       const res = await api<{ t: number }>("PUT", "/api/schedule", body);
+      this.edited = false; // the table is what runs now
       this.status.textContent = `applied at t = ${res.t.toFixed(2)} s`;
     } catch (e) {
       const err = e as ApiError;
@@ -297,6 +325,27 @@ export class SchedulePanel {
       this.status.textContent = "refused by the server; nothing changed";
     }
   }
+}
+
+// ---------------------------------------------------------------------------------------
+// The metrics tables' columns (short headings, with what they mean as the tooltip), shared by
+// the live panel and the experiments so that a segment reads the same in both.
+const AXIS_COLUMNS: [string, string][] = [
+  ["axis", "Euler angle"], ["step °", "size of the step"], ["rise s", "10-90 % rise time"], ["OS %", "overshoot"],
+  ["2 % s", "settling time into 2 % of the step, from the step"], ["5 % s", "settling time into 5 %, from the step"],
+  ["IAE °s", "integral of the absolute error"], ["ss °", "steady-state error"],
+];
+const SEGMENT_COLUMNS: [string, string][] = [
+  ["seg", "segment, and when it started"], ["target °", "(φ, θ, ψ) of the step"], ["2 % s", "settling time into 2 %, from the step"],
+  ["5 % s", "settling time into 5 %, from the step"], ["OS %", "largest overshoot of the three axes"],
+  ["geo IAE", "integral of the geodesic error [° s]"], ["peak τ", "largest |τ| component [N m]"],
+];
+
+/** One segment's row of the finished-segments and experiments tables. "n/a": no step to settle (segment 0). */
+export function segmentRow(s: SegmentMetrics, name: string): string[] {
+  const step = hasStep(s);
+  return [name, `(${s.target_deg.map((x) => fmtMetric(x, 0)).join(", ")})`, settleText(s.settling_2pct_s, step), settleText(s.settling_5pct_s, step),
+    fmtMetric(s.max_overshoot_pct, 1), fmtMetric(s.geodesic_iae_deg_s, 2), fmtMetric(s.peak_torque_Nm, 1)];
 }
 
 // ---------------------------------------------------------------------------------------
@@ -319,12 +368,12 @@ export class MetricsPanel {
       h("h2", {}, "Live metrics of the running segment"),
       this.head,
       h("div", { class: "table-wrap" }, h("table", { class: "grid metrics-table", id: "metrics-table" },
-        h("thead", {}, h("tr", {}, ...["axis", "step°", "rise s", "overshoot %", "settle 2 % s", "settle 5 % s", "IAE °s", "ss err °"].map((x) => h("th", {}, x)))),
+        h("thead", {}, h("tr", {}, ...AXIS_COLUMNS.map(([x, title]) => h("th", { title }, x)))),
         this.axes)),
       this.totals,
       h("h3", {}, "Finished segments"),
-      h("div", { class: "table-wrap" }, h("table", { class: "grid", id: "segments-table" },
-        h("thead", {}, h("tr", {}, ...["seg", "target°", "settle 2 %", "settle 5 %", "overshoot %", "geo IAE", "peak τ"].map((x) => h("th", {}, x)))),
+      h("div", { class: "table-wrap" }, h("table", { class: "grid metrics-table", id: "segments-table" },
+        h("thead", {}, h("tr", {}, ...SEGMENT_COLUMNS.map(([x, title]) => h("th", { title }, x)))),
         this.history)),
     );
   }
@@ -336,8 +385,8 @@ export class MetricsPanel {
       const rows = (["roll", "pitch", "yaw"] as const).map((ax) => {
         const a = m.axes[ax];
         // Settling times count from the step (metrics.cpp).
-        const rel = (x: number | null) => (x === null ? (a.defined ? "not settled" : "n/a") : fmt(x, 3));
-        return [ax, a.defined ? fmt(a.step_deg, 1) : "–", fmt(a.rise_s, 3), fmt(a.overshoot_pct, 1), rel(a.settling_2pct_s), rel(a.settling_5pct_s), fmt(a.iae_deg_s, 3), fmt(a.steady_state_error_deg, 3)];
+        const rel = (x: number | null) => settleText(x, a.defined);
+        return [ax, a.defined ? fmtMetric(a.step_deg, 1) : "–", fmtMetric(a.rise_s, 3), fmtMetric(a.overshoot_pct, 1), rel(a.settling_2pct_s), rel(a.settling_5pct_s), fmtMetric(a.iae_deg_s, 3), fmtMetric(a.steady_state_error_deg, 3)];
       });
       this.fillRows(this.axes, rows);
       setText(this.totals, `geodesic IAE ${fmt(m.geodesic_iae_deg_s, 3)} ° s · final error ${fmt(m.final_error_deg, 3)}° · energy ∫|τ|² ${fmt(m.control_energy_N2m2s, 1)} N² m² s · ` +
@@ -346,10 +395,7 @@ export class MetricsPanel {
     const key = finished.map((f) => `${f.index}:${f.t_start_s}`).join(",");
     if (key !== this.shownKey) {
       this.shownKey = key;
-      const rows = [...finished].reverse().map((f) => {
-        const rel = (x: number | null) => (x === null ? "not settled" : fmt(x, 3));
-        return [`${f.index} @${fmt(f.t_start_s, 1)} s`, `(${f.target_deg.map((x) => fmt(x, 0)).join(", ")})`, rel(f.settling_2pct_s), rel(f.settling_5pct_s), fmt(f.max_overshoot_pct, 1), fmt(f.geodesic_iae_deg_s, 2), fmt(f.peak_torque_Nm, 1)];
-      });
+      const rows = [...finished].reverse().map((f) => segmentRow(f, `${f.index} @${fmt(f.t_start_s, 1)} s`));
       this.fillRows(this.history, rows);
     }
   }
@@ -583,11 +629,8 @@ export class ExperimentsPanel {
         `geodesic IAE ${fmt(run.geodesic_iae_deg_s as number, 2)} ° s · energy ${fmt(run.control_energy_N2m2s as number, 1)} N² m² s · peak |τ| ${fmt(run.peak_torque_Nm as number, 1)} N m · ` +
         `saturated ${fmt(100 * (run.saturated_share as number), 2)} % · max error ${fmt(run.max_error_deg as number, 2)}°`);
       const body = h("tbody");
-      for (const s of j.metrics.segments) {
-        const rel = (v: number | null) => (v === null ? (s.axes.pitch.defined || s.axes.yaw.defined || s.axes.roll.defined ? "not settled" : "n/a") : fmt(v, 3));
-        body.append(h("tr", {}, ...[String(s.index), `(${s.target_deg.map((v) => fmt(v, 0)).join(", ")})`, rel(s.settling_2pct_s), rel(s.settling_5pct_s), fmt(s.max_overshoot_pct, 1), fmt(s.geodesic_iae_deg_s, 2), fmt(s.peak_torque_Nm, 1)].map((c) => h("td", {}, c))));
-      }
-      const table = h("table", { class: "grid" }, h("thead", {}, h("tr", {}, ...["seg", "target°", "settle 2 %", "settle 5 %", "overshoot %", "geo IAE", "peak τ"].map((c) => h("th", {}, c)))), body);
+      for (const s of j.metrics.segments) body.append(h("tr", {}, ...segmentRow(s, String(s.index)).map((c) => h("td", {}, c))));
+      const table = h("table", { class: "grid metrics-table" }, h("thead", {}, h("tr", {}, ...SEGMENT_COLUMNS.map(([c, title]) => h("th", { title }, c)))), body);
       const overlay = h("button", { type: "button", class: "exp-overlay" }, "Keep for overlay");
       overlay.addEventListener("click", () => void this.keep(x, overlay));
       const csv = h("a", { href: `/api/experiments/${x.id}/timeseries.csv`, download: `${x.id}.csv` }, "timeseries.csv");

@@ -171,21 +171,24 @@ const ROW_SPECS: Record<keyof ScheduleRow, Pick<NumSpec, "min" | "max" | "unit">
 export const ROW_KEYS = Object.keys(ROW_SPECS) as (keyof ScheduleRow)[];
 
 /** The checks of validate_schedule (config_json.cpp): ranges, t from 0 strictly increasing, smoothing. */
-export function validateSchedule(rows: ScheduleRow[], smoothing: Smoothing): FieldError[] {
+export function validateSchedule(rows: ScheduleRow[], smoothing: Smoothing, shown?: ReadonlyMap<string, string>): FieldError[] {
   const errs: FieldError[] = [];
   if (rows.length === 0) return [{ field: "schedule", message: "the schedule needs at least one row" }];
   if (rows.length > 10000) return [{ field: "schedule", message: `${rows.length} rows; valid: at most 10000` }];
+  // Every error at once, each quoting what was typed ("abc", not NaN): the range of every cell,
+  // then the order of the start times wherever both neighbours are numbers.
   rows.forEach((r, i) => {
     for (const k of ROW_KEYS) {
-      const e = checkNumber(`schedule[${i}].${k}`, r[k], ROW_SPECS[k]);
+      const field = `schedule[${i}].${k}`;
+      const e = checkNumber(field, r[k], ROW_SPECS[k], shown?.has(field) ? `"${shown.get(field)}"` : undefined);
       if (e) errs.push(e);
     }
   });
-  if (errs.length) return errs;
-  if (rows[0].t !== 0) {
+  if (Number.isFinite(rows[0].t) && rows[0].t !== 0) {
     errs.push({ field: "schedule[0].t", message: `schedule[0].t = ${fmtNum(rows[0].t)} must be 0; valid: the first row starts at 0 s` });
   }
   for (let i = 1; i < rows.length; i++) {
+    if (!Number.isFinite(rows[i].t) || !Number.isFinite(rows[i - 1].t)) continue;
     if (!(rows[i].t > rows[i - 1].t)) {
       errs.push({
         field: `schedule[${i}].t`,
@@ -194,9 +197,12 @@ export function validateSchedule(rows: ScheduleRow[], smoothing: Smoothing): Fie
     }
   }
   if (smoothing.enabled) {
-    const e = checkNumber("smoothing.duration", smoothing.duration, { min: 0, minOpen: true, max: 1e3, unit: "s" });
+    const e = checkNumber("smoothing.duration", smoothing.duration, { min: 0, minOpen: true, max: 1e3, unit: "s" },
+      shown?.has("smoothing.duration") ? `"${shown.get("smoothing.duration")}"` : undefined);
+    // (Segment lengths mean something once the start times are numbers in order; other cells' errors do not matter to it.)
+    const timesOk = rows.every((r, i) => Number.isFinite(r.t) && (i === 0 || r.t > rows[i - 1].t));
     if (e) errs.push(e);
-    else if (!errs.length) {
+    else if (timesOk) {
       // The live schedule's last row lasts for ever; every other one must fit the move.
       for (let i = 0; i + 1 < rows.length; i++) {
         const len = rows[i + 1].t - rows[i].t;

@@ -69,6 +69,22 @@ describe("validateSchedule", () => {
     const rows = [{ t: 0, u: 0.4, phi_deg: 0, theta_deg: 95, psi_deg: 0 }];
     expect(validateSchedule(rows, off)[0].field).toBe("schedule[0].theta_deg");
   });
+  it("reports every error at once and quotes what was typed, never NaN (issue 16)", () => {
+    const rows = [...TABLE4].map((r) => ({ ...r }));
+    rows[1].u = NaN; // typed "abc"
+    rows[2].theta_deg = 95;
+    rows[4].t = 12; // before row 3 (t = 15)
+    const shown = new Map([["schedule[1].u", "abc"]]);
+    const errs = validateSchedule(rows, off, shown);
+    expect(errs.map((e) => e.field)).toEqual(["schedule[1].u", "schedule[2].theta_deg", "schedule[4].t"]);
+    expect(errs[0].message).toBe('schedule[1].u = "abc" is not a number; valid: [-10, 10] m/s');
+    expect(errs.some((e) => /NaN/.test(e.message))).toBe(false);
+  });
+  it("skips the order check next to a cell that is not a number", () => {
+    const rows = [...TABLE4].map((r) => ({ ...r }));
+    rows[2].t = NaN;
+    expect(validateSchedule(rows, off, new Map([["schedule[2].t", "x"]])).map((e) => e.field)).toEqual(["schedule[2].t"]);
+  });
   it("needs a row", () => {
     expect(validateSchedule([], off)[0].field).toBe("schedule");
   });
