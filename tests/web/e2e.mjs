@@ -41,7 +41,7 @@ async function openPage() {
     if (/Content[- ]Security[- ]Policy|Refused to/i.test(m.text())) cspViolations.push(m.text());
   });
   page.on("pageerror", (e) => pageErrors.push(e.message));
-  await page.setViewportSize({ width: 1600, height: 1350 }); // all six plots on screen
+  await page.setViewportSize({ width: 1600, height: 1750 }); // every plot on screen (seven with Θ̂ split in two; the Tune column beside them)
   await page.addInitScript(() => {
     document.addEventListener("securitypolicyviolation", (e) => console.error(`Refused to ${e.violatedDirective}: ${e.blockedURI}`));
   });
@@ -169,7 +169,7 @@ try {
     assert(/kpp/.test(expText) && /refused/.test(expText), `experiment error: ${expText}`);
     await page.locator("#gains-pid").screenshot({ path: join(shots, "03-gain-error.png") });
     await page.evaluate(() => window.scrollTo(0, 0));
-    await page.screenshot({ path: join(shots, "03-setpoint-error.png"), clip: await page.locator("#side").boundingBox() });
+    await page.screenshot({ path: join(shots, "03-setpoint-error.png"), clip: await page.locator("#setpoint-panel").boundingBox() });
     await page.locator("#experiments-panel").screenshot({ path: join(shots, "03-experiment-error.png") });
     const after = await config();
     assert(JSON.stringify(after.controllers.pid.kp) === JSON.stringify(kpBefore), `kp changed to ${after.controllers.pid.kp}`);
@@ -246,7 +246,7 @@ try {
     await page.mouse.move(box.x + box.width * 0.6, box.y + 60);
     await sleep(150);
     const readout = await page.textContent('[data-plot="attitude"] .readout');
-    assert(/^cursor t = [\d.]+ s/.test(readout), `readout: ${readout}`);
+    assert(/^cursor\st\s=\s[\d.]+\ss/.test(readout), `readout: ${readout}`);
     await page.screenshot({ path: join(shots, "06-zoom.png") });
     await page.mouse.dblclick(box.x + box.width * 0.6, box.y + 60);
     await sleep(150);

@@ -12,8 +12,8 @@ const server = await startServer(["--stream-rate", "1000"]);
 const browser = await launchBrowser();
 try {
   const page = await browser.context.newPage();
-  // Tall enough that all six plots are on screen (plots scrolled away are not drawn).
-  await page.setViewportSize({ width: 1600, height: Number(process.env.PERF_HEIGHT || 1350) });
+  // Tall enough that every plot is on screen (plots scrolled away are not drawn): seven since Θ̂ is split in two.
+  await page.setViewportSize({ width: 1600, height: Number(process.env.PERF_HEIGHT || 1750) });
   await page.goto(server.url + "/");
   await until(() => page.evaluate(() => window.auvtune.tm.ring.length > 25000), 40000, 250);
   // Warm: the window is full (30 s at 1 kHz = 30,000 samples per series).

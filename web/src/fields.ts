@@ -8,6 +8,8 @@ import { fmtNum, parseNumber, type NumSpec } from "./validate";
 export interface NumFieldOptions {
   id: string;
   label: string;
+  /** The label shown, when the group around the field already names the rest ("φ" under k_p); `label` stays its accessible name. */
+  short?: string;
   title?: string;
   spec: NumSpec;
   /** Called on Enter in the number field, and on slider release unless sliderCommits is false. */
@@ -35,7 +37,7 @@ export class NumField {
     this.input = h("input", { type: "text", inputmode: "decimal", id: o.id, class: "num", "aria-label": o.label, autocomplete: "off", spellcheck: "false" });
     this.ack = h("span", { class: "ack", title: "value the server acknowledged" });
     this.err = h("span", { class: "field-error", role: "alert", id: `${o.id}-error` });
-    this.root = h("div", { class: "field", title: o.title ?? "" }, h("label", { for: o.id }, o.label), this.slider, this.input, this.ack, this.err);
+    this.root = h("div", { class: "field", title: o.title ?? "" }, h("label", { for: o.id, title: o.label }, o.short ?? o.label), this.slider, this.input, this.ack, this.err);
     if (o.slider === false) this.slider.classList.add("invisible");
 
     this.slider.addEventListener("pointerdown", () => (this.dragging = true));

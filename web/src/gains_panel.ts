@@ -31,6 +31,7 @@ export class GainsPanel {
         const f = new NumField({
           id: `gain-${controller}-${v.key}-${i}`,
           label: `${v.label} ${part}`,
+          short: part,
           title: `${v.key}[${i}] in ${v.unit || "1"}; valid ${v.minOpen ? "(" : "["}${v.min}, ${v.max}]`,
           spec: v,
           onCommit: () => void this.applyAll(), // Enter applies the panel

@@ -7,6 +7,10 @@ import { api } from "./api";
 import { Connection, type ConnState } from "./connection";
 import { byId, h, setText } from "./dom";
 import { GainsPanel } from "./gains_panel";
+import { GainsTabs } from "./gains_tabs";
+import { healthBadge, RealTimeFactor, RecentCounter, rtfText } from "./header";
+import { SHORTCUTS, shortcutFor } from "./shortcuts";
+import { nextPref, parsePref, resolveTheme, type ThemePref } from "./theme";
 import { EventLog, ExperimentsPanel, MetricsPanel, RunsPanel, SchedulePanel, SetpointPanel, SimPanel } from "./panels";
 import { PlotBoard, PLOT_DEFS } from "./plots";
 import { PlantPanel } from "./plant_panel";
@@ -19,7 +23,7 @@ import { ringToCsv } from "./csv";
 import { Telemetry } from "./telemetry";
 import { View3D } from "./view3d";
 import type { ColumnInfo, Config, EventMsg, Hello, LiveSchedule, Status } from "./protocol";
-import type { Gains, ScheduleRow } from "./validate";
+import type { ControllerName, Gains, ScheduleRow } from "./validate";
 
 const tm = new Telemetry(1000);
 let config: Config | null = null;
@@ -47,6 +51,9 @@ const conn = new Connection({
 const send = (type: string, body: Record<string, unknown> = {}) => conn.send(type, body);
 
 // --- layout -----------------------------------------------------------------------------
+// The Tune column (run controls, setpoint, gains) beside the plots; the 3D view and the live
+// metrics in #side; everything else in #workflow's #bench below (index.html).
+const tuneCol = byId("tune-col");
 const side = byId("side");
 const bench = byId("bench");
 const view = new View3D(side);
@@ -67,13 +74,15 @@ const simPanel = new SimPanel(send);
 const setpoints = new SetpointPanel(send);
 const metrics = new MetricsPanel();
 const snapshot = new SnapshotPanel();
-side.append(simPanel.root, setpoints.root, metrics.root, snapshot.root);
+side.append(metrics.root, snapshot.root);
 const sweeps = new SweepTracker();
 
 const gainPanels = {
   pid: new GainsPanel("pid", (g) => send("set_gains", { controller: "pid", gains: g }), () => conn.session),
   adaptive: new GainsPanel("adaptive", (g) => send("set_gains", { controller: "adaptive", gains: g }), () => conn.session),
 };
+const gainTabs = new GainsTabs({ pid: gainPanels.pid.root, adaptive: gainPanels.adaptive.root });
+tuneCol.append(simPanel.root, setpoints.root, gainTabs.root);
 const plantPanel = new PlantPanel((plant) => send("set_plant", { plant }), () => conn.session, () => (tm.ring.length ? tm.ring.lastT : status.t));
 plantPanel.onPlant = (p) => applyPlant(p);
 const schedule = new SchedulePanel();
@@ -87,7 +96,7 @@ const experiments = new ExperimentsPanel(tm, () => gains, () => config?.plant ??
 const tunePanel = new TunePanel(send, () => controller, () => config?.scenario.schedule);
 const analysisPanel = new AnalysisPanel();
 const log = new EventLog();
-bench.append(gainPanels.pid.root, gainPanels.adaptive.root, analysisPanel.root, plantPanel.root, schedule.root, runs.root, experiments.root, tunePanel.root, log.root);
+bench.append(analysisPanel.root, plantPanel.root, schedule.root, runs.root, experiments.root, tunePanel.root, log.root);
 
 simPanel.onStreamRate = (hz) => {
   wantedRate = hz;
@@ -153,7 +162,8 @@ const plotToggles = h("span", { class: "plot-toggles" },
       board.setVisible(d.key, cb.checked);
       requestFrame();
     });
-    return h("label", { for: `show-${d.key}`, title: d.title }, cb, ` ${d.key.replace("_", " ")}`);
+    const names: Record<string, string> = { rates_ned: "rates NED", theta_hat: "Θ̂ Î", theta_hat_a: "Θ̂ â" };
+    return h("label", { for: `show-${d.key}`, title: d.title }, cb, ` ${names[d.key] ?? d.key}`);
   }));
 // A plot that means nothing with this plant (thrust with the torque box) is off, its toggle too.
 board.onAvailability = () => {
@@ -205,6 +215,7 @@ function onHello(m: Hello): void {
     byId("view-thrust-legend").classList.toggle("hidden", m.config.plant.actuators.model !== "thrusters");
   }
   controller = m.controller;
+  gainTabs.setActive(controller as ControllerName);
   gains = { pid: m.gains.pid, adaptive: m.gains.adaptive };
   liveSchedule = m.schedule;
   serverRate = m.stream_rate_hz;
@@ -303,6 +314,7 @@ function onEvent(m: EventMsg): void {
     case "controller":
       controller = String(m.controller);
       simPanel.setController(controller);
+      gainTabs.setActive(controller as ControllerName);
       tm.boundary("controller", t ?? tm.ring.lastT, controller);
       log.add(`controller ${controller} by ${who(m)}${at}`);
       analysisPanel.changed(`controller ${controller} by ${who(m)}`);
@@ -458,10 +470,112 @@ function updatePanels(): void {
   setText(run, status.fault ? "FAULT" : status.running ? "running" : "paused");
   run.classList.toggle("paused", !status.running);
   run.classList.toggle("bad", !!status.fault);
-  setText(byId("sim-speed"), status.speed === "max" ? "max speed" : `${status.speed}×`);
+  setText(byId("sim-speed"), `requested speed ${status.speed === "max" ? "max" : `${status.speed}×`}`);
+  rtf.add(performance.now(), t);
+  setText(byId("sim-rtf"), rtfText(rtf.value(performance.now()), status.running && !status.fault));
   setText(byId("stream-info"), `${tm.batches} batches · ${tm.samples} samples · ${streamRate} Hz` + (tm.dropped || tm.gaps ? ` · dropped ${Math.max(tm.dropped, tm.gaps)}` : ""));
   setText(byId("perf-info"), `${frameMs.toFixed(1)} ms/frame · ${drawsPerS.toFixed(0)} plot draws/s`);
+  showHealth();
 }
+
+// --- header: real-time factor and health -------------------------------------------------
+const rtf = new RealTimeFactor(5000); // batches arrive in bunches on a busy machine: a longer window
+const HEALTH_RECENT_S = 30;
+const missedRecent = new RecentCounter(HEALTH_RECENT_S * 1000);
+const droppedRecent = new RecentCounter(HEALTH_RECENT_S * 1000);
+let serverHealth = { missed: 0, recent: 0, maxLagS: 0, steps: 0 };
+
+/** The server's deadline count is in GET /api/health (PROTOCOL.md, REST reads); asked every 2 s. */
+async function pollHealth(): Promise<void> {
+  try {
+    const j = await api<{ sim: { missed_deadlines: number; max_lag_s: number; steps: number } }>("GET", "/api/health");
+    const missed = Number(j.sim.missed_deadlines) || 0;
+    serverHealth = { missed, recent: missedRecent.add(performance.now(), missed), maxLagS: Number(j.sim.max_lag_s) || 0, steps: Number(j.sim.steps) || 0 };
+    setText(byId("lag-info"), `server: ${serverHealth.steps} steps · worst lateness ${(serverHealth.maxLagS * 1000).toFixed(0)} ms`);
+    showHealth();
+  } catch {
+    /* the connection badge says why */
+  }
+}
+setInterval(() => void pollHealth(), 2000);
+
+let droppedRecentN = 0;
+let lastDroppedTotal = -1;
+function showHealth(): void {
+  const dropped = Math.max(tm.dropped, tm.gaps);
+  if (dropped !== lastDroppedTotal) {
+    lastDroppedTotal = dropped;
+    droppedRecentN = droppedRecent.add(performance.now(), dropped);
+  }
+  const b = healthBadge({
+    missedDeadlines: serverHealth.missed, missedRecent: serverHealth.recent, maxLagS: serverHealth.maxLagS,
+    dropped, droppedRecent: droppedRecentN, fault: status.fault, recentS: HEALTH_RECENT_S,
+  });
+  const el = byId("health");
+  el.className = `health ${b.level}`;
+  setText(el, b.text);
+  el.title = b.title;
+}
+
+// --- theme ------------------------------------------------------------------------------
+const systemDark = matchMedia("(prefers-color-scheme: dark)");
+let themePref: ThemePref = parsePref(localStorage.getItem("auvtune.theme"));
+function applyTheme(): void {
+  const theme = resolveTheme(themePref, systemDark.matches);
+  if (document.documentElement.dataset.theme === theme) return;
+  document.documentElement.dataset.theme = theme;
+  byId("theme-toggle").textContent = theme === "dark" ? "☀ light" : "☾ dark";
+  board.rebuild(); // uPlot's axis and grid colours are set when a plot is built
+  requestFrame();
+}
+byId("theme-toggle").addEventListener("click", () => {
+  themePref = nextPref(themePref, systemDark.matches);
+  if (themePref === "system") localStorage.removeItem("auvtune.theme");
+  else localStorage.setItem("auvtune.theme", themePref);
+  applyTheme();
+});
+systemDark.addEventListener("change", applyTheme);
+
+// The Tune column sticks under the header, whose height depends on how it wraps.
+new ResizeObserver(() => document.documentElement.style.setProperty("--hdr-h", `${byId("top").offsetHeight}px`)).observe(byId("top"));
+
+// --- keyboard shortcuts -----------------------------------------------------------------
+const help = byId("help");
+help.append(
+  h("h2", { id: "help-title" }, "Keyboard shortcuts"),
+  h("table", {}, h("tbody", {}, ...SHORTCUTS.map((k) => h("tr", {}, h("td", {}, h("kbd", {}, k.key)), h("td", {}, k.what))))),
+  h("p", { class: "hint" }, "Not while typing in a field: there the keys are the field's."),
+);
+const toggleHelp = (show = help.classList.contains("hidden")) => help.classList.toggle("hidden", !show);
+byId("help-toggle").addEventListener("click", () => toggleHelp());
+document.addEventListener("keydown", (ev) => {
+  const action = shortcutFor(ev, ev.target as HTMLElement | null);
+  if (!action) return;
+  if (action === "close") {
+    if (help.classList.contains("hidden")) return;
+    toggleHelp(false);
+    ev.preventDefault();
+    return;
+  }
+  ev.preventDefault(); // space would scroll the page
+  switch (action) {
+    case "pause":
+      byId("pause").click();
+      break;
+    case "step":
+      byId<HTMLButtonElement>("step").click();
+      break;
+    case "reset":
+      byId("reset").click();
+      break;
+    case "freeze":
+      freezeBtn.click();
+      break;
+    case "help":
+      toggleHelp();
+      break;
+  }
+});
 
 // The panels refresh a few times a second even when no data comes (paused, disconnected).
 setInterval(requestFrame, 250);
@@ -501,7 +615,11 @@ window.auvtune = {
   controller: () => controller,
   tune: () => tunePanel.view(),
   analysis: () => analysisPanel.view(),
+  axes: () => board.plots.map((p) => ({ key: p.def.key, unit: p.def.unit, x: String(p.u?.axes[0].label ?? ""), shown: p.visible && p.available })),
+  readout: (plot: string) => board.plots.find((q) => q.def.key === plot)?.readout.textContent ?? null,
 };
 
+applyTheme();
 conn.start();
+void pollHealth();
 requestFrame();
