@@ -102,6 +102,11 @@ add_test(NAME web_e2e COMMAND node ${PROJECT_SOURCE_DIR}/tests/web/e2e.mjs $<TAR
 set_tests_properties(web_unit PROPERTIES TIMEOUT 120)
 set_tests_properties(web_e2e PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
   ENVIRONMENT "AUVTUNE_WEB_ARTIFACTS=${PROJECT_BINARY_DIR}/web-artifacts")
+# The layout and polish of issue 16: first screen at 1280x800, a 414 px phone, shortcuts, theme,
+# axes, the health badge, PNG export (a server of its own, stopped for a moment on purpose).
+add_test(NAME web_e2e_layout COMMAND node ${PROJECT_SOURCE_DIR}/tests/web/e2e_layout.mjs $<TARGET_FILE:auvtune>)
+set_tests_properties(web_e2e_layout PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
+  ENVIRONMENT "AUVTUNE_WEB_ARTIFACTS=${PROJECT_BINARY_DIR}/web-artifacts")
 
 # install/: `cmake --install` into a temporary prefix, and the .deb unpacked into a temporary
 # folder, each run from outside the checkout against the build binary (issue 18). One lock: both
