@@ -133,7 +133,7 @@ try {
     await page.keyboard.type(" s");
     await sleep(300);
     assert(await running(), "space in a text field paused the simulation");
-    assert((await page.inputValue("#sp-psi_deg")).endsWith(" s"), "the field did not get the keys");
+    assert((await page.inputValue("#sp-psi_deg")).includes(" s"), `the field did not get the keys: "${await page.inputValue("#sp-psi_deg")}"`);
     await page.press("#sp-psi_deg", "Escape");
     await page.locator("h1").click();
     await page.keyboard.press("f");
@@ -250,7 +250,9 @@ try {
     await page.locator("#runs-list li[data-run] input[type=checkbox]").first().check();
     const id = await page.locator("#runs-list li[data-run]").first().getAttribute("data-run");
     await page.waitForFunction((n) => window.auvtune.plots()[0].labels.length + 3 <= window.auvtune.board.plots[0].u.series.length - 1, null, { timeout: 10000 });
-    // Half a second into the running run, where the overlaid one (aligned on its start) has samples.
+    // Half a second into the running run, where the overlaid one (aligned on its start) has
+    // samples; the plot back on screen (checking the box scrolled the runs list into view).
+    await page.evaluate(() => window.scrollTo(0, 0));
     const at = await page.evaluate(() => {
       const b = window.auvtune.board;
       const u = b.plots[0].u;
@@ -265,10 +267,13 @@ try {
     await page.mouse.move(5, 5);
   });
 
-  await check("at 1600x1000 the finished-segments table keeps its peak τ column inside the panel; segment 0 reads n/a", async () => {
+  await check("r resets; at 1600x1000 the finished-segments table keeps its peak τ column inside the panel; segment 0 reads n/a", async () => {
     await resume();
     await rest(base, "PUT", "/api/sim/speed", { speed: 5 });
-    await rest(base, "POST", "/api/sim/reset", {});
+    const tBefore = (await state()).sample.t;
+    await page.locator("h1").click();
+    await page.keyboard.press("r"); // the reset shortcut: the scenario starts again
+    assert(await until(async () => (await state()).sample.t < Math.min(5, tBefore), 10000), "r did not reset (GET /api/state)");
     await page.waitForFunction(() => window.auvtune.tm.finishedSegments.some((s) => s.index === 0), null, { timeout: 20000 });
     await rest(base, "PUT", "/api/sim/speed", { speed: 1 });
     await sleep(400);

@@ -2,6 +2,8 @@
 // unit-tested: metrics at a fixed number of decimals (an overshoot of 4.29e-12 % is 0.0, not an
 // exponent), "n/a" against "not settled", and tick labels that never lose digits.
 
+import type { SegmentMetrics } from "./protocol";
+
 /**
  * A metric at `digits` decimals. Values that round to zero print as zero ("0.0"), very large
  * ones in exponent form so that a cell stays narrow; null, undefined and non-finite as "–".
@@ -61,4 +63,24 @@ export function tickLabels(vals: readonly number[]): string[] {
 export function axisWidthPx(labels: readonly (string | null)[] | null, min = 36): number {
   const longest = Math.max(0, ...(labels ?? []).map((l) => (l ?? "").length));
   return Math.max(min, Math.ceil(longest * 7 + 16));
+}
+
+// The metrics tables' columns (short headings, with what they mean as the tooltip), shared by
+// the live panel and the experiments so that a segment reads the same in both.
+export const AXIS_COLUMNS: [string, string][] = [
+  ["axis", "Euler angle"], ["step °", "size of the step"], ["rise s", "10-90 % rise time"], ["OS %", "overshoot"],
+  ["2 % s", "settling time into 2 % of the step, from the step"], ["5 % s", "settling time into 5 %, from the step"],
+  ["IAE °s", "integral of the absolute error"], ["ss °", "steady-state error"],
+];
+export const SEGMENT_COLUMNS: [string, string][] = [
+  ["seg", "segment, and when it started"], ["target °", "(φ, θ, ψ) of the step"], ["2 % s", "settling time into 2 %, from the step"],
+  ["5 % s", "settling time into 5 %, from the step"], ["OS %", "largest overshoot of the three axes"],
+  ["geo IAE", "integral of the geodesic error [° s]"], ["peak τ", "largest |τ| component [N m]"],
+];
+
+/** One segment's row of the finished-segments and experiments tables. "n/a": no step to settle (segment 0). */
+export function segmentRow(s: SegmentMetrics, name: string): string[] {
+  const step = hasStep(s);
+  return [name, `(${s.target_deg.map((x) => fmtMetric(x, 0)).join(", ")})`, settleText(s.settling_2pct_s, step), settleText(s.settling_5pct_s, step),
+    fmtMetric(s.max_overshoot_pct, 1), fmtMetric(s.geodesic_iae_deg_s, 2), fmtMetric(s.peak_torque_Nm, 1)];
 }

@@ -27,7 +27,7 @@ export class RealTimeFactor {
 }
 
 export function rtfText(rtf: number, running: boolean): string {
-  if (!running) return "paused";
+  if (!running) return "0× real time"; // the running/paused pill beside it says why
   if (!Number.isFinite(rtf)) return "× real time –";
   return `${rtf < 10 ? rtf.toFixed(2) : rtf.toFixed(0)}× real time`;
 }

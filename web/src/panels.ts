@@ -5,7 +5,7 @@
 import { api, ApiError, apiText } from "./api";
 import { CommandError } from "./connection";
 import { ErrorLine, fmt, h, setText } from "./dom";
-import { fmtMetric, hasStep, settleText } from "./format";
+import { AXIS_COLUMNS, fmtMetric, hasStep, SEGMENT_COLUMNS, segmentRow, settleText } from "./format";
 import { NumField } from "./fields";
 import { parseCsv } from "./csv";
 import { reportPath } from "./pictures";
@@ -328,26 +328,6 @@ export class SchedulePanel {
 }
 
 // ---------------------------------------------------------------------------------------
-// The metrics tables' columns (short headings, with what they mean as the tooltip), shared by
-// the live panel and the experiments so that a segment reads the same in both.
-const AXIS_COLUMNS: [string, string][] = [
-  ["axis", "Euler angle"], ["step °", "size of the step"], ["rise s", "10-90 % rise time"], ["OS %", "overshoot"],
-  ["2 % s", "settling time into 2 % of the step, from the step"], ["5 % s", "settling time into 5 %, from the step"],
-  ["IAE °s", "integral of the absolute error"], ["ss °", "steady-state error"],
-];
-const SEGMENT_COLUMNS: [string, string][] = [
-  ["seg", "segment, and when it started"], ["target °", "(φ, θ, ψ) of the step"], ["2 % s", "settling time into 2 %, from the step"],
-  ["5 % s", "settling time into 5 %, from the step"], ["OS %", "largest overshoot of the three axes"],
-  ["geo IAE", "integral of the geodesic error [° s]"], ["peak τ", "largest |τ| component [N m]"],
-];
-
-/** One segment's row of the finished-segments and experiments tables. "n/a": no step to settle (segment 0). */
-export function segmentRow(s: SegmentMetrics, name: string): string[] {
-  const step = hasStep(s);
-  return [name, `(${s.target_deg.map((x) => fmtMetric(x, 0)).join(", ")})`, settleText(s.settling_2pct_s, step), settleText(s.settling_5pct_s, step),
-    fmtMetric(s.max_overshoot_pct, 1), fmtMetric(s.geodesic_iae_deg_s, 2), fmtMetric(s.peak_torque_Nm, 1)];
-}
-
 // ---------------------------------------------------------------------------------------
 /** Step-response metrics of the running segment, and the final ones of the last segments. */
 export class MetricsPanel {
@@ -380,8 +360,8 @@ export class MetricsPanel {
 
   update(m: SegmentMetrics | null, finished: SegmentMetrics[]): void {
     if (m) {
-      setText(this.head, `segment ${m.index} from t = ${fmt(m.t_start_s, 2)} s, target (${m.target_deg.map((x) => fmt(x, 1)).join(", ")})°; ` +
-        `segment settled (2 %): ${m.settling_2pct_s === null ? "not yet" : fmt(m.settling_2pct_s, 3) + " s after the step"}`);
+      setText(this.head, `segment ${m.index} from t = ${fmtMetric(m.t_start_s, 2)} s, target (${m.target_deg.map((x) => fmtMetric(x, 1)).join(", ")})°; ` +
+        `segment settled (2 %): ${m.settling_2pct_s === null ? (hasStep(m) ? "not yet" : "n/a, no step") : fmtMetric(m.settling_2pct_s, 3) + " s after the step"}`);
       const rows = (["roll", "pitch", "yaw"] as const).map((ax) => {
         const a = m.axes[ax];
         // Settling times count from the step (metrics.cpp).
@@ -389,8 +369,8 @@ export class MetricsPanel {
         return [ax, a.defined ? fmtMetric(a.step_deg, 1) : "–", fmtMetric(a.rise_s, 3), fmtMetric(a.overshoot_pct, 1), rel(a.settling_2pct_s), rel(a.settling_5pct_s), fmtMetric(a.iae_deg_s, 3), fmtMetric(a.steady_state_error_deg, 3)];
       });
       this.fillRows(this.axes, rows);
-      setText(this.totals, `geodesic IAE ${fmt(m.geodesic_iae_deg_s, 3)} ° s · final error ${fmt(m.final_error_deg, 3)}° · energy ∫|τ|² ${fmt(m.control_energy_N2m2s, 1)} N² m² s · ` +
-        `peak |τ| ${fmt(m.peak_torque_Nm, 1)} N m · saturated ${fmt(100 * m.saturated_share, 1)} % · contact ${fmt(100 * m.contact_share, 1)} %`);
+      setText(this.totals, `geodesic IAE ${fmtMetric(m.geodesic_iae_deg_s, 3)} ° s · final error ${fmtMetric(m.final_error_deg, 3)}° · energy ∫|τ|² ${fmtMetric(m.control_energy_N2m2s, 1)} N² m² s · ` +
+        `peak |τ| ${fmtMetric(m.peak_torque_Nm, 1)} N m · saturated ${fmtMetric(100 * m.saturated_share, 1)} % · contact ${fmtMetric(100 * m.contact_share, 1)} %`);
     }
     const key = finished.map((f) => `${f.index}:${f.t_start_s}`).join(",");
     if (key !== this.shownKey) {
@@ -626,8 +606,8 @@ export class ExperimentsPanel {
       }
       const run = j.metrics.run as Record<string, number | number[]>;
       const summary = h("p", { class: "totals" },
-        `geodesic IAE ${fmt(run.geodesic_iae_deg_s as number, 2)} ° s · energy ${fmt(run.control_energy_N2m2s as number, 1)} N² m² s · peak |τ| ${fmt(run.peak_torque_Nm as number, 1)} N m · ` +
-        `saturated ${fmt(100 * (run.saturated_share as number), 2)} % · max error ${fmt(run.max_error_deg as number, 2)}°`);
+        `geodesic IAE ${fmtMetric(run.geodesic_iae_deg_s as number, 2)} ° s · energy ${fmtMetric(run.control_energy_N2m2s as number, 1)} N² m² s · peak |τ| ${fmtMetric(run.peak_torque_Nm as number, 1)} N m · ` +
+        `saturated ${fmtMetric(100 * (run.saturated_share as number), 2)} % · max error ${fmtMetric(run.max_error_deg as number, 2)}°`);
       const body = h("tbody");
       for (const s of j.metrics.segments) body.append(h("tr", {}, ...segmentRow(s, String(s.index)).map((c) => h("td", {}, c))));
       const table = h("table", { class: "grid metrics-table" }, h("thead", {}, h("tr", {}, ...SEGMENT_COLUMNS.map(([c, title]) => h("th", { title }, c)))), body);

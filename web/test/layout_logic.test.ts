@@ -2,7 +2,7 @@
 // the header's real-time factor and health badge, keyboard shortcuts, the theme choice, and an
 // overlaid run's value at the cursor.
 import { describe, expect, it } from "vitest";
-import { axisWidthPx, fmtMetric, hasStep, settleText, tickLabels } from "../src/format";
+import { axisWidthPx, fmtMetric, hasStep, segmentRow, settleText, tickLabels } from "../src/format";
 import { healthBadge, RealTimeFactor, RecentCounter, rtfText } from "../src/header";
 import { isTyping, shortcutFor } from "../src/shortcuts";
 import { nextPref, parsePref, resolveTheme } from "../src/theme";
@@ -72,7 +72,7 @@ describe("RealTimeFactor", () => {
     r.add(4100, 0); // reset
     expect(Number.isNaN(r.value(4100))).toBe(true);
     expect(rtfText(NaN, true)).toBe("× real time –");
-    expect(rtfText(1, false)).toBe("paused");
+    expect(rtfText(1, false)).toBe("0× real time");
   });
 });
 
@@ -160,5 +160,18 @@ describe("valueAtTime", () => {
     expect(valueAtTime(src, 3.1)).toBe(null);
     expect(valueAtTime({ t: [], y: [] }, 0)).toBe(null);
     expect(valueAtTime({ t: [0, 1], y: [NaN, 1] }, 0)).toBe(null);
+  });
+});
+
+describe("segmentRow", () => {
+  const axis = (defined: boolean) => ({ defined, step_deg: defined ? 20 : 0, settling_2pct_s: null, settling_5pct_s: null, rise_s: null, overshoot_pct: null, steady_state_error_deg: 0, iae_deg_s: 0 });
+  const seg = (defined: boolean) => ({
+    index: 0, t_start_s: 0, t_end_s: 5, target_deg: [0, 0, 0] as [number, number, number], settling_2pct_s: null, settling_5pct_s: null,
+    max_overshoot_pct: 4.29e-12, axes: { roll: axis(false), pitch: axis(defined), yaw: axis(false) }, geodesic_iae_deg_s: 1.9e-12,
+    final_error_deg: 0, control_energy_N2m2s: 0, peak_torque_Nm: 6.67e-15, saturated_share: 0, contact_share: 0, samples: 5000,
+  });
+  it("reads segment 0 (no step) as n/a and a tiny overshoot as 0.0, the same for the live table and experiments", () => {
+    expect(segmentRow(seg(false) as never, "0")).toEqual(["0", "(0, 0, 0)", "n/a", "n/a", "0.0", "0.00", "0.0"]);
+    expect(segmentRow(seg(true) as never, "1").slice(2, 4)).toEqual(["not settled", "not settled"]);
   });
 });
