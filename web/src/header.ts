@@ -1,28 +1,30 @@
-// What the header says about the run: the real-time factor measured from the samples as they
-// arrive, and one health badge from the server's missed deadlines (GET /api/health) and the
+// What the header says about the run: the real-time factor from the server's clocks, and one
+// health badge from the server's missed deadlines (GET /api/health) and the
 // batches this page lost. Pure, so that the wording is unit-tested.
 
-/** Simulated seconds per wall-clock second over the last `windowMs` of (wall, sim) samples. */
+/**
+ * Simulated seconds per wall-clock second over the last `windowMs`, from (server uptime, sim
+ * time) pairs of GET /api/health: both clocks are the server's, so neither the network nor a
+ * page busy catching up on batches (which made the page's own clock read 6x at 1x) distorts it.
+ */
 export class RealTimeFactor {
   private readonly samples: { wallMs: number; simS: number }[] = [];
-  constructor(private readonly windowMs = 2000) {}
+  constructor(private readonly windowMs = 6000) {}
 
   add(wallMs: number, simS: number): void {
     const last = this.samples.at(-1);
-    // A reset (sim time going back) starts the measurement again.
-    if (last && simS < last.simS) this.samples.length = 0;
+    // A reset (sim time going back) or a restarted server starts the measurement again.
+    if (last && (simS < last.simS || wallMs < last.wallMs)) this.samples.length = 0;
     this.samples.push({ wallMs, simS });
     while (this.samples.length > 2 && wallMs - this.samples[1].wallMs >= this.windowMs) this.samples.shift();
   }
 
-  /** NaN until there is half a window of samples. */
-  value(nowMs: number): number {
+  /** NaN until the readings span half a window. */
+  value(): number {
     const a = this.samples[0];
     const b = this.samples.at(-1);
     if (!a || !b || b.wallMs - a.wallMs < this.windowMs / 2) return NaN;
-    // Nothing new for a while (paused, disconnected): the factor is 0 since the last sample.
-    const span = Math.max(b.wallMs, nowMs) - a.wallMs;
-    return (b.simS - a.simS) / (span / 1000);
+    return (b.simS - a.simS) / ((b.wallMs - a.wallMs) / 1000);
   }
 }
 

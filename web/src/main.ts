@@ -471,15 +471,14 @@ function updatePanels(): void {
   run.classList.toggle("paused", !status.running);
   run.classList.toggle("bad", !!status.fault);
   setText(byId("sim-speed"), `requested speed ${status.speed === "max" ? "max" : `${status.speed}×`}`);
-  rtf.add(performance.now(), t);
-  setText(byId("sim-rtf"), rtfText(rtf.value(performance.now()), status.running && !status.fault));
+  setText(byId("sim-rtf"), rtfText(rtf.value(), status.running && !status.fault));
   setText(byId("stream-info"), `${tm.batches} batches · ${tm.samples} samples · ${streamRate} Hz` + (tm.dropped || tm.gaps ? ` · dropped ${Math.max(tm.dropped, tm.gaps)}` : ""));
   setText(byId("perf-info"), `${frameMs.toFixed(1)} ms/frame · ${drawsPerS.toFixed(0)} plot draws/s`);
   showHealth();
 }
 
 // --- header: real-time factor and health -------------------------------------------------
-const rtf = new RealTimeFactor(5000); // batches arrive in bunches on a busy machine: a longer window
+const rtf = new RealTimeFactor(6000); // three polls of /api/health
 const HEALTH_RECENT_S = 30;
 const missedRecent = new RecentCounter(HEALTH_RECENT_S * 1000);
 const droppedRecent = new RecentCounter(HEALTH_RECENT_S * 1000);
@@ -488,7 +487,8 @@ let serverHealth = { missed: 0, recent: 0, maxLagS: 0, steps: 0 };
 /** The server's deadline count is in GET /api/health (PROTOCOL.md, REST reads); asked every 2 s. */
 async function pollHealth(): Promise<void> {
   try {
-    const j = await api<{ sim: { missed_deadlines: number; max_lag_s: number; steps: number } }>("GET", "/api/health");
+    const j = await api<{ uptime_s: number; sim: { t: number; missed_deadlines: number; max_lag_s: number; steps: number } }>("GET", "/api/health");
+    rtf.add(1000 * Number(j.uptime_s), Number(j.sim.t));
     const missed = Number(j.sim.missed_deadlines) || 0;
     serverHealth = { missed, recent: missedRecent.add(performance.now(), missed), maxLagS: Number(j.sim.max_lag_s) || 0, steps: Number(j.sim.steps) || 0 };
     setText(byId("lag-info"), `server: ${serverHealth.steps} steps · worst lateness ${(serverHealth.maxLagS * 1000).toFixed(0)} ms`);

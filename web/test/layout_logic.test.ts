@@ -59,18 +59,24 @@ describe("tickLabels", () => {
 
 describe("RealTimeFactor", () => {
   it("is simulated over wall-clock seconds over its window", () => {
-    const r = new RealTimeFactor(2000);
-    for (let ms = 0; ms <= 3000; ms += 100) r.add(ms, (ms / 1000) * 0.5);
-    expect(r.value(3000)).toBeCloseTo(0.5, 9);
-    expect(rtfText(r.value(3000), true)).toBe("0.50× real time");
+    const r = new RealTimeFactor(6000);
+    r.add(0, 10);
+    r.add(2000, 11);
+    expect(Number.isNaN(r.value())).toBe(true); // less than half a window
+    for (let ms = 4000; ms <= 20000; ms += 2000) r.add(ms, 10 + (ms / 1000) * 0.5);
+    expect(r.value()).toBeCloseTo(0.5, 9);
+    expect(rtfText(r.value(), true)).toBe("0.50× real time");
   });
-  it("falls while nothing arrives and starts again after a reset", () => {
-    const r = new RealTimeFactor(2000);
-    for (let ms = 0; ms <= 2000; ms += 100) r.add(ms, ms / 1000);
-    expect(r.value(2000)).toBeCloseTo(1, 9);
-    expect(r.value(4000)).toBeCloseTo(0.5, 9); // 2 s of sim in 4 s of wall
-    r.add(4100, 0); // reset
-    expect(Number.isNaN(r.value(4100))).toBe(true);
+  it("reads 0 while paused and starts again after a reset or a server restart", () => {
+    const r = new RealTimeFactor(6000);
+    for (let ms = 0; ms <= 8000; ms += 2000) r.add(ms, 3);
+    expect(r.value()).toBe(0);
+    r.add(10000, 0); // reset
+    expect(Number.isNaN(r.value())).toBe(true);
+    for (let ms = 12000; ms <= 16000; ms += 2000) r.add(ms, (ms - 10000) / 1000);
+    expect(r.value()).toBeCloseTo(1, 9);
+    r.add(1000, 1); // a restarted server: its uptime went back
+    expect(Number.isNaN(r.value())).toBe(true);
     expect(rtfText(NaN, true)).toBe("× real time –");
     expect(rtfText(1, false)).toBe("0× real time");
   });
