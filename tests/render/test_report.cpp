@@ -312,9 +312,13 @@ TEST(Report, OneControllerGetsTheRunTable) {
 TEST(Report, HtmlRendersTheMarkdownsBoldAndCodeAndKeepsUnpairedMarkers) {
   r::Report rep;
   rep.title = "t";
-  rep.metrics_md = "**PID** and **adaptive <x>**\n\n| `kp` | a ** b |\n|---|---|\n| **1** | 2 |\n\nnote: 2 ** 3\n";
+  rep.metrics_md =
+      "**PID** and **adaptive <x>**\n\n| `kp` | a ** b |\n|---|---|\n| **1** | 2 |\n\nnote: 2 ** "
+      "3\n";
   const std::string page = r::report_html(rep, false);
-  EXPECT_NE(page.find("<p><strong>PID</strong> and <strong>adaptive &lt;x&gt;</strong></p>"), std::string::npos) << page;
+  EXPECT_NE(page.find("<p><strong>PID</strong> and <strong>adaptive &lt;x&gt;</strong></p>"),
+            std::string::npos)
+      << page;
   EXPECT_NE(page.find("<th><code>kp</code></th><th>a ** b</th>"), std::string::npos) << page;
   EXPECT_NE(page.find("<td><strong>1</strong></td>"), std::string::npos) << page;
   EXPECT_NE(page.find("<p>note: 2 ** 3</p>"), std::string::npos) << page;
