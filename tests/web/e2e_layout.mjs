@@ -9,28 +9,11 @@
 
 import { readFileSync } from "node:fs";
 import { join } from "node:path";
-import { artifactsDir, launchBrowser, rest, sleep, startServer, until } from "./lib.mjs";
+import { artifactsDir, assert, checks, launchBrowser, rest, sleep, startServer, until } from "./lib.mjs";
 
 const started = Date.now();
 const shots = artifactsDir();
-let passed = 0;
-let failed = 0;
-
-function assert(cond, message) {
-  if (!cond) throw new Error(message);
-}
-
-async function check(name, fn) {
-  const t0 = Date.now();
-  try {
-    await fn();
-    passed++;
-    console.log(`ok - ${name} (${Date.now() - t0} ms)`);
-  } catch (e) {
-    failed++;
-    console.log(`not ok - ${name}: ${e.message}`);
-  }
-}
+const { counts, check } = checks();
 
 const server = await startServer();
 const browser = await launchBrowser();
@@ -293,10 +276,13 @@ try {
   await check("no script errors on any page", async () => {
     assert(pageErrors.length === 0, pageErrors.join(" | "));
   });
+} catch (e) {
+  counts.failed++;
+  console.log(`not ok - setup: ${e.stack ?? e}`);
 } finally {
   await browser.close();
   await server.stop();
 }
 
-console.log(`${passed} passed, ${failed} failed (${((Date.now() - started) / 1000).toFixed(1)} s)`);
-process.exit(failed ? 1 : 0);
+console.log(`${counts.passed} passed, ${counts.failed} failed (${((Date.now() - started) / 1000).toFixed(1)} s)`);
+process.exit(counts.failed ? 1 : 0);

@@ -120,3 +120,27 @@ export async function until(fn, ms, every = 50) {
     await sleep(every);
   }
 }
+
+export function assert(cond, message) {
+  if (!cond) throw new Error(message);
+}
+
+/**
+ * The checks of a test script: `check(name, fn)` runs fn, prints "ok - name (ms)" or
+ * "not ok - name: message", and counts both in `counts`, so one failed check does not stop the rest.
+ */
+export function checks() {
+  const counts = { passed: 0, failed: 0 };
+  async function check(name, fn) {
+    const t0 = Date.now();
+    try {
+      await fn();
+      counts.passed++;
+      console.log(`ok - ${name} (${Date.now() - t0} ms)`);
+    } catch (e) {
+      counts.failed++;
+      console.log(`not ok - ${name}: ${e.message}`);
+    }
+  }
+  return { counts, check };
+}
