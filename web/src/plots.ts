@@ -224,6 +224,7 @@ class Plot {
   private buf: PlotData = { x: [], ys: [] };
   private overlayBufs: (number | null)[][] = [];
   private readoutAt = 0;
+  private seriesOpts: uPlot.Series[] = []; // as given to uPlot (which turns stroke into a function)
 
   constructor(readonly def: PlotDef, private readonly board: PlotBoard) {
     this.readout = h("span", { class: "readout" });
@@ -327,6 +328,7 @@ class Plot {
         draw: [(u) => this.drawGuides(u)],
       },
     };
+    this.seriesOpts = series;
     this.u = new uPlot(opts, [[]], this.chartHost);
     this.u.over.addEventListener("dblclick", () => board.zoomOut());
     this.u.over.title = "drag to zoom (freezes the plots), double-click to zoom out";
@@ -448,7 +450,8 @@ class Plot {
     const src = u.ctx.canvas;
     const k = src.width / Math.max(1, u.width); // device pixels per CSS pixel
     const c = plotColors();
-    const shown = u.series.map((s, i) => ({ s, i })).filter(({ s, i }) => i > 0 && s.show !== false);
+    // Colours and dashes as configured, shown or hidden as now.
+    const shown = this.seriesOpts.map((s, i) => ({ s, i })).filter(({ i }) => i > 0 && u.series[i]?.show !== false);
     const head = Math.round(22 * k);
     const legend = Math.round(20 * k);
     const out = document.createElement("canvas");
