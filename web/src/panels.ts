@@ -59,6 +59,7 @@ export class SimPanel {
       void this.run("step", { steps: n });
     });
     this.scenario = h("select", { id: "scenario", "aria-label": "scenario" });
+    this.scenario.addEventListener("change", () => (this.scenario.title = this.scenario.value));
     this.resetBtn = h("button", { type: "button", id: "reset", title: "start the scenario again (live gains kept)" }, "Reset");
     this.resetBtn.addEventListener("click", () => void this.run("reset", this.scenario.value ? { scenario: this.scenario.value } : {}));
     this.speed = h("select", { id: "speed", "aria-label": "speed" },
@@ -93,6 +94,7 @@ export class SimPanel {
   setScenarios(names: string[], current: string): void {
     this.scenario.replaceChildren(...names.map((n) => h("option", { value: n }, n)));
     if (names.includes(current)) this.scenario.value = current;
+    this.scenario.title = this.scenario.value; // the Tune column's select is narrower than long names
   }
 
   setController(c: string): void {

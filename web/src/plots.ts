@@ -200,6 +200,10 @@ export function plotColors(): { axis: string; grid: string; tick: string; bg: st
   return { axis: v("--plot-axis", "#555"), grid: v("--plot-grid", "#e6e6e6"), tick: v("--plot-tick", "#ccc"), bg: v("--panel", "#fff"), ink: v("--ink", "#1d2330") };
 }
 
+// The limit lines' dark reds and purples vanish on the dark theme's background: lighter twins.
+const DARK_GUIDES: Record<string, string> = { "#b00020": "#ff6b81", "#e07000": "#ffa040", "#5a3fb0": "#a58bff" };
+const guideColor = (c: string): string => (document.documentElement.dataset.theme === "dark" ? DARK_GUIDES[c] ?? c : c);
+
 function withAlpha(hex: string, a: number): string {
   const n = parseInt(hex.slice(1), 16);
   return `rgba(${(n >> 16) & 255}, ${(n >> 8) & 255}, ${n & 255}, ${a})`;
@@ -368,13 +372,13 @@ class Plot {
     for (const g of guides) {
       const y = Math.round(u.valToPos(g.y, "y", true)) + 0.5;
       if (y < top || y > top + height) continue;
-      ctx.strokeStyle = g.color;
+      ctx.strokeStyle = guideColor(g.color);
       ctx.beginPath();
       ctx.moveTo(left, y);
       ctx.lineTo(left + width, y);
       ctx.stroke();
       if (g.label) {
-        ctx.fillStyle = g.color;
+        ctx.fillStyle = guideColor(g.color);
         ctx.textAlign = "right";
         ctx.textBaseline = g.y >= 0 ? "bottom" : "top";
         ctx.fillText(g.label, left + width - 4 * devicePixelRatio, g.y >= 0 ? y - 2 * devicePixelRatio : y + 2 * devicePixelRatio);
