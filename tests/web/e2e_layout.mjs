@@ -259,7 +259,17 @@ try {
     assert(await until(async () => (await state()).sample.t < Math.min(5, tBefore), 10000), "r did not reset (GET /api/state)");
     await page.waitForFunction(() => window.auvtune.tm.finishedSegments.some((s) => s.index === 0), null, { timeout: 20000 });
     await rest(base, "PUT", "/api/sim/speed", { speed: 1 });
-    await sleep(400);
+    // The widest rows there are (synthetic, pushed into the page's list): settled on neither
+    // band, a long target, big numbers.
+    await page.evaluate(() => {
+      const tm = window.auvtune.tm;
+      const last = tm.finishedSegments.at(-1);
+      const axes = Object.fromEntries(Object.entries(last.axes).map(([k, a]) => [k, { ...a, defined: true }]));
+      const wide = { ...last, axes, t_start_s: 12345.6, target_deg: [-180, -90, -180], settling_2pct_s: null, settling_5pct_s: null,
+        max_overshoot_pct: 123.4, geodesic_iae_deg_s: 12345.67, peak_torque_Nm: 123.4 };
+      for (let i = 0; i < 6; i++) tm.finishedSegments.push({ ...wide, index: 90 + i });
+    });
+    await sleep(600);
     const fit = await page.evaluate(() => {
       const panel = document.getElementById("metrics-panel").getBoundingClientRect();
       const ths = [...document.querySelectorAll("#segments-table th")];
