@@ -100,7 +100,9 @@ set_tests_properties(mcap_foxglove_readers PROPERTIES TIMEOUT 300)
 add_test(NAME web_unit COMMAND npm --prefix ${PROJECT_SOURCE_DIR}/web test)
 add_test(NAME web_e2e COMMAND node ${PROJECT_SOURCE_DIR}/tests/web/e2e.mjs $<TARGET_FILE:auvtune>)
 set_tests_properties(web_unit PROPERTIES TIMEOUT 120)
-set_tests_properties(web_e2e PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
+# 420 s: its 26 checks took 227 to 330 s on a machine loaded by other builds (load 13 to 20 on 2
+# cores), in main's build as in issue 16's; an idle machine needs far less.
+set_tests_properties(web_e2e PROPERTIES TIMEOUT 420 RUN_SERIAL TRUE
   ENVIRONMENT "AUVTUNE_WEB_ARTIFACTS=${PROJECT_BINARY_DIR}/web-artifacts")
 # The layout and polish of issue 16: first screen at 1280x800, a 414 px phone, shortcuts, theme,
 # axes, the health badge, PNG export (a server of its own, stopped for a moment on purpose).
