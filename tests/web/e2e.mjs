@@ -6,28 +6,11 @@
 
 import { readFileSync } from "node:fs";
 import { join } from "node:path";
-import { artifactsDir, launchBrowser, rest, sleep, startServer, until } from "./lib.mjs";
+import { artifactsDir, assert, checks, launchBrowser, rest, sleep, startServer, until } from "./lib.mjs";
 
 const started = Date.now();
 const shots = artifactsDir();
-let passed = 0;
-let failed = 0;
-
-function assert(cond, message) {
-  if (!cond) throw new Error(message);
-}
-
-async function check(name, fn) {
-  const t0 = Date.now();
-  try {
-    await fn();
-    passed++;
-    console.log(`ok - ${name} (${Date.now() - t0} ms)`);
-  } catch (e) {
-    failed++;
-    console.log(`not ok - ${name}: ${e.message}`);
-  }
-}
+const { counts, check } = checks();
 
 const server = await startServer();
 const browser = await launchBrowser();
@@ -41,7 +24,7 @@ async function openPage() {
     if (/Content[- ]Security[- ]Policy|Refused to/i.test(m.text())) cspViolations.push(m.text());
   });
   page.on("pageerror", (e) => pageErrors.push(e.message));
-  await page.setViewportSize({ width: 1600, height: 1350 }); // all six plots on screen
+  await page.setViewportSize({ width: 1600, height: 1750 }); // every plot on screen (seven with Θ̂ split in two; the Tune column beside them)
   await page.addInitScript(() => {
     document.addEventListener("securitypolicyviolation", (e) => console.error(`Refused to ${e.violatedDirective}: ${e.blockedURI}`));
   });
@@ -169,7 +152,7 @@ try {
     assert(/kpp/.test(expText) && /refused/.test(expText), `experiment error: ${expText}`);
     await page.locator("#gains-pid").screenshot({ path: join(shots, "03-gain-error.png") });
     await page.evaluate(() => window.scrollTo(0, 0));
-    await page.screenshot({ path: join(shots, "03-setpoint-error.png"), clip: await page.locator("#side").boundingBox() });
+    await page.screenshot({ path: join(shots, "03-setpoint-error.png"), clip: await page.locator("#setpoint-panel").boundingBox() });
     await page.locator("#experiments-panel").screenshot({ path: join(shots, "03-experiment-error.png") });
     const after = await config();
     assert(JSON.stringify(after.controllers.pid.kp) === JSON.stringify(kpBefore), `kp changed to ${after.controllers.pid.kp}`);
@@ -246,7 +229,7 @@ try {
     await page.mouse.move(box.x + box.width * 0.6, box.y + 60);
     await sleep(150);
     const readout = await page.textContent('[data-plot="attitude"] .readout');
-    assert(/^cursor t = [\d.]+ s/.test(readout), `readout: ${readout}`);
+    assert(/^cursor\st\s=\s[\d.]+\ss/.test(readout), `readout: ${readout}`);
     await page.screenshot({ path: join(shots, "06-zoom.png") });
     await page.mouse.dblclick(box.x + box.width * 0.6, box.y + 60);
     await sleep(150);
@@ -684,12 +667,12 @@ try {
     assert(pageErrors.length === 0, pageErrors.join(" | "));
   });
 } catch (e) {
-  failed++;
+  counts.failed++;
   console.log(`not ok - setup: ${e.stack ?? e}`);
 } finally {
   await browser.close();
   await server.stop();
 }
 console.log(`screenshots in ${shots}; ${((Date.now() - started) / 1000).toFixed(1)} s`);
-console.log(`${passed} passed, ${failed} failed`);
-process.exit(failed ? 1 : 0);
+console.log(`${counts.passed} passed, ${counts.failed} failed`);
+process.exit(counts.failed ? 1 : 0);
