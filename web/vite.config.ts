@@ -18,7 +18,7 @@ export default defineConfig({
   },
   server: {
     // The vehicle mesh comes from ../assets (the same file the snapshots' renderer reads).
-    fs: { allow: [".", "../assets"] },
+    fs: { allow: [".", "../assets", "../config"] },
     proxy: {
       "/api": { target: backend, changeOrigin: false },
       "/ws": { target: backend.replace(/^http/, "ws"), ws: true },

@@ -22,6 +22,12 @@ export class GainsPanel {
     readonly controller: ControllerName,
     private readonly send: (gains: Gains) => Promise<Ack>,
     private readonly mySession: () => string,
+    // The safety net (presets_panel.ts GainsGuard): asks before far-off values, keeps the undo.
+    private readonly guard?: {
+      confirm: (c: ControllerName, g: Gains) => Promise<boolean>;
+      applied: (c: ControllerName, before: Gains | undefined, what: string) => void;
+      before: (c: ControllerName) => Gains | undefined;
+    },
   ) {
     const spec = GAIN_SPECS[controller];
     const title = controller === "pid" ? "Intrinsic PID gains ((33)–(37))" : "Adaptive controller gains ((8)–(14), Table 5)";
@@ -126,9 +132,15 @@ export class GainsPanel {
     }
     this.busy = true;
     this.apply.disabled = true;
-    this.status.textContent = "sending…";
     try {
+      if (this.guard && !(await this.guard.confirm(this.controller, gains))) {
+        this.status.textContent = "not sent: cancelled";
+        return;
+      }
+      this.status.textContent = "sending…";
+      const before = this.guard?.before(this.controller);
       const ack = await this.send(gains);
+      this.guard?.applied(this.controller, before && structuredClone(before), "Apply all");
       this.markErrors([]);
       this.setServer((ack.gains as Gains) ?? gains, true);
       this.status.textContent = `applied at t = ${(ack.t ?? 0).toFixed(2)} s`;

@@ -7,7 +7,14 @@ import { api } from "./api";
 import { Connection, type ConnState } from "./connection";
 import { byId, h, setText } from "./dom";
 import { GainsPanel } from "./gains_panel";
-import { EventLog, ExperimentsPanel, MetricsPanel, RunsPanel, SchedulePanel, SetpointPanel, SimPanel } from "./panels";
+import { ExperimentsPanel, MetricsPanel, RunsPanel, SchedulePanel, SetpointPanel, SimPanel } from "./panels";
+import { ComparePanel } from "./compare_panel";
+import { EndPanel } from "./end_panel";
+import { diffText, EventLog } from "./event_log";
+import { KeptStore, type RunStamp } from "./kept_store";
+import { GainsGuard, PresetsPanel } from "./presets_panel";
+import { SweepsPanel } from "./sweeps_panel";
+import type { LiveState } from "./gains_safety";
 import { PlotBoard, PLOT_DEFS } from "./plots";
 import { PlantPanel } from "./plant_panel";
 import { disturbanceOn, type Plant } from "./plant";
@@ -19,7 +26,7 @@ import { ringToCsv } from "./csv";
 import { Telemetry } from "./telemetry";
 import { View3D } from "./view3d";
 import type { ColumnInfo, Config, EventMsg, Hello, LiveSchedule, Status } from "./protocol";
-import type { Gains, ScheduleRow } from "./validate";
+import type { ControllerName, Gains, ScheduleRow } from "./validate";
 
 const tm = new Telemetry(1000);
 let config: Config | null = null;
@@ -69,11 +76,19 @@ const metrics = new MetricsPanel();
 const snapshot = new SnapshotPanel();
 side.append(simPanel.root, setpoints.root, metrics.root, snapshot.root);
 const sweeps = new SweepTracker();
+const endPanel = new EndPanel();
+side.append(endPanel.root);
 
+// Every gain change from the page goes through the guard (confirmation, undo).
+const sendGains = (c: ControllerName, g: Gains) => send("set_gains", { controller: c, gains: g });
+const guard = new GainsGuard({ send: sendGains, liveGains: () => gains, state: liveState, torqueLimit: () => config?.controllers.torque_limit ?? 50 });
+guard.activeController = () => controller;
+const guardHooks = { confirm: (c: ControllerName, g: Gains) => guard.confirm(c, g), applied: guard.applied.bind(guard), before: (c: ControllerName) => gains?.[c] };
 const gainPanels = {
-  pid: new GainsPanel("pid", (g) => send("set_gains", { controller: "pid", gains: g }), () => conn.session),
-  adaptive: new GainsPanel("adaptive", (g) => send("set_gains", { controller: "adaptive", gains: g }), () => conn.session),
+  pid: new GainsPanel("pid", (g) => sendGains("pid", g), () => conn.session, guardHooks),
+  adaptive: new GainsPanel("adaptive", (g) => sendGains("adaptive", g), () => conn.session, guardHooks),
 };
+const presets = new PresetsPanel(guard, () => gains, () => controller);
 const plantPanel = new PlantPanel((plant) => send("set_plant", { plant }), () => conn.session, () => (tm.ring.length ? tm.ring.lastT : status.t));
 plantPanel.onPlant = (p) => applyPlant(p);
 const schedule = new SchedulePanel();
@@ -87,7 +102,36 @@ const experiments = new ExperimentsPanel(tm, () => gains, () => config?.plant ??
 const tunePanel = new TunePanel(send, () => controller, () => config?.scenario.schedule);
 const analysisPanel = new AnalysisPanel();
 const log = new EventLog();
-bench.append(gainPanels.pid.root, gainPanels.adaptive.root, analysisPanel.root, plantPanel.root, schedule.root, runs.root, experiments.root, tunePanel.root, log.root);
+const kept = new KeptStore(tm, stampOf);
+const compare = new ComparePanel(kept);
+const sweepsPanel = new SweepsPanel(guard, () => gains);
+sweepsPanel.onExperiment = () => void compare.refresh();
+bench.append(gainPanels.pid.root, gainPanels.adaptive.root, presets.root, analysisPanel.root, plantPanel.root, schedule.root, runs.root, experiments.root, compare.root, sweepsPanel.root, tunePanel.root, log.root);
+
+/** The state the gains guard predicts the next torque from (the latest streamed sample). */
+function liveState(): LiveState | null {
+  const r = tm.ring;
+  const i = r.length - 1;
+  if (i < 0) return null;
+  const v = (c: string) => r.valueAt(tm.col(c as never), i);
+  const q: [number, number, number, number] = [v("qw"), v("qx"), v("qy"), v("qz")];
+  if (!q.every(Number.isFinite)) return null;
+  return { q, desiredDeg: [v("phi_d"), v("theta_d"), v("psi_d")], w_B: [v("p"), v("q"), v("r")] };
+}
+
+/** What a kept run ran with: the live gains and scenario now, or its experiment's. */
+async function stampOf(run: { kind: string; label: string; controller: string; t0: number; t1: number | null }): Promise<RunStamp> {
+  const exp = /^experiment (\S+)/.exec(run.label);
+  if (run.kind === "experiment" && exp) {
+    const d = await api<{ controller: string; scenario: string; config?: { controllers?: Record<string, Gains> }; metrics?: { segments: RunStamp["segments"] } }>("GET", `/api/experiments/${exp[1]}`);
+    return { controller: d.controller, scenario: d.scenario, gains: d.config?.controllers?.[d.controller] ?? null, segments: d.metrics?.segments ?? [], experiment: exp[1] };
+  }
+  const t1 = run.t1 ?? Infinity;
+  return {
+    controller: run.controller, scenario: config?.scenario.name ?? "?", gains: gains?.[run.controller] ?? null,
+    segments: tm.finishedSegments.filter((s) => s.t_start_s >= run.t0 - 1e-6 && s.t_end_s <= t1 + 1e-3),
+  };
+}
 
 simPanel.onStreamRate = (hz) => {
   wantedRate = hz;
@@ -222,6 +266,10 @@ function onHello(m: Hello): void {
   experiments.setScenarios(m.scenarios ?? [m.config.scenario.name]);
   tunePanel.setScenarios(m.scenarios ?? [m.config.scenario.name], m.config.scenario.name);
   schedule.setLive(m.schedule);
+  endPanel.setConfig(m.config.scenario);
+  sweepsPanel.setScenarios(m.scenarios ?? [m.config.scenario.name], m.config.scenario.name);
+  void presets.refresh();
+  void compare.refresh();
   simPanel.setStreamRate(wantedRate || serverRate);
   if (m.state?.metrics) tm.metrics = m.state.metrics;
   if (m.columns) {
@@ -256,6 +304,7 @@ async function refreshConfig(): Promise<void> {
     const c = await api<Config>("GET", "/api/config");
     config = c;
     view.setConfig(c);
+    endPanel.setConfig(c.scenario);
     if (c.plant) {
       plantPanel.weightN = (c.vehicle.mass ?? NaN) * 9.81;
       plantPanel.setServer(c.plant);
@@ -293,10 +342,11 @@ function onEvent(m: EventMsg): void {
   switch (m.event) {
     case "gains": {
       const c = m.controller as "pid" | "adaptive";
+      const before = gains?.[c];
       if (gains) gains[c] = m.gains as Gains;
       gainPanels[c]?.setServer(m.gains as Gains);
       gainPanels[c]?.changedBy(String(m.by), t);
-      log.add(`${c} gains set by ${who(m)}${at}`);
+      log.add(`${c} gains set by ${who(m)}${at}: ${diffText(before, m.gains as Gains)}`, "", "gains");
       analysisPanel.changed(`${c} gains set by ${who(m)}`);
       break;
     }
@@ -304,16 +354,19 @@ function onEvent(m: EventMsg): void {
       controller = String(m.controller);
       simPanel.setController(controller);
       tm.boundary("controller", t ?? tm.ring.lastT, controller);
-      log.add(`controller ${controller} by ${who(m)}${at}`);
+      log.add(`controller ${controller} by ${who(m)}${at}`, "", "run");
       analysisPanel.changed(`controller ${controller} by ${who(m)}`);
       break;
     case "setpoint": {
       const row = m.setpoint as ScheduleRow;
+      const old = currentRow();
+      if (m.by !== "schedule") endPanel.replaced();
       liveSchedule = { schedule_start_s: t ?? 0, schedule: [row], smoothing: liveSchedule?.smoothing ?? { enabled: false, duration: 1 } };
       schedule.setLive(liveSchedule);
       setpoints.setRow(row);
       tm.boundary("setpoint", t ?? tm.ring.lastT, controller);
-      log.add(`setpoint (${row.phi_deg}, ${row.theta_deg}, ${row.psi_deg})°, u ${row.u} m/s by ${who(m)}${at}`);
+      const show = (r: ScheduleRow) => `(${r.phi_deg}, ${r.theta_deg}, ${r.psi_deg})°, u ${r.u} m/s`;
+      log.add(`setpoint ${old ? `${show(old)} → ` : ""}${show(row)} by ${who(m)}${at}`, "", "setpoint");
       break;
     }
     case "schedule": {
@@ -322,14 +375,15 @@ function onEvent(m: EventMsg): void {
       schedule.setLive(liveSchedule);
       tm.boundary("schedule", start, controller);
       void refreshConfig(); // the smoothing is not in the event
-      log.add(`schedule of ${(m.schedule as unknown[]).length} rows by ${who(m)}${at}`);
+      endPanel.replaced();
+      log.add(`schedule of ${(m.schedule as unknown[]).length} rows by ${who(m)}${at}`, "", "setpoint");
       break;
     }
     case "reset":
       tm.boundary("reset", 0, controller);
       simPanel.setFault(null);
       void refreshConfig();
-      log.add(`reset (${m.scenario}) by ${who(m)}`);
+      log.add(`reset (${m.scenario}) by ${who(m)}`, "", "run");
       analysisPanel.changed(`reset by ${who(m)}`);
       break;
     case "plant": {
@@ -339,7 +393,7 @@ function onEvent(m: EventMsg): void {
       applyPlant(p, m.columns as ColumnInfo[] | undefined);
       const on = [p.hydrostatics.enabled && "hydrostatics", p.added_mass.enabled && "added mass", p.current.enabled && "current",
         disturbanceOn(p.disturbance) && "disturbance", p.sensors.enabled && "sensors", p.actuators.model === "thrusters" && "thrusters"].filter(Boolean);
-      log.add(`plant set by ${who(m)}${at}: ${on.length ? on.join(", ") : "the paper's"}${on.length ? " on" : ""}`);
+      log.add(`plant set by ${who(m)}${at}: ${on.length ? on.join(", ") : "the paper's"}${on.length ? " on" : ""}`, "", "run");
       analysisPanel.changed(`plant set by ${who(m)}`);
       break;
     }
@@ -347,13 +401,13 @@ function onEvent(m: EventMsg): void {
     case "resumed":
       status.running = m.event === "resumed";
       simPanel.setRunning(status.running);
-      log.add(`${m.event} by ${who(m)}${at}`);
+      log.add(`${m.event} by ${who(m)}${at}`, "", "run");
       break;
     case "speed":
       status.speed = m.speed as number | "max";
       simPanel.setSpeed(status.speed);
       void applyStreamRate();
-      log.add(`speed ${m.speed} by ${who(m)}`);
+      log.add(`speed ${m.speed} by ${who(m)}`, "", "run");
       break;
     case "fault":
       status.fault = String(m.fault);
@@ -362,15 +416,23 @@ function onEvent(m: EventMsg): void {
       break;
     case "contact_begin":
     case "contact_end":
-      log.add(`${m.event.replace("_", " ")}${at}`, m.event === "contact_begin" ? "warn" : "");
+      log.contact(m.event === "contact_begin", t ?? tm.ring.lastT);
       break;
     case "segment":
-      log.add(`segment ${m.segment}${at}`);
+      log.add(`segment ${m.segment}${at}`, "", "setpoint");
+      break;
+    case "end":
+      log.add(`schedule ${endPanel.onEnd(m)}`, "", "setpoint");
+      break;
+    case "preset":
+      void presets.refresh();
+      log.add(`preset ${m.name} ${m.action} by ${who(m)}`, "", "gains");
       break;
     case "sweep": {
       const p = sweepFromEvent(m);
       if (!p) break;
-      if (sweeps.apply(p)) log.add(`sweep ${p.id} ${p.status} (${p.done}/${p.total} runs)`, p.status === "failed" ? "bad" : "");
+      sweepsPanel.onEvent(p);
+      if (sweeps.apply(p)) log.add(`sweep ${p.id} ${p.status} (${p.done}/${p.total} runs)`, p.status === "failed" ? "bad" : "", "jobs");
       setText(byId("sweep-info"), sweeps.text());
       break;
     }
@@ -379,13 +441,14 @@ function onEvent(m: EventMsg): void {
       if (!p) break;
       tunePanel.onEvent(p);
       // One line per status, not per progress event (two a second).
-      if (p.status !== "running" || p.done === 0) log.add(`tune ${p.id} ${p.status} (${p.done}/${p.total} evaluations)`, p.status === "failed" ? "bad" : "");
-      if (tuneEnded(p.status) && p.best !== null) log.add(`tune ${p.id}: best objective ${p.best.toPrecision(4)}`);
+      if (p.status !== "running" || p.done === 0) log.add(`tune ${p.id} ${p.status} (${p.done}/${p.total} evaluations)`, p.status === "failed" ? "bad" : "", "jobs");
+      if (tuneEnded(p.status) && p.best !== null) log.add(`tune ${p.id}: best objective ${p.best.toPrecision(4)}`, "", "jobs");
       break;
     }
     case "experiment":
       experiments.onEvent(String(m.id), String(m.status));
-      log.add(`experiment ${m.id} ${m.status}`);
+      void compare.refresh();
+      log.add(`experiment ${m.id} ${m.status}`, "", "jobs");
       break;
     default:
       log.add(`${m.event}${at}`);
@@ -501,6 +564,10 @@ window.auvtune = {
   controller: () => controller,
   tune: () => tunePanel.view(),
   analysis: () => analysisPanel.view(),
+  compare,
+  log: () => log.model.lines.map((l) => ({ kind: l.kind, text: l.text, contacts: l.contacts ?? null })),
+  kept: () => kept.list().map((k) => ({ id: k.run.id, label: k.run.label, stamp: k.stamp })),
+  gains: () => gains,
 };
 
 conn.start();

@@ -8,6 +8,7 @@ import { ErrorLine, fmt, h, setText } from "./dom";
 import { NumField } from "./fields";
 import { parseCsv } from "./csv";
 import { reportPath } from "./pictures";
+import { gainsText, STAMP_KEYS } from "./compare";
 import type { Ack, LiveSchedule, SegmentMetrics } from "./protocol";
 import { livePlantOverrides, type Plant } from "./plant";
 import type { Column, KeptRun, Telemetry } from "./telemetry";
@@ -460,7 +461,9 @@ export class ExperimentsPanel {
     this.scenario = h("select", { id: "exp-scenario", "aria-label": "scenario" });
     this.controller = h("select", { id: "exp-controller", "aria-label": "controller" }, h("option", { value: "pid" }, "pid"), h("option", { value: "adaptive" }, "adaptive"));
     this.useGains = h("input", { type: "checkbox", id: "exp-live-gains" });
-    this.useGains.checked = true;
+    // Off by default (issue 16): an experiment runs the scenario's gains unless asked, so that a
+    // gain staged live (k_p = 99999) does not silently go into it. It shows the gains it ran with.
+    this.useGains.checked = false;
     // Off by default: a scenario's plant is part of what it is (pool-realistic).
     this.usePlant = h("input", { type: "checkbox", id: "exp-live-plant" });
     this.overrides = h("textarea", { id: "exp-overrides", rows: 2, spellcheck: "false", placeholder: '{"controllers.pid.kp": [80, 80, 60]}', "aria-label": "overrides" });
@@ -573,7 +576,7 @@ export class ExperimentsPanel {
     if (this.fetching.has(x.id) || x.result.childElementCount) return;
     this.fetching.add(x.id);
     try {
-      const j = await api<{ status: string; error?: string | null; metrics?: { run: Record<string, unknown>; segments: SegmentMetrics[] }; engine?: Record<string, unknown> }>("GET", `/api/experiments/${x.id}`);
+      const j = await api<{ status: string; error?: string | null; config?: { controllers?: Record<string, Record<string, unknown>> }; metrics?: { run: Record<string, unknown>; segments: SegmentMetrics[] }; engine?: Record<string, unknown> }>("GET", `/api/experiments/${x.id}`);
       if (!j.metrics) {
         x.result.replaceChildren(h("p", { class: "error-line shown" }, j.error ? String(j.error) : `no metrics (${j.status})`));
         return;
@@ -593,7 +596,8 @@ export class ExperimentsPanel {
       const csv = h("a", { href: `/api/experiments/${x.id}/timeseries.csv`, download: `${x.id}.csv` }, "timeseries.csv");
       // The server reruns the experiment to draw its figures: a page of its own, in a new tab.
       const report = h("a", { href: reportPath(x.id), target: "_blank", rel: "noopener", class: "exp-report", title: "figures, scene snapshots and metrics (takes a few seconds)" }, "report");
-      x.result.replaceChildren(summary, h("div", { class: "table-wrap" }, table), h("div", { class: "actions" }, overlay, csv, report));
+      const ran = h("p", { class: "stamp dim exp-gains" }, `ran with ${gainsText(j.config?.controllers?.[x.controller] ?? null, STAMP_KEYS[x.controller])}`);
+      x.result.replaceChildren(ran, summary, h("div", { class: "table-wrap" }, table), h("div", { class: "actions" }, overlay, csv, report));
     } catch (e) {
       x.result.replaceChildren(h("p", { class: "error-line shown" }, errorText(e)));
     } finally {
@@ -617,21 +621,5 @@ export class ExperimentsPanel {
       btn.disabled = false;
       btn.textContent = `failed: ${errorText(e)}`;
     }
-  }
-}
-
-// ---------------------------------------------------------------------------------------
-/** The last events, with who caused them. */
-export class EventLog {
-  readonly root: HTMLElement;
-  private readonly list: HTMLElement;
-  constructor() {
-    this.list = h("ol", { class: "events", id: "event-log" });
-    this.root = h("section", { class: "panel events-panel", id: "events-panel" }, h("h2", {}, "Events"), this.list);
-  }
-  add(text: string, kind = ""): void {
-    const li = h("li", { class: kind }, h("time", {}, new Date().toLocaleTimeString()), " ", text);
-    this.list.prepend(li);
-    while (this.list.childElementCount > 40) this.list.lastElementChild?.remove();
   }
 }
