@@ -102,6 +102,10 @@ add_test(NAME web_e2e COMMAND node ${PROJECT_SOURCE_DIR}/tests/web/e2e.mjs $<TAR
 set_tests_properties(web_unit PROPERTIES TIMEOUT 120)
 set_tests_properties(web_e2e PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
   ENVIRONMENT "AUVTUNE_WEB_ARTIFACTS=${PROJECT_BINARY_DIR}/web-artifacts")
+# The tuning workflow of issue 16 (Compare, Sweeps, presets, the end, the event log).
+add_test(NAME web_e2e_workflow COMMAND node ${PROJECT_SOURCE_DIR}/tests/web/e2e_workflow.mjs $<TARGET_FILE:auvtune>)
+set_tests_properties(web_e2e_workflow PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
+  ENVIRONMENT "AUVTUNE_WEB_ARTIFACTS=${PROJECT_BINARY_DIR}/web-artifacts")
 
 # install/: `cmake --install` into a temporary prefix, and the .deb unpacked into a temporary
 # folder, each run from outside the checkout against the build binary (issue 18). One lock: both
