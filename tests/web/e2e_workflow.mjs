@@ -239,6 +239,20 @@ try {
     await page.locator("#end-panel").screenshot({ path: join(shots, "w06-end.png") });
   });
 
+  await check("kept runs outlive a reload, with their gains and metrics", async () => {
+    // The hold check left the run at t > 75 s: all ten segments have closed.
+    await page.click("#keep-run");
+    const mine = await until(() => ui(() => window.auvtune.kept().at(-1)), 3000);
+    assert(mine && mine.stamp.gains?.kp && mine.stamp.segments.length >= 1, `kept: ${JSON.stringify(mine)?.slice(0, 300)}`);
+    await page.reload();
+    await openPage(page);
+    const back = await until(() => ui(() => (window.auvtune.kept().length ? window.auvtune.kept() : null)), 5000);
+    const same = back?.find((k) => k.label === mine.label);
+    assert(same && JSON.stringify(same.stamp) === JSON.stringify(mine.stamp), `after reload: ${JSON.stringify(back)?.slice(0, 300)}`);
+    console.log(`    kept ${mine.label}: ${mine.stamp.segments.length} segments, kp ${JSON.stringify(mine.stamp.gains.kp)}`);
+    await page.waitForFunction(() => document.querySelectorAll("#cmp-kept-list li[data-kept]").length >= 1, null, { timeout: 3000 });
+  });
+
   await check("contact events merge into lines with a count and a duration", async () => {
     const c0 = await ui(() => window.__contactEvents);
     const lines0 = await ui(() => window.auvtune.log().filter((l) => l.contacts).length);
@@ -263,19 +277,6 @@ try {
     await page.check("#log-show-contact");
     await page.locator("#events-panel").screenshot({ path: join(shots, "w07-events.png") });
     await rest(base, "POST", "/api/sim/reset", { scenario: "paper-table4" });
-  });
-
-  await check("kept runs outlive a reload, with their gains and metrics", async () => {
-    await sleep(6000); // into segment 1, so that segment 0 has closed
-    await page.click("#keep-run");
-    const keptBefore = await until(() => ui(() => window.auvtune.kept()), 3000);
-    const mine = (await until(() => ui(() => window.auvtune.kept().at(-1)), 3000));
-    assert(mine && mine.stamp.gains?.kp && mine.stamp.segments.length >= 1, `kept: ${JSON.stringify(mine)?.slice(0, 300)}`);
-    await page.reload();
-    await openPage(page);
-    const back = await until(() => ui(() => window.auvtune.kept()), 5000);
-    assert(back?.some((k) => k.label === mine.label && JSON.stringify(k.stamp.gains.kp) === JSON.stringify(mine.stamp.gains.kp)), `after reload: ${JSON.stringify(back)?.slice(0, 300)} (before ${keptBefore?.length})`);
-    await page.waitForFunction(() => document.querySelectorAll("#cmp-kept-list li[data-kept]").length >= 1, null, { timeout: 3000 });
   });
 
   assert(pageErrors.length === 0, `page errors: ${pageErrors.join(" | ")}`);
