@@ -668,6 +668,8 @@ try {
     // k_d = 5000 on roll at 1 kHz: the sampled loop is unstable, and the banner says so.
     await page.fill("#gain-pid-kd-0", "5000");
     await page.click("#apply-pid");
+    // 143x the paper's k_d: the page asks first (issue 16); this check sends it.
+    await page.click("#gains-confirm-ok", { timeout: 3000 });
     const bad = await settled((v) => v.level === "bad");
     assert(bad && /unstable pole/.test(await banner()), `no unstable warning: ${await banner()}`);
     assert((await page.locator("#an-banner.bad").count()) === 1, "the banner is not marked bad");

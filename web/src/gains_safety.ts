@@ -110,15 +110,27 @@ export function predictedTorque(controller: ControllerName, g: Gains, s: LiveSta
   return [0, 1, 2].map((i) => kd[i] * (-w[i] + lam[i] * ge[i])) as Vec3;
 }
 
-/** A line per axis whose predicted torque exceeds the limit. */
-export function saturationWarnings(tau: Vec3, limitNm: number): string[] {
+/** How much more than the live gains' torque the new gains may ask for, beyond the limit, unasked. */
+export const SATURATION_MARGIN = 1.25;
+
+/**
+ * A line per axis where the new gains' torque passes the limit and is over SATURATION_MARGIN x
+ * what the live gains ask for now: a step transient saturates with the paper's gains too
+ * (69 N m on Table 4's first step), so only a saturation the change brings on is worth a question.
+ */
+export function saturationWarnings(tau: Vec3, limitNm: number, tauLive?: Vec3): string[] {
   const axes = ["x (roll)", "y (pitch)", "z (yaw)"];
-  return tau.flatMap((t, i) => (Math.abs(t) > limitNm ? [`τ_${axes[i]} would be ${t.toFixed(1)} N m on the next step, beyond the ±${limitNm} N m limit`] : []));
+  return tau.flatMap((t, i) => {
+    const now = tauLive ? Math.abs(tauLive[i]) : 0;
+    if (!(Math.abs(t) > limitNm && Math.abs(t) > SATURATION_MARGIN * now)) return [];
+    const was = tauLive ? ` (the live gains: ${tauLive[i].toFixed(1)} N m)` : "";
+    return [`τ_${axes[i]} would be ${t.toFixed(1)} N m on the next step${was}, beyond the ±${limitNm} N m limit`];
+  });
 }
 
-/** Every reason to ask before sending; empty when none. */
-export function safetyWarnings(controller: ControllerName, g: Gains, paper: Gains, state: LiveState | null, limitNm: number): string[] {
+/** Every reason to ask before sending; empty when none. `live`: the gains running now. */
+export function safetyWarnings(controller: ControllerName, g: Gains, paper: Gains, state: LiveState | null, limitNm: number, live?: Gains): string[] {
   const out = scaleWarnings(g, paper);
-  if (state) out.push(...saturationWarnings(predictedTorque(controller, g, state), limitNm));
+  if (state) out.push(...saturationWarnings(predictedTorque(controller, g, state), limitNm, live && predictedTorque(controller, live, state)));
   return out;
 }

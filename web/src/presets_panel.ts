@@ -65,7 +65,7 @@ export class GainsGuard {
 
   /** true when the gains may go: nothing to warn about, or the user said so. */
   async confirm(controller: ControllerName, g: Gains): Promise<boolean> {
-    const warnings = safetyWarnings(controller, g, PAPER[controller], controller === this.activeController() ? this.d.state() : null, this.d.torqueLimit());
+    const warnings = safetyWarnings(controller, g, PAPER[controller], controller === this.activeController() ? this.d.state() : null, this.d.torqueLimit(), this.d.liveGains()?.[controller]);
     if (!warnings.length) return true;
     this.close(false); // a dialog already open is a no
     this.dialogTitle.textContent = `Send these ${controller === "pid" ? "PID" : "adaptive"} gains?`;

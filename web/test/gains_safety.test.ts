@@ -52,5 +52,10 @@ describe("the torque at the present state", () => {
     expect(safetyWarnings("pid", big, paper.pid, yawedBy(30), 50)).toEqual(["τ_z (yaw) would be 148.6 N m on the next step, beyond the ±50 N m limit"]);
     expect(safetyWarnings("pid", paper.pid, paper.pid, yawedBy(30), 50)).toEqual([]);
     expect(safetyWarnings("pid", big, paper.pid, null, 50)).toEqual([]);
+    // A transient that saturates with the live gains too is not the change's doing.
+    const worse = { ...paper.pid, kp: [60, 60, 200] };
+    expect(safetyWarnings("pid", worse, paper.pid, yawedBy(30), 50, worse)).toEqual([]);
+    expect(safetyWarnings("pid", big, paper.pid, yawedBy(30), 50, worse)).toEqual(["τ_z (yaw) would be 148.6 N m on the next step (the live gains: 74.3 N m), beyond the ±50 N m limit"]);
+    expect(saturationWarnings([62, 0, 0], 50, [55, 0, 0])).toEqual([]);
   });
 });
