@@ -200,11 +200,13 @@ export class ComparePanel {
     if (runs.length < 2) return this.errors.show("choose at least two runs");
     this.lastRuns = runs;
     const stamps = h("ol", { class: "stamps", id: "cmp-stamps" }, ...runs.map((r, i) =>
-      h("li", { "data-key": r.key }, h("span", { class: `swatch c${i % COLORS.length}` }, "■"), ` ${r.label}: ${r.controller}, scenario ${r.scenario}`, h("div", { class: "stamp dim" }, gainsText(r.gains, STAMP_KEYS[r.controller])))));
+      h("li", { "data-key": r.key }, h("span", { class: `swatch c${i % COLORS.length}` }, "■"), ` #${i + 1} ${r.label}: ${r.controller}, scenario ${r.scenario}`, h("div", { class: "stamp dim" }, gainsText(r.gains, STAMP_KEYS[r.controller])))));
     const verdicts = h("ul", { class: "verdicts", id: "cmp-verdict" }, ...runs.slice(1).map((r) =>
-      h("li", { "data-pair": `${runs[0].key}|${r.key}` }, runs.length > 2 ? `${runs[0].label} vs ${r.label}: ` : "", h("strong", {}, verdict(runs[0], r)))));
+      h("li", { "data-pair": `${runs[0].key}|${r.key}` }, runs.length > 2 ? `#1 vs #${runs.indexOf(r) + 1}: ` : "", h("strong", {}, verdict(runs[0], r)))));
     const tables = segmentRows(runs).map((row) => {
-      const head = h("tr", {}, h("th", {}, "metric"), ...runs.map((r, i) => h("th", { class: `c${i % COLORS.length}` }, r.label)), ...runs.slice(1).map((r) => h("th", {}, `Δ ${r.label}`)));
+      // Columns by the runs' numbers in the list above (the labels are too wide for a table).
+      const head = h("tr", {}, h("th", {}, "metric"), ...runs.map((r, i) => h("th", { class: `c${i % COLORS.length}`, title: r.label }, `#${i + 1}`)),
+        ...runs.slice(1).map((r, i) => h("th", { title: `${r.label} minus ${runs[0].label}` }, `Δ #${i + 2}`)));
       const body = METRICS.map((m) => h("tr", {},
         h("th", {}, `${m.label} [${m.unit}]`),
         ...row.cells[m.key].map((c, i) => h("td", { "data-run": runs[i].key, "data-seg": row.index, "data-metric": m.key, "data-value": typeof c.value === "number" ? String(c.value) : String(c.value) }, cellText(c.value, m.digits))),

@@ -287,9 +287,9 @@ export class SweepsPanel {
       ...metricKeys.map((m) => h("th", { title: rankKeys.includes(m) ? `ranked by: ${s.rank_by.find((r) => r.metric === m)!.order}` : "" }, `${m}${rankKeys.includes(m) ? (s.rank_by.find((r) => r.metric === m)!.order === "max" ? " ↓" : " ↑") : ""}`)),
       h("th", {}, ""));
     const rows = s.best.map((line, rank) => {
-      const apply = h("button", { type: "button", class: "sweep-apply", "data-index": line.index }, "Apply these gains live");
+      const apply = h("button", { type: "button", class: "sweep-apply", "data-index": line.index, title: "apply these gains to the live simulation (asks first if they are far off)" }, "Apply live");
       apply.addEventListener("click", () => void this.applyRow(d.spec, line));
-      const exp = h("button", { type: "button", class: "sweep-exp", "data-index": line.index }, "Run as experiment");
+      const exp = h("button", { type: "button", class: "sweep-exp", "data-index": line.index, title: "run the scenario with this run's values as an experiment (then in Compare)" }, "Run as experiment");
       exp.addEventListener("click", () => void this.runRow(d.spec, line, exp));
       const show = (v: unknown) => (Array.isArray(v) ? `[${v.map((x) => fmt(x as number, 4)).join(", ")}]` : typeof v === "number" ? fmt(v, 4) : String(v));
       return h("tr", { "data-index": line.index }, h("td", {}, String(rank + 1)), h("td", {}, String(line.index)),
