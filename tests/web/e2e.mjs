@@ -6,28 +6,12 @@
 
 import { readFileSync } from "node:fs";
 import { join } from "node:path";
-import { artifactsDir, launchBrowser, rest, sleep, startServer, until } from "./lib.mjs";
+import { artifactsDir, assert, Checks, launchBrowser, rest, sleep, startServer, until } from "./lib.mjs";
 
 const started = Date.now();
 const shots = artifactsDir();
-let passed = 0;
-let failed = 0;
-
-function assert(cond, message) {
-  if (!cond) throw new Error(message);
-}
-
-async function check(name, fn) {
-  const t0 = Date.now();
-  try {
-    await fn();
-    passed++;
-    console.log(`ok - ${name} (${Date.now() - t0} ms)`);
-  } catch (e) {
-    failed++;
-    console.log(`not ok - ${name}: ${e.message}`);
-  }
-}
+const checks = new Checks();
+const check = (name, fn) => checks.check(name, fn);
 
 const server = await startServer();
 const browser = await launchBrowser();
@@ -686,12 +670,12 @@ try {
     assert(pageErrors.length === 0, pageErrors.join(" | "));
   });
 } catch (e) {
-  failed++;
+  checks.failed++;
   console.log(`not ok - setup: ${e.stack ?? e}`);
 } finally {
   await browser.close();
   await server.stop();
 }
 console.log(`screenshots in ${shots}; ${((Date.now() - started) / 1000).toFixed(1)} s`);
-console.log(`${passed} passed, ${failed} failed`);
-process.exit(failed ? 1 : 0);
+console.log(`${checks.passed} passed, ${checks.failed} failed`);
+process.exit(checks.failed ? 1 : 0);

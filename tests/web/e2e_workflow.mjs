@@ -10,28 +10,12 @@ import { execFileSync } from "node:child_process";
 import { mkdtempSync, readFileSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
-import { artifactsDir, launchBrowser, rest, serverBinary, sleep, startServer, until } from "./lib.mjs";
+import { artifactsDir, assert, Checks, launchBrowser, rest, serverBinary, sleep, startServer, until } from "./lib.mjs";
 
 const started = Date.now();
 const shots = artifactsDir();
-let passed = 0;
-let failed = 0;
-
-function assert(cond, message) {
-  if (!cond) throw new Error(message);
-}
-
-async function check(name, fn) {
-  const t0 = Date.now();
-  try {
-    await fn();
-    passed++;
-    console.log(`ok - ${name} (${Date.now() - t0} ms)`);
-  } catch (e) {
-    failed++;
-    console.log(`not ok - ${name}: ${e.message}`);
-  }
-}
+const checks = new Checks();
+const check = (name, fn) => checks.check(name, fn);
 
 const server = await startServer();
 const browser = await launchBrowser();
@@ -281,12 +265,12 @@ try {
 
   assert(pageErrors.length === 0, `page errors: ${pageErrors.join(" | ")}`);
 } catch (e) {
-  failed++;
+  checks.failed++;
   console.log(`not ok - the test stopped: ${e.stack ?? e}`);
 } finally {
   await browser.close();
   await server.stop();
 }
-console.log(`${passed} passed, ${failed} failed (${((Date.now() - started) / 1000).toFixed(1)} s)`);
+console.log(`${checks.passed} passed, ${checks.failed} failed (${((Date.now() - started) / 1000).toFixed(1)} s)`);
 if (pageErrors.length) console.log(`page errors: ${pageErrors.join(" | ")}`);
-process.exit(failed || pageErrors.length ? 1 : 0);
+process.exit(checks.failed || pageErrors.length ? 1 : 0);

@@ -120,3 +120,24 @@ export async function until(fn, ms, every = 50) {
     await sleep(every);
   }
 }
+
+export function assert(cond, message) {
+  if (!cond) throw new Error(message);
+}
+
+/** One line per check ("ok - NAME (N ms)" or "not ok - NAME: why") and the tally. */
+export class Checks {
+  passed = 0;
+  failed = 0;
+  async check(name, fn) {
+    const t0 = Date.now();
+    try {
+      await fn();
+      this.passed++;
+      console.log(`ok - ${name} (${Date.now() - t0} ms)`);
+    } catch (e) {
+      this.failed++;
+      console.log(`not ok - ${name}: ${e.message}`);
+    }
+  }
+}
