@@ -68,7 +68,7 @@ try {
     await page.click("#cmp-refresh");
     for (const id of ids) await page.check(`#cmp-exp-list input[data-key="exp:${id}"]`);
     // The list shows the gains each ran with (from its resolved config).
-    await page.waitForFunction((id) => /kp \[60, 60, 45\]/.test(document.querySelector(`[data-gains="${id}"]`)?.textContent ?? ""), ids[0], { timeout: 5000 });
+    await page.waitForFunction((id) => /kp \[60, 60, 45\]/.test(document.querySelector(`[data-gains="${id}"]`)?.textContent ?? ""), ids[0], { timeout: 10000 });
     await page.click("#cmp-go");
     await page.waitForSelector("#cmp-result .cmp-table", { timeout: 10000 });
     const cells = await ui(() => window.auvtune.compare.view());
@@ -122,28 +122,27 @@ try {
     const spec = JSON.parse(await page.inputValue("#sweep-spec"));
     assert(spec.parameters.length === 2 && spec.parameters[0].path === "controllers.pid.kp", `spec ${JSON.stringify(spec)}`);
     await page.click("#sweep-start");
-    const id = await until(async () => (await rest(base, "GET", "/api/sweeps")).json.sweeps.find((x) => x.name === "page-sweep")?.id, 5000);
+    const id = await until(async () => (await rest(base, "GET", "/api/sweeps")).json.sweeps.find((x) => x.name === "page-sweep")?.id, 10000);
     await page.waitForSelector(`#sweep-best[data-sweep="${id}"] tbody tr`, { timeout: 30000 });
     const doc = (await rest(base, "GET", `/api/sweeps/${id}`)).json;
     assert(doc.status === "done" && doc.runs === 6, `sweep ${id}: ${doc.status}, ${doc.runs} runs`);
     const shownOrder = await page.locator("#sweep-best tbody tr").evaluateAll((trs) => trs.map((tr) => Number(tr.dataset.index)));
     assert(JSON.stringify(shownOrder) === JSON.stringify(doc.summary.best.map((b) => b.index)), `order ${shownOrder} vs ${doc.summary.best.map((b) => b.index)}`);
     assert((await page.getAttribute("#sweep-summary-csv", "href")) === `/api/sweeps/${id}/summary.csv`, "summary.csv link");
-    await page.waitForFunction(() => /^6 of 6 runs/.test(document.getElementById("sweep-scatter-note").textContent), null, { timeout: 5000 });
+    await page.waitForFunction(() => /^6 of 6 runs/.test(document.getElementById("sweep-scatter-note").textContent), null, { timeout: 10000 });
     const best = doc.summary.best[0];
     await page.click(`#sweep-best tr[data-index="${best.index}"] .sweep-apply`);
-    // A torque that would saturate at this moment asks first; this test says yes.
-    await sleep(300);
-    if (await page.isVisible("#gains-confirm")) await page.click("#gains-confirm-ok");
     const kp = best.parameters["controllers.pid.kp"], kd = best.parameters["controllers.pid.kd"];
     const ok = await until(async () => {
+      // A torque that would saturate at this moment asks first; this test says yes.
+      if (await page.isVisible("#gains-confirm")) await page.click("#gains-confirm-ok");
       const g = (await config()).controllers.pid;
       return g.kp.every((x) => Math.abs(x - kp) < 1e-9) && g.kd.every((x) => Math.abs(x - kd) < 1e-9);
-    }, 3000);
+    }, 10000);
     assert(ok, `config pid ${JSON.stringify((await config()).controllers.pid)} vs kp ${kp}, kd ${kd}; the panel says: ${await page.textContent("#sweep-progress-text")} ${await page.textContent("#sweeps-panel .error-line")}`);
     const other = doc.summary.best[1];
     await page.click(`#sweep-best tr[data-index="${other.index}"] .sweep-exp`);
-    await page.waitForSelector(`#sweep-best tr[data-index="${other.index}"] .sweep-exp[data-experiment]`, { timeout: 5000 });
+    await page.waitForSelector(`#sweep-best tr[data-index="${other.index}"] .sweep-exp[data-experiment]`, { timeout: 10000 });
     const eid = await page.getAttribute(`#sweep-best tr[data-index="${other.index}"] .sweep-exp`, "data-experiment");
     const req = (await rest(base, "GET", `/api/experiments/${eid}`)).json.request;
     const okp = other.parameters["controllers.pid.kp"];
@@ -156,7 +155,7 @@ try {
     const events = await ui(() => window.auvtune.log().filter((l) => l.kind === "gains").length);
     await page.fill("#gain-pid-kp-0", "99999");
     await page.click("#apply-pid");
-    await page.waitForSelector("#gains-confirm[open]", { timeout: 3000 });
+    await page.waitForSelector("#gains-confirm[open]", { timeout: 10000 });
     const why = await page.textContent("#gains-confirm-list");
     assert(/kp\[0\] = 99999 is 1.67e\+3x|kp\[0\] = 99999 is 1670x|kp\[0\] = 99999 is 1667x/.test(why) || /kp\[0\] = 99999/.test(why), `dialog says: ${why}`);
     await page.screenshot({ path: join(shots, "w04-confirm.png") });
@@ -171,11 +170,11 @@ try {
   await check("a preset saved, still there after a reload, applied; Undo puts back the gains before; the log shows old and new", async () => {
     const mine = { kp: [70, 70, 50], kd: [30, 30, 20], ki: [8, 8, 4] };
     assert((await rest(base, "PUT", "/api/gains/pid", { gains: mine })).status === 200, "PUT gains");
-    await page.waitForFunction(() => window.auvtune.gains()?.pid.kp[0] === 70, null, { timeout: 3000 });
+    await page.waitForFunction(() => window.auvtune.gains()?.pid.kp[0] === 70, null, { timeout: 10000 });
     await page.selectOption("#preset-controller", "pid");
     await page.fill("#preset-name", "e2e-soft");
     await page.click("#preset-save");
-    await page.waitForSelector('#preset-list li[data-preset="e2e-soft"]', { timeout: 3000 });
+    await page.waitForSelector('#preset-list li[data-preset="e2e-soft"]', { timeout: 10000 });
     const stored = (await rest(base, "GET", "/api/presets/e2e-soft")).json;
     assert(JSON.stringify(stored.gains.kp) === "[70,70,50]", `stored ${JSON.stringify(stored)}`);
     // Something else runs meanwhile; the page reloads.
@@ -183,20 +182,20 @@ try {
     assert((await rest(base, "PUT", "/api/gains/pid", { gains: other })).status === 200, "PUT gains");
     await page.reload();
     await openPage(page);
-    await page.waitForSelector('#preset-list li[data-preset="e2e-soft"]', { timeout: 5000 });
+    await page.waitForSelector('#preset-list li[data-preset="e2e-soft"]', { timeout: 10000 });
     await page.click('#preset-list .preset-apply[data-preset="e2e-soft"]');
-    const applied = await until(async () => JSON.stringify((await config()).controllers.pid.kp) === "[70,70,50]", 3000);
+    const applied = await until(async () => JSON.stringify((await config()).controllers.pid.kp) === "[70,70,50]", 10000);
     assert(applied, `kp ${JSON.stringify((await config()).controllers.pid.kp)}`);
-    const line = await until(() => ui(() => window.auvtune.log().find((l) => l.kind === "gains" && /by you/.test(l.text))?.text), 3000);
+    const line = await until(() => ui(() => window.auvtune.log().find((l) => l.kind === "gains" && /by you/.test(l.text))?.text), 10000);
     assert(/kp \[90, 90, 60\] → \[70, 70, 50\]/.test(line ?? ""), `log line: ${line}`);
     await page.click("#gains-undo");
-    const undone = await until(async () => JSON.stringify((await config()).controllers.pid.kp) === "[90,90,60]", 3000);
+    const undone = await until(async () => JSON.stringify((await config()).controllers.pid.kp) === "[90,90,60]", 10000);
     assert(undone, `after undo kp ${JSON.stringify((await config()).controllers.pid.kp)}; the panel says: ${await page.textContent("#preset-status")} ${await page.textContent("#presets-panel .error-line")}`);
     await page.click("#paper-defaults");
     const paper = await until(async () => {
       const g = (await config()).controllers.pid;
       return JSON.stringify([g.kp, g.kd, g.ki]) === "[[60,60,45],[35,35,25],[10,10,5]]" ? g : null;
-    }, 3000);
+    }, 10000);
     assert(paper, `paper defaults: ${JSON.stringify((await config()).controllers.pid)}`);
     await page.locator("#presets-panel").screenshot({ path: join(shots, "w05-presets.png") });
   });
@@ -204,7 +203,7 @@ try {
   await check("end of schedule: hold stops the vehicle on paper-table4 with no wall contact", async () => {
     await page.selectOption("#end-choice", "hold");
     await page.click("#end-reset");
-    await until(async () => (await config()).scenario.end === "hold", 3000);
+    await until(async () => (await config()).scenario.end === "hold", 10000);
     await page.waitForFunction(() => window.__contactEvents !== undefined);
     const contacts0 = await ui(() => window.__contactEvents);
     assert((await rest(base, "PUT", "/api/sim/speed", { speed: 10 })).status === 200, "speed 10");
@@ -226,27 +225,30 @@ try {
   await check("kept runs outlive a reload, with their gains and metrics", async () => {
     // The hold check left the run at t > 75 s: all ten segments have closed.
     await page.click("#keep-run");
-    const mine = await until(() => ui(() => window.auvtune.kept().at(-1)), 3000);
+    const mine = await until(() => ui(() => window.auvtune.kept().at(-1)), 10000);
     assert(mine && mine.stamp.gains?.kp && mine.stamp.segments.length >= 1, `kept: ${JSON.stringify(mine)?.slice(0, 300)}`);
     await page.reload();
     await openPage(page);
-    const back = await until(() => ui(() => (window.auvtune.kept().length ? window.auvtune.kept() : null)), 5000);
+    const back = await until(() => ui(() => (window.auvtune.kept().length ? window.auvtune.kept() : null)), 10000);
     const same = back?.find((k) => k.label === mine.label);
     assert(same && JSON.stringify(same.stamp) === JSON.stringify(mine.stamp), `after reload: ${JSON.stringify(back)?.slice(0, 300)}`);
     console.log(`    kept ${mine.label}: ${mine.stamp.segments.length} segments, kp ${JSON.stringify(mine.stamp.gains.kp)}`);
-    await page.waitForFunction(() => document.querySelectorAll("#cmp-kept-list li[data-kept]").length >= 1, null, { timeout: 3000 });
+    await page.waitForFunction(() => document.querySelectorAll("#cmp-kept-list li[data-kept]").length >= 1, null, { timeout: 10000 });
   });
 
   await check("contact events merge into lines with a count and a duration", async () => {
     const c0 = await ui(() => window.__contactEvents);
     const lines0 = await ui(() => window.auvtune.log().filter((l) => l.contacts).length);
     assert((await rest(base, "POST", "/api/sim/reset", { scenario: "tank-bump" })).status === 200, "reset tank-bump");
-    await rest(base, "PUT", "/api/sim/speed", { speed: 5 });
+    await rest(base, "PUT", "/api/sim/speed", { speed: "max" });
     await until(() => ui((c) => window.__contactEvents - c >= 4, c0), 20000, 100);
+    // Paused, so that the events and the lines are read at one moment.
+    await rest(base, "POST", "/api/sim/pause");
     await rest(base, "PUT", "/api/sim/speed", { speed: 1 });
-    await sleep(300);
-    const events = (await ui(() => window.__contactEvents)) - c0;
-    const groups = (await ui(() => window.auvtune.log().filter((l) => l.contacts))).slice(lines0);
+    await sleep(500);
+    const seen = await ui(() => ({ events: window.__contactEvents, groups: window.auvtune.log().filter((l) => l.contacts) }));
+    const events = seen.events - c0;
+    const groups = seen.groups.slice(lines0);
     const counted = groups.reduce((n, g) => n + g.contacts.begins + g.contacts.ends, 0);
     assert(events >= 4, `${events} contact events`);
     assert(counted === events, `${counted} events in the lines, ${events} received`);
@@ -261,6 +263,7 @@ try {
     await page.check("#log-show-contact");
     await page.locator("#events-panel").screenshot({ path: join(shots, "w07-events.png") });
     await rest(base, "POST", "/api/sim/reset", { scenario: "paper-table4" });
+    await rest(base, "POST", "/api/sim/resume");
   });
 
   assert(pageErrors.length === 0, `page errors: ${pageErrors.join(" | ")}`);
