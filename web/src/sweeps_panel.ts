@@ -158,6 +158,9 @@ export class SweepsPanel {
     const v = this.source.value;
     this.formBox.classList.toggle("hidden", v !== "form");
     this.upload.classList.toggle("hidden", v !== "upload");
+    // The form's errors and its disabled Start belong to the form.
+    this.errors.clear();
+    this.startBtn.disabled = false;
     if (v.startsWith("shipped:")) {
       const s = SHIPPED_SPECS.find((x) => `shipped:${x.file}` === v);
       if (s) this.setSpec(s.spec);
