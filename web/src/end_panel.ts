@@ -6,9 +6,9 @@ import { api } from "./api";
 import { ErrorLine, h } from "./dom";
 
 export const END_CHOICES = [
-  { value: "hold", text: "hold: the last attitude at zero speed, away from the walls" },
-  { value: "pause", text: "pause: hold, and pause the simulation at the end" },
-  { value: "loop", text: "loop: start the scenario again" },
+  { value: "hold", text: "hold: stop at the last attitude" },
+  { value: "pause", text: "pause: hold, then pause" },
+  { value: "loop", text: "loop: start again" },
 ] as const;
 
 export class EndPanel {
@@ -21,7 +21,7 @@ export class EndPanel {
   private end = "hold";
 
   constructor() {
-    this.choice = h("select", { id: "end-choice", "aria-label": "what follows the schedule's end" }, ...END_CHOICES.map((c) => h("option", { value: c.value }, c.text)));
+    this.choice = h("select", { id: "end-choice", "aria-label": "what follows the schedule's end", title: "hold: the last row's attitude at zero surge speed, away from the walls; pause: the same, and the simulation pauses at the end; loop: the scenario starts again from its initial state" }, ...END_CHOICES.map((c) => h("option", { value: c.value }, c.text)));
     const reset = h("button", { type: "button", id: "end-reset", title: "reset the scenario with this end (kept for later resets)" }, "Reset with this end");
     reset.addEventListener("click", () => void this.reset());
     this.status = h("p", { class: "status", id: "end-status", role: "status" });

@@ -106,7 +106,8 @@ const kept = new KeptStore(tm, stampOf);
 const compare = new ComparePanel(kept);
 const sweepsPanel = new SweepsPanel(guard, () => gains);
 sweepsPanel.onExperiment = () => void compare.refresh();
-bench.append(gainPanels.pid.root, gainPanels.adaptive.root, presets.root, analysisPanel.root, plantPanel.root, schedule.root, runs.root, experiments.root, compare.root, sweepsPanel.root, tunePanel.root, log.root);
+bench.append(gainPanels.pid.root, gainPanels.adaptive.root, presets.root, analysisPanel.root, plantPanel.root, schedule.root, runs.root, experiments.root, compare.root,
+  h("div", { class: "jobs-row", id: "jobs-row" }, sweepsPanel.root, tunePanel.root), log.root);
 
 /** The state the gains guard predicts the next torque from (the latest streamed sample). */
 function liveState(): LiveState | null {
