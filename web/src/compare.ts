@@ -63,18 +63,27 @@ export interface SegmentRow {
   cells: Record<string, { value: number | null | undefined; delta: number | null }[]>;
 }
 
-/** One row per segment index that every run has (the CLI compares min(n) segments). */
-export function segmentRows(runs: readonly CompareRun[]): SegmentRow[] {
+/**
+ * The segments to compare, paired by their index in the schedule: for two whole runs of one
+ * schedule that is the CLI's pairing (min(n) segments in order); a kept segment or a run kept
+ * from the middle of the live one meets the same segment of the others.
+ */
+export function pairSegments(runs: readonly CompareRun[]): SegmentMetrics[][] {
   if (!runs.length) return [];
-  const n = Math.min(...runs.map((r) => r.segments.length));
+  const byIndex = runs.map((r) => new Map(r.segments.map((s) => [s.index, s])));
+  return runs[0].segments.filter((s) => byIndex.every((m) => m.has(s.index))).map((s) => byIndex.map((m) => m.get(s.index)!));
+}
+
+/** One row per segment index that every run has. */
+export function segmentRows(runs: readonly CompareRun[]): SegmentRow[] {
   const rows: SegmentRow[] = [];
-  for (let k = 0; k < n; k++) {
-    const first = runs[0].segments[k];
+  for (const segs of pairSegments(runs)) {
+    const first = segs[0];
     const cells: SegmentRow["cells"] = {};
     for (const m of METRICS) {
       const base = m.get(first);
-      cells[m.key] = runs.map((r) => {
-        const v = m.get(r.segments[k]);
+      cells[m.key] = segs.map((seg) => {
+        const v = m.get(seg);
         const delta = typeof v === "number" && typeof base === "number" ? v - base : null;
         return { value: v, delta };
       });
@@ -109,9 +118,7 @@ export function verdict(x: CompareRun, y: CompareRun): string {
   const [p, a] = swap ? [y, x] : [x, y];
   const [np, na] = namesFor(p, a);
   let settledP = 0, settledA = 0, defined = 0, both = 0, sumP = 0, sumA = 0;
-  const n = Math.min(p.segments.length, a.segments.length);
-  for (let k = 0; k < n; k++) {
-    const sp = p.segments[k], sa = a.segments[k];
+  for (const [sp, sa] of pairSegments([p, a])) {
     if (!anyAxisDefined(sp)) continue;
     ++defined;
     if (sp.settling_2pct_s !== null) ++settledP;

@@ -53,6 +53,16 @@ describe("segmentRows", () => {
   });
 });
 
+describe("pairSegments", () => {
+  it("pairs by the schedule's index: a run kept from segment 2 meets segment 2 of the others", () => {
+    const whole = run("pid", [seg(0, null, false), seg(1, 0.5), seg(2, 0.7), seg(3, 0.9)], "whole");
+    const part = run("pid", [seg(2, 0.4), seg(3, null)], "part");
+    expect(segmentRows([whole, part]).map((r) => r.index)).toEqual([2, 3]);
+    expect(segmentRows([whole, part])[0].cells.settling_2pct_s[1].delta).toBeCloseTo(-0.3, 12);
+    expect(verdict(whole, part)).toBe("whole settles faster: 2 % settling in 1 of 2 steps for part, 2 of 2 for whole; mean over the 1 both settled: part 0.40 s, whole 0.70 s");
+  });
+});
+
 describe("cells as the CLI prints them", () => {
   it("n/a, not settled, %.Nf", () => {
     expect(cellText(undefined, 3)).toBe("n/a");
