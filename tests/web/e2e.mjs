@@ -579,7 +579,11 @@ try {
     assert(drawn > 200, `the convergence plot is empty (${drawn} painted pixels)`);
     await page.locator("#tune-panel").screenshot({ path: join(shots, "14-tune.png") });
     await page.click("#tune-apply");
-    const applied = await until(async () => /^applied to the live pid at t = /.test(await page.textContent("#tune-apply-status")), 10000);
+    const applied = await until(async () => {
+      // Gains far from the paper's, or a torque they would saturate, ask first (issue 16): yes.
+      if (await page.isVisible("#gains-confirm")) await page.click("#gains-confirm-ok");
+      return /^applied to the live pid at t = /.test(await page.textContent("#tune-apply-status"));
+    }, 10000);
     assert(applied, `not applied: ${await page.textContent("#tune-apply-status")}`);
     const live = (await config()).controllers.pid;
     const tuned = doc.best.parameters;

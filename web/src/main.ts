@@ -99,7 +99,7 @@ runs.onOverlayChange = (r) => {
   requestFrame();
 };
 const experiments = new ExperimentsPanel(tm, () => gains, () => config?.plant ?? null);
-const tunePanel = new TunePanel(send, () => controller, () => config?.scenario.schedule);
+const tunePanel = new TunePanel(send, () => controller, () => config?.scenario.schedule, guardHooks);
 const analysisPanel = new AnalysisPanel();
 const log = new EventLog();
 const kept = new KeptStore(tm, stampOf);

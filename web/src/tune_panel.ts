@@ -85,6 +85,13 @@ export class TunePanel {
     private readonly send: Send,
     private readonly liveController: () => string,
     private readonly scenarioSchedule: () => readonly { t: number }[] | undefined,
+    // The page's safety net for gains (issue 16, presets_panel.ts GainsGuard): asked before
+    // anything is sent (the reset too), and told what the gains were, for Undo.
+    private readonly guard?: {
+      confirm: (c: "pid" | "adaptive", g: Record<string, number[] | string>) => Promise<boolean>;
+      applied: (c: "pid" | "adaptive", before: Record<string, number[] | string> | undefined, what: string) => void;
+      before: (c: "pid" | "adaptive") => Record<string, number[] | string> | undefined;
+    },
   ) {
     this.controller = h("select", { id: "tune-controller", "aria-label": "controller to tune" },
       h("option", { value: "pid" }, "intrinsic PID"), h("option", { value: "adaptive" }, "adaptive"));
@@ -346,11 +353,18 @@ export class TunePanel {
     const ctrl = d.controller;
     const { gains, other } = gainsOfParameters(ctrl, d.best.parameters);
     this.applyBtn.disabled = true;
-    setText(this.applyStatus, "sending…");
     try {
+      const c = ctrl === "adaptive" ? "adaptive" : "pid";
+      const before = this.guard?.before(c);
+      if (this.guard && !(await this.guard.confirm(c, { ...(before ?? {}), ...(gains as Record<string, number[] | string>) }))) {
+        setText(this.applyStatus, "not sent: cancelled");
+        return;
+      }
+      setText(this.applyStatus, "sending…");
       if (this.restart.checked) await this.send("reset", {});
       if (this.liveController() !== ctrl) await this.send("set_controller", { controller: ctrl });
       const ack = await this.send("set_gains", { controller: ctrl, gains });
+      this.guard?.applied(c, before && structuredClone(before), `tune ${d.id}'s best`);
       setText(this.applyStatus, `applied to the live ${ctrl} at t = ${(ack.t ?? 0).toFixed(2)} s` + (other.length ? ` (not applied: ${other.join(", ")})` : ""));
     } catch (e) {
       const err = e as CommandError;
