@@ -2,6 +2,7 @@
 // scale, and the torque a gain set would ask for at the present state. Pure.
 
 import { quatFromEulerDeg, type Quat, type Vec3 } from "./quat";
+import type { Telemetry } from "./telemetry";
 import type { ControllerName, Gains } from "./validate";
 
 /** How far from the paper's value (either way) a gain may go before the page asks. */
@@ -58,6 +59,17 @@ export interface LiveState {
   q: Quat; // body to NED
   desiredDeg: Vec3; // φ_d, θ_d, ψ_d
   w_B: Vec3; // p, q, r
+}
+
+/** The latest streamed sample as a LiveState; null before the first or without a quaternion. */
+export function liveState(tm: Telemetry): LiveState | null {
+  const r = tm.ring;
+  const i = r.length - 1;
+  if (i < 0) return null;
+  const v = (c: "qw" | "qx" | "qy" | "qz" | "phi_d" | "theta_d" | "psi_d" | "p" | "q" | "r") => r.valueAt(tm.col(c), i);
+  const q: Quat = [v("qw"), v("qx"), v("qy"), v("qz")];
+  if (!q.every(Number.isFinite)) return null;
+  return { q, desiredDeg: [v("phi_d"), v("theta_d"), v("psi_d")], w_B: [v("p"), v("q"), v("r")] };
 }
 
 type Mat3 = number[][];

@@ -2,6 +2,7 @@
 // experiment kept for overlay) goes to IndexedDB with its gains, scenario and metrics, comes
 // back on the next load, and is deleted from the database when it is removed from the Runs list.
 
+import { api } from "./api";
 import type { SegmentMetrics } from "./protocol";
 import type { Column, KeptRun, Telemetry } from "./telemetry";
 
@@ -12,6 +13,26 @@ export interface RunStamp {
   gains: Record<string, unknown> | null;
   segments: SegmentMetrics[];
   experiment?: string; // the experiment's id when it is one
+}
+
+/**
+ * What a run being kept ran with: an experiment's from the server (its label names it), a live
+ * run's from the page now: the scenario, the live gains, and the finished segments inside it.
+ */
+export async function stampOf(
+  run: Pick<KeptRun, "kind" | "label" | "controller" | "t0" | "t1">,
+  live: { scenario: string; gains: Record<string, Record<string, unknown>> | null; segments: readonly SegmentMetrics[] },
+): Promise<RunStamp> {
+  const exp = /^experiment (\S+)/.exec(run.label);
+  if (run.kind === "experiment" && exp) {
+    const d = await api<{ controller: string; scenario: string; config?: { controllers?: Record<string, Record<string, unknown>> }; metrics?: { segments: SegmentMetrics[] } }>("GET", `/api/experiments/${exp[1]}`);
+    return { controller: d.controller, scenario: d.scenario, gains: d.config?.controllers?.[d.controller] ?? null, segments: d.metrics?.segments ?? [], experiment: exp[1] };
+  }
+  const t1 = run.t1 ?? Infinity;
+  return {
+    controller: run.controller, scenario: live.scenario, gains: live.gains?.[run.controller] ?? null,
+    segments: live.segments.filter((s) => s.t_start_s >= run.t0 - 1e-6 && s.t_end_s <= t1 + 1e-3),
+  };
 }
 
 interface StoredRun {

@@ -11,10 +11,10 @@ import { ExperimentsPanel, MetricsPanel, RunsPanel, SchedulePanel, SetpointPanel
 import { ComparePanel } from "./compare_panel";
 import { EndPanel } from "./end_panel";
 import { diffText, EventLog } from "./event_log";
-import { KeptStore, type RunStamp } from "./kept_store";
+import { KeptStore, stampOf } from "./kept_store";
 import { GainsGuard, PresetsPanel } from "./presets_panel";
 import { SweepsPanel } from "./sweeps_panel";
-import type { LiveState } from "./gains_safety";
+import { liveState } from "./gains_safety";
 import { PlotBoard, PLOT_DEFS } from "./plots";
 import { PlantPanel } from "./plant_panel";
 import { disturbanceOn, type Plant } from "./plant";
@@ -81,7 +81,7 @@ side.append(endPanel.root);
 
 // Every gain change from the page goes through the guard (confirmation, undo).
 const sendGains = (c: ControllerName, g: Gains) => send("set_gains", { controller: c, gains: g });
-const guard = new GainsGuard({ send: sendGains, liveGains: () => gains, state: liveState, torqueLimit: () => config?.controllers.torque_limit ?? 50 });
+const guard = new GainsGuard({ send: sendGains, liveGains: () => gains, state: () => liveState(tm), torqueLimit: () => config?.controllers.torque_limit ?? 50 });
 guard.activeController = () => controller;
 const guardHooks = { confirm: (c: ControllerName, g: Gains) => guard.confirm(c, g), applied: guard.applied.bind(guard), before: (c: ControllerName) => gains?.[c] };
 const gainPanels = {
@@ -102,37 +102,12 @@ const experiments = new ExperimentsPanel(tm, () => gains, () => config?.plant ??
 const tunePanel = new TunePanel(send, () => controller, () => config?.scenario.schedule, guardHooks);
 const analysisPanel = new AnalysisPanel();
 const log = new EventLog();
-const kept = new KeptStore(tm, stampOf);
+const kept = new KeptStore(tm, (run) => stampOf(run, { scenario: config?.scenario.name ?? "?", gains, segments: tm.finishedSegments }));
 const compare = new ComparePanel(kept);
 const sweepsPanel = new SweepsPanel(guard, () => gains);
 sweepsPanel.onExperiment = () => void compare.refresh();
 bench.append(gainPanels.pid.root, gainPanels.adaptive.root, presets.root, analysisPanel.root, plantPanel.root, schedule.root, runs.root, experiments.root, compare.root,
   h("div", { class: "jobs-row", id: "jobs-row" }, sweepsPanel.root, tunePanel.root), log.root);
-
-/** The state the gains guard predicts the next torque from (the latest streamed sample). */
-function liveState(): LiveState | null {
-  const r = tm.ring;
-  const i = r.length - 1;
-  if (i < 0) return null;
-  const v = (c: string) => r.valueAt(tm.col(c as never), i);
-  const q: [number, number, number, number] = [v("qw"), v("qx"), v("qy"), v("qz")];
-  if (!q.every(Number.isFinite)) return null;
-  return { q, desiredDeg: [v("phi_d"), v("theta_d"), v("psi_d")], w_B: [v("p"), v("q"), v("r")] };
-}
-
-/** What a kept run ran with: the live gains and scenario now, or its experiment's. */
-async function stampOf(run: { kind: string; label: string; controller: string; t0: number; t1: number | null }): Promise<RunStamp> {
-  const exp = /^experiment (\S+)/.exec(run.label);
-  if (run.kind === "experiment" && exp) {
-    const d = await api<{ controller: string; scenario: string; config?: { controllers?: Record<string, Gains> }; metrics?: { segments: RunStamp["segments"] } }>("GET", `/api/experiments/${exp[1]}`);
-    return { controller: d.controller, scenario: d.scenario, gains: d.config?.controllers?.[d.controller] ?? null, segments: d.metrics?.segments ?? [], experiment: exp[1] };
-  }
-  const t1 = run.t1 ?? Infinity;
-  return {
-    controller: run.controller, scenario: config?.scenario.name ?? "?", gains: gains?.[run.controller] ?? null,
-    segments: tm.finishedSegments.filter((s) => s.t_start_s >= run.t0 - 1e-6 && s.t_end_s <= t1 + 1e-3),
-  };
-}
 
 simPanel.onStreamRate = (hz) => {
   wantedRate = hz;
