@@ -578,7 +578,11 @@ try {
     assert(drawn > 200, `the convergence plot is empty (${drawn} painted pixels)`);
     await page.locator("#tune-panel").screenshot({ path: join(shots, "14-tune.png") });
     await page.click("#tune-apply");
-    const applied = await until(async () => /^applied to the live pid at t = /.test(await page.textContent("#tune-apply-status")), 10000);
+    const applied = await until(async () => {
+      // Gains far from the paper's, or a torque they would saturate, ask first (issue 16): yes.
+      if (await page.isVisible("#gains-confirm")) await page.click("#gains-confirm-ok");
+      return /^applied to the live pid at t = /.test(await page.textContent("#tune-apply-status"));
+    }, 10000);
     assert(applied, `not applied: ${await page.textContent("#tune-apply-status")}`);
     const live = (await config()).controllers.pid;
     const tuned = doc.best.parameters;
@@ -651,6 +655,8 @@ try {
     // k_d = 5000 on roll at 1 kHz: the sampled loop is unstable, and the banner says so.
     await page.fill("#gain-pid-kd-0", "5000");
     await page.click("#apply-pid");
+    // 143x the paper's k_d: the page asks first (issue 16); this check sends it.
+    await page.click("#gains-confirm-ok", { timeout: 3000 });
     const bad = await settled((v) => v.level === "bad");
     assert(bad && /unstable pole/.test(await banner()), `no unstable warning: ${await banner()}`);
     assert((await page.locator("#an-banner.bad").count()) === 1, "the banner is not marked bad");

@@ -125,22 +125,25 @@ export function assert(cond, message) {
   if (!cond) throw new Error(message);
 }
 
-/**
- * The checks of a test script: `check(name, fn)` runs fn, prints "ok - name (ms)" or
- * "not ok - name: message", and counts both in `counts`, so one failed check does not stop the rest.
- */
-export function checks() {
-  const counts = { passed: 0, failed: 0 };
-  async function check(name, fn) {
+/** One line per check ("ok - NAME (N ms)" or "not ok - NAME: why") and the tally. */
+export class Checks {
+  passed = 0;
+  failed = 0;
+  async check(name, fn) {
     const t0 = Date.now();
     try {
       await fn();
-      counts.passed++;
+      this.passed++;
       console.log(`ok - ${name} (${Date.now() - t0} ms)`);
     } catch (e) {
-      counts.failed++;
+      this.failed++;
       console.log(`not ok - ${name}: ${e.message}`);
     }
   }
-  return { counts, check };
+}
+
+/** The same as a pair: `counts` (its passed and failed) and a bound `check(name, fn)`. */
+export function checks() {
+  const c = new Checks();
+  return { counts: c, check: c.check.bind(c) };
 }

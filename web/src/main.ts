@@ -11,7 +11,14 @@ import { GainsTabs } from "./gains_tabs";
 import { healthBadge, RealTimeFactor, RecentCounter, rtfText } from "./header";
 import { SHORTCUTS, shortcutFor } from "./shortcuts";
 import { nextPref, parsePref, resolveTheme, type ThemePref } from "./theme";
-import { EventLog, ExperimentsPanel, MetricsPanel, RunsPanel, SchedulePanel, SetpointPanel, SimPanel } from "./panels";
+import { ExperimentsPanel, MetricsPanel, RunsPanel, SchedulePanel, SetpointPanel, SimPanel } from "./panels";
+import { ComparePanel } from "./compare_panel";
+import { EndPanel } from "./end_panel";
+import { diffText, EventLog } from "./event_log";
+import { KeptStore, stampOf } from "./kept_store";
+import { GainsGuard, PresetsPanel } from "./presets_panel";
+import { SweepsPanel } from "./sweeps_panel";
+import { liveState } from "./gains_safety";
 import { PlotBoard, PLOT_DEFS } from "./plots";
 import { PlantPanel } from "./plant_panel";
 import { disturbanceOn, type Plant } from "./plant";
@@ -76,13 +83,21 @@ const metrics = new MetricsPanel();
 const snapshot = new SnapshotPanel();
 side.append(metrics.root, snapshot.root);
 const sweeps = new SweepTracker();
+const endPanel = new EndPanel();
+side.append(endPanel.root);
 
+// Every gain change from the page goes through the guard (confirmation, undo).
+const sendGains = (c: ControllerName, g: Gains) => send("set_gains", { controller: c, gains: g });
+const guard = new GainsGuard({ send: sendGains, liveGains: () => gains, state: () => liveState(tm), torqueLimit: () => config?.controllers.torque_limit ?? 50 });
+guard.activeController = () => controller;
+const guardHooks = { confirm: (c: ControllerName, g: Gains) => guard.confirm(c, g), applied: guard.applied.bind(guard), before: (c: ControllerName) => gains?.[c] };
 const gainPanels = {
-  pid: new GainsPanel("pid", (g) => send("set_gains", { controller: "pid", gains: g }), () => conn.session),
-  adaptive: new GainsPanel("adaptive", (g) => send("set_gains", { controller: "adaptive", gains: g }), () => conn.session),
+  pid: new GainsPanel("pid", (g) => sendGains("pid", g), () => conn.session, guardHooks),
+  adaptive: new GainsPanel("adaptive", (g) => sendGains("adaptive", g), () => conn.session, guardHooks),
 };
 const gainTabs = new GainsTabs({ pid: gainPanels.pid.root, adaptive: gainPanels.adaptive.root });
 tuneCol.append(simPanel.root, setpoints.root, gainTabs.root);
+const presets = new PresetsPanel(guard, () => gains, () => controller);
 const plantPanel = new PlantPanel((plant) => send("set_plant", { plant }), () => conn.session, () => (tm.ring.length ? tm.ring.lastT : status.t));
 plantPanel.onPlant = (p) => applyPlant(p);
 const schedule = new SchedulePanel();
@@ -93,10 +108,15 @@ runs.onOverlayChange = (r) => {
   requestFrame();
 };
 const experiments = new ExperimentsPanel(tm, () => gains, () => config?.plant ?? null);
-const tunePanel = new TunePanel(send, () => controller, () => config?.scenario.schedule);
+const tunePanel = new TunePanel(send, () => controller, () => config?.scenario.schedule, guardHooks);
 const analysisPanel = new AnalysisPanel();
 const log = new EventLog();
-bench.append(analysisPanel.root, plantPanel.root, schedule.root, runs.root, experiments.root, tunePanel.root, log.root);
+const kept = new KeptStore(tm, (run) => stampOf(run, { scenario: config?.scenario.name ?? "?", gains, segments: tm.finishedSegments }));
+const compare = new ComparePanel(kept);
+const sweepsPanel = new SweepsPanel(guard, () => gains);
+sweepsPanel.onExperiment = () => void compare.refresh();
+bench.append(presets.root, analysisPanel.root, plantPanel.root, schedule.root, runs.root, experiments.root, compare.root,
+  h("div", { class: "jobs-row", id: "jobs-row" }, sweepsPanel.root, tunePanel.root), log.root);
 
 simPanel.onStreamRate = (hz) => {
   wantedRate = hz;
@@ -233,6 +253,10 @@ function onHello(m: Hello): void {
   experiments.setScenarios(m.scenarios ?? [m.config.scenario.name]);
   tunePanel.setScenarios(m.scenarios ?? [m.config.scenario.name], m.config.scenario.name);
   schedule.setLive(m.schedule);
+  endPanel.setConfig(m.config.scenario);
+  sweepsPanel.setScenarios(m.scenarios ?? [m.config.scenario.name], m.config.scenario.name);
+  void presets.refresh();
+  void compare.refresh();
   simPanel.setStreamRate(wantedRate || serverRate);
   if (m.state?.metrics) tm.metrics = m.state.metrics;
   if (m.columns) {
@@ -267,6 +291,7 @@ async function refreshConfig(): Promise<void> {
     const c = await api<Config>("GET", "/api/config");
     config = c;
     view.setConfig(c);
+    endPanel.setConfig(c.scenario);
     if (c.plant) {
       plantPanel.weightN = (c.vehicle.mass ?? NaN) * 9.81;
       plantPanel.setServer(c.plant);
@@ -304,10 +329,11 @@ function onEvent(m: EventMsg): void {
   switch (m.event) {
     case "gains": {
       const c = m.controller as "pid" | "adaptive";
+      const before = gains?.[c];
       if (gains) gains[c] = m.gains as Gains;
       gainPanels[c]?.setServer(m.gains as Gains);
       gainPanels[c]?.changedBy(String(m.by), t);
-      log.add(`${c} gains set by ${who(m)}${at}`);
+      log.add(`${c} gains set by ${who(m)}${at}: ${diffText(before, m.gains as Gains)}`, "", "gains");
       analysisPanel.changed(`${c} gains set by ${who(m)}`);
       break;
     }
@@ -316,16 +342,19 @@ function onEvent(m: EventMsg): void {
       simPanel.setController(controller);
       gainTabs.setActive(controller as ControllerName);
       tm.boundary("controller", t ?? tm.ring.lastT, controller);
-      log.add(`controller ${controller} by ${who(m)}${at}`);
+      log.add(`controller ${controller} by ${who(m)}${at}`, "", "run");
       analysisPanel.changed(`controller ${controller} by ${who(m)}`);
       break;
     case "setpoint": {
       const row = m.setpoint as ScheduleRow;
+      const old = currentRow();
+      if (m.by !== "schedule") endPanel.replaced();
       liveSchedule = { schedule_start_s: t ?? 0, schedule: [row], smoothing: liveSchedule?.smoothing ?? { enabled: false, duration: 1 } };
       schedule.setLive(liveSchedule);
       setpoints.setRow(row);
       tm.boundary("setpoint", t ?? tm.ring.lastT, controller);
-      log.add(`setpoint (${row.phi_deg}, ${row.theta_deg}, ${row.psi_deg})°, u ${row.u} m/s by ${who(m)}${at}`);
+      const show = (r: ScheduleRow) => `(${r.phi_deg}, ${r.theta_deg}, ${r.psi_deg})°, u ${r.u} m/s`;
+      log.add(`setpoint ${old ? `${show(old)} → ` : ""}${show(row)} by ${who(m)}${at}`, "", "setpoint");
       break;
     }
     case "schedule": {
@@ -334,14 +363,15 @@ function onEvent(m: EventMsg): void {
       schedule.setLive(liveSchedule);
       tm.boundary("schedule", start, controller);
       void refreshConfig(); // the smoothing is not in the event
-      log.add(`schedule of ${(m.schedule as unknown[]).length} rows by ${who(m)}${at}`);
+      endPanel.replaced();
+      log.add(`schedule of ${(m.schedule as unknown[]).length} rows by ${who(m)}${at}`, "", "setpoint");
       break;
     }
     case "reset":
       tm.boundary("reset", 0, controller);
       simPanel.setFault(null);
       void refreshConfig();
-      log.add(`reset (${m.scenario}) by ${who(m)}`);
+      log.add(`reset (${m.scenario}) by ${who(m)}`, "", "run");
       analysisPanel.changed(`reset by ${who(m)}`);
       break;
     case "plant": {
@@ -351,7 +381,7 @@ function onEvent(m: EventMsg): void {
       applyPlant(p, m.columns as ColumnInfo[] | undefined);
       const on = [p.hydrostatics.enabled && "hydrostatics", p.added_mass.enabled && "added mass", p.current.enabled && "current",
         disturbanceOn(p.disturbance) && "disturbance", p.sensors.enabled && "sensors", p.actuators.model === "thrusters" && "thrusters"].filter(Boolean);
-      log.add(`plant set by ${who(m)}${at}: ${on.length ? on.join(", ") : "the paper's"}${on.length ? " on" : ""}`);
+      log.add(`plant set by ${who(m)}${at}: ${on.length ? on.join(", ") : "the paper's"}${on.length ? " on" : ""}`, "", "run");
       analysisPanel.changed(`plant set by ${who(m)}`);
       break;
     }
@@ -359,13 +389,13 @@ function onEvent(m: EventMsg): void {
     case "resumed":
       status.running = m.event === "resumed";
       simPanel.setRunning(status.running);
-      log.add(`${m.event} by ${who(m)}${at}`);
+      log.add(`${m.event} by ${who(m)}${at}`, "", "run");
       break;
     case "speed":
       status.speed = m.speed as number | "max";
       simPanel.setSpeed(status.speed);
       void applyStreamRate();
-      log.add(`speed ${m.speed} by ${who(m)}`);
+      log.add(`speed ${m.speed} by ${who(m)}`, "", "run");
       break;
     case "fault":
       status.fault = String(m.fault);
@@ -374,15 +404,23 @@ function onEvent(m: EventMsg): void {
       break;
     case "contact_begin":
     case "contact_end":
-      log.add(`${m.event.replace("_", " ")}${at}`, m.event === "contact_begin" ? "warn" : "");
+      log.contact(m.event === "contact_begin", t ?? tm.ring.lastT);
       break;
     case "segment":
-      log.add(`segment ${m.segment}${at}`);
+      log.add(`segment ${m.segment}${at}`, "", "setpoint");
+      break;
+    case "end":
+      log.add(`schedule ${endPanel.onEnd(m)}`, "", "setpoint");
+      break;
+    case "preset":
+      void presets.refresh();
+      log.add(`preset ${m.name} ${m.action} by ${who(m)}`, "", "gains");
       break;
     case "sweep": {
       const p = sweepFromEvent(m);
       if (!p) break;
-      if (sweeps.apply(p)) log.add(`sweep ${p.id} ${p.status} (${p.done}/${p.total} runs)`, p.status === "failed" ? "bad" : "");
+      sweepsPanel.onEvent(p);
+      if (sweeps.apply(p)) log.add(`sweep ${p.id} ${p.status} (${p.done}/${p.total} runs)`, p.status === "failed" ? "bad" : "", "jobs");
       setText(byId("sweep-info"), sweeps.text());
       break;
     }
@@ -391,13 +429,14 @@ function onEvent(m: EventMsg): void {
       if (!p) break;
       tunePanel.onEvent(p);
       // One line per status, not per progress event (two a second).
-      if (p.status !== "running" || p.done === 0) log.add(`tune ${p.id} ${p.status} (${p.done}/${p.total} evaluations)`, p.status === "failed" ? "bad" : "");
-      if (tuneEnded(p.status) && p.best !== null) log.add(`tune ${p.id}: best objective ${p.best.toPrecision(4)}`);
+      if (p.status !== "running" || p.done === 0) log.add(`tune ${p.id} ${p.status} (${p.done}/${p.total} evaluations)`, p.status === "failed" ? "bad" : "", "jobs");
+      if (tuneEnded(p.status) && p.best !== null) log.add(`tune ${p.id}: best objective ${p.best.toPrecision(4)}`, "", "jobs");
       break;
     }
     case "experiment":
       experiments.onEvent(String(m.id), String(m.status));
-      log.add(`experiment ${m.id} ${m.status}`);
+      void compare.refresh();
+      log.add(`experiment ${m.id} ${m.status}`, "", "jobs");
       break;
     default:
       log.add(`${m.event}${at}`);
@@ -617,6 +656,10 @@ window.auvtune = {
   analysis: () => analysisPanel.view(),
   axes: () => board.plots.map((p) => ({ key: p.def.key, unit: p.def.unit, x: String(p.u?.axes[0].label ?? ""), shown: p.visible && p.available })),
   readout: (plot: string) => board.plots.find((q) => q.def.key === plot)?.readout.textContent ?? null,
+  compare,
+  log: () => log.model.lines.map((l) => ({ kind: l.kind, text: l.text, contacts: l.contacts ?? null })),
+  kept: () => kept.list().map((k) => ({ id: k.run.id, label: k.run.label, stamp: k.stamp })),
+  gains: () => gains,
 };
 
 applyTheme();
