@@ -126,6 +126,13 @@ try {
     await page.waitForSelector(`#sweep-best[data-sweep="${id}"] tbody tr`, { timeout: 30000 });
     const doc = (await rest(base, "GET", `/api/sweeps/${id}`)).json;
     assert(doc.status === "done" && doc.runs === 6, `sweep ${id}: ${doc.status}, ${doc.runs} runs`);
+    // The best runs are on screen in their scrolling box, not hidden below a tall header row.
+    const firstRowShown = await page.locator("#sweep-best").evaluate((t) => {
+      const wrap = t.closest(".table-wrap").getBoundingClientRect();
+      const row = t.querySelector("tbody tr").getBoundingClientRect();
+      return row.height > 0 && row.bottom <= wrap.bottom + 1 && t.querySelector("thead").getBoundingClientRect().height < 0.5 * wrap.height;
+    });
+    assert(firstRowShown, "the first best run is hidden below the table's header in its scrolling box");
     const shownOrder = await page.locator("#sweep-best tbody tr").evaluateAll((trs) => trs.map((tr) => Number(tr.dataset.index)));
     assert(JSON.stringify(shownOrder) === JSON.stringify(doc.summary.best.map((b) => b.index)), `order ${shownOrder} vs ${doc.summary.best.map((b) => b.index)}`);
     assert((await page.getAttribute("#sweep-summary-csv", "href")) === `/api/sweeps/${id}/summary.csv`, "summary.csv link");

@@ -15,6 +15,11 @@ import {
 } from "./sweep_spec";
 import { GAIN_SPECS, parseNumber, type ControllerName, type Gains } from "./validate";
 
+// A metric's path may wrap only after its dots and underscores (a zero-width space there): with
+// wrapping anywhere, the table gave every column the width of one letter and its header row the
+// whole height of the scrolling box, so the best runs were hidden below it.
+const breakable = (path: string): string => path.replace(/([._])/g, "$1\u200b");
+
 const SHIPPED = import.meta.glob("../../config/sweeps/*.json", { eager: true, import: "default" }) as Record<string, SweepSpec>;
 export const SHIPPED_SPECS: { file: string; spec: SweepSpec }[] = Object.entries(SHIPPED)
   .map(([path, spec]) => ({ file: path.split("/").pop()!, spec }))
@@ -286,8 +291,8 @@ export class SweepsPanel {
     const params = (d.spec.parameters ?? []).map(paramName);
     const rankKeys = s.rank_by.map((r) => r.metric);
     const metricKeys = [...rankKeys, ...Object.keys(s.best[0].metrics).filter((k) => !rankKeys.includes(k))].slice(0, 6);
-    const head = h("tr", {}, h("th", {}, "#"), h("th", {}, "run"), ...params.map((p) => h("th", {}, p.replace(/^controllers\./, ""))),
-      ...metricKeys.map((m) => h("th", { title: rankKeys.includes(m) ? `ranked by: ${s.rank_by.find((r) => r.metric === m)!.order}` : "" }, `${m}${rankKeys.includes(m) ? (s.rank_by.find((r) => r.metric === m)!.order === "max" ? " ↓" : " ↑") : ""}`)),
+    const head = h("tr", {}, h("th", {}, "#"), h("th", {}, "run"), ...params.map((p) => h("th", {}, breakable(p.replace(/^controllers\./, "")))),
+      ...metricKeys.map((m) => h("th", { title: rankKeys.includes(m) ? `ranked by: ${s.rank_by.find((r) => r.metric === m)!.order}` : "" }, `${breakable(m)}${rankKeys.includes(m) ? (s.rank_by.find((r) => r.metric === m)!.order === "max" ? " ↓" : " ↑") : ""}`)),
       h("th", {}, ""));
     const rows = s.best.map((line, rank) => {
       const apply = h("button", { type: "button", class: "sweep-apply", "data-index": line.index, title: "apply these gains to the live simulation (asks first if they are far off)" }, "Apply live");
