@@ -49,7 +49,15 @@ double Hub::rate_hz(Channel c) const {
 
 std::string Hub::new_session_id() { return "auvtune-" + random_hex(8); }
 
-void Hub::add(const std::shared_ptr<Session>& s) { sessions_.insert(s); }
+void Hub::add(const std::shared_ptr<Session>& s) {
+  if (sessions_.empty() && stale_) {
+    stale_ = false;
+    scene_pending_ = false;
+    reconfigure(false);
+    for (const Json& p : parameters()) last_parameters_[p["name"]] = p;
+  }
+  sessions_.insert(s);
+}
 void Hub::remove(const std::shared_ptr<Session>& s) { sessions_.erase(s); }
 
 void Hub::greet(Session& s) {
@@ -99,7 +107,10 @@ void Hub::on_batch(const StateBatch& b) {
   const bool reset = last_t_s_ >= 0.0 && b.samples.front().t_s < last_t_s_;
   if (reset) next_due_ns_.fill(0);
   // The plant changed (PUT /api/plant): its parts' fields come and go in /auv/state.
-  if (columns_ != nullptr && b.columns.get() != columns_) reconfigure(false);
+  if (columns_ != nullptr && b.columns.get() != columns_) {
+    if (sessions_.empty()) stale_ = true;
+    else reconfigure(false);
+  }
   columns_ = b.columns.get();
   if (b.adaptive != adaptive_) {
     adaptive_ = b.adaptive;
@@ -183,6 +194,11 @@ void Hub::on_event(const Json& event) {
       s->send_json(server_info(session_id_));
       s->send_time(std::make_shared<const std::string>(time_frame(time_ns_)));
     }
+  }
+  if (sessions_.empty()) {
+    // Nobody to tell: the parameters and the scene are read again when someone connects.
+    if (name != "contact_begin" && name != "contact_end") stale_ = true;
+    return;
   }
   const int level = name == "fault"           ? static_cast<int>(fg::LogLevel::kError)
                     : name == "contact_begin" ? static_cast<int>(fg::LogLevel::kWarning)

@@ -73,6 +73,10 @@ class Hub {
   Json metrics_;
   bool adaptive_ = false;
   bool scene_pending_ = false;  // a reset: the new run's encoder and /scene after the barrier
+  // With no client connected nothing is rebuilt or read back (a looping scenario at full speed
+  // resets every few tens of ms, and each rebuild encodes the mesh): the first client to
+  // connect finds this set and the hub catches up then.
+  bool stale_ = false;
   std::map<std::string, Json> last_parameters_;  // name -> {"name", "value", "type"?}
   std::shared_ptr<bool> alive_ = std::make_shared<bool>(true);  // for read_loop's callback
   double fanout_us_max_ = 0.0, fanout_us_sum_ = 0.0;
