@@ -161,6 +161,7 @@ Json Server::Impl::hello(const std::string& session) const {
           {"columns", batch_columns_json(*live->columns())},
           {"scenarios", live->scenario_names()},
           {"state", live->state_json()},
+          {"finished_segments", live->finished_segments_json()},
           {"status", status_json(live->status())}};
 }
 

@@ -128,6 +128,12 @@ void LiveSim::rebuild(engine::Config cfg) {
   last_contact_ = false;
   schedule_start_s_ = 0.0;
   schedule_rows_ = cfg.scenario.schedule;
+  {
+    // A new run (the clock starts again): the page clears its list too.
+    std::lock_guard lock(mutex_);
+    finished_segments_ = Json::array();
+    last_batch_metrics_ = Json();
+  }
   end_step_ = std::lround(cfg.scenario.duration_s / cfg.physics.dt_s);
   anchor_clock();
   std::lock_guard lock(mutex_);
@@ -153,6 +159,11 @@ Json LiveSim::config_json() const {
 Json LiveSim::state_json() const {
   std::lock_guard lock(mutex_);
   return state_snapshot_;
+}
+
+Json LiveSim::finished_segments_json() const {
+  std::lock_guard lock(mutex_);
+  return finished_segments_;
 }
 
 LiveStatus LiveSim::status() const {
@@ -214,6 +225,14 @@ void LiveSim::publish(bool force) {
       state_snapshot_["sample"] = std::move(st);
     }
     state_snapshot_["metrics"] = pending_->metrics;
+    // The page's rule for a closed segment, kept here for pages that connect later.
+    const Json& m = pending_->metrics;
+    if (last_batch_metrics_.is_object() && m.is_object() &&
+        m.value("index", -1) != last_batch_metrics_.value("index", -1)) {
+      finished_segments_.push_back(last_batch_metrics_);
+      if (finished_segments_.size() > kFinishedSegmentsKept) finished_segments_.erase(finished_segments_.begin());
+    }
+    last_batch_metrics_ = m;
     update_snapshots_locked(false);
   }
   std::shared_ptr<const StateBatch> out = std::move(pending_);

@@ -110,6 +110,12 @@ class LiveSim {
   // Snapshots, safe from any thread.
   Json config_json() const;  // the resolved config now (live gains, controller, schedule)
   Json state_json() const;   // latest sample, live metrics, status
+  // The live run's closed segments as the page lists them (a segment's metrics are final when a
+  // batch carries another segment's; cleared by a reset), the newest kFinishedSegmentsKept, so
+  // that a page loaded or reloaded later shows the segments that ran before it (hello's
+  // `finished_segments`).
+  Json finished_segments_json() const;
+  static constexpr size_t kFinishedSegmentsKept = 12;
   LiveStatus status() const;
   double stream_rate_hz() const { return stream_rate_hz_; }  // asked for (--stream-rate)
   // What is sent at 1x: the control rate over a whole decimation, which is below the rate asked
@@ -204,6 +210,8 @@ class LiveSim {
   bool stopping_ = false;
   Json config_snapshot_;
   Json state_snapshot_;
+  Json finished_segments_ = Json::array();  // guarded by mutex_
+  Json last_batch_metrics_;                 // the previous batch's, guarded by mutex_
   std::shared_ptr<const std::vector<io::SampleColumn>> columns_;
   LiveStatus status_snapshot_;
   std::thread thread_;

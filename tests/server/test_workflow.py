@@ -8,6 +8,7 @@ Standard library only; each test starts its own server on a fresh data directory
 """
 
 import os
+import socket
 import sys
 import time
 import unittest
@@ -31,6 +32,13 @@ class ServerCase(unittest.TestCase):
         s.stop()
         if not os.environ.get("AUVTUNE_KEEP_DATA"):
             s.remove_dirs()
+
+    def start_with_ws(self):
+        s = self.start_server()
+        ws = s.ws()
+        self.addCleanup(ws.close_socket)
+        hello_of(ws)
+        return s, ws
 
     def assertError(self, r, status, code, field):
         self.assertEqual(r.status, status, r.describe())
@@ -125,13 +133,6 @@ class ScenarioEndTests(ServerCase):
         self.assertIn("end", kinds, kinds)
         return events, events[-1]
 
-    def start_with_ws(self):
-        s = self.start_server()
-        ws = s.ws()
-        self.addCleanup(ws.close_socket)
-        hello_of(ws)
-        return s, ws
-
     def test_hold_stops_the_vehicle_before_any_wall(self):
         s, ws = self.start_with_ws()
         events, end = self.run_past_the_end(s, ws)
@@ -176,6 +177,51 @@ class ScenarioEndTests(ServerCase):
         r = s.post("/api/sim/reset", {"end": "explode"})
         self.assertError(r, 422, "invalid", "end")
         self.assertEqual(s.get("/api/health").json["sim"]["t"], t0)
+
+
+class FinishedSegmentsTests(ServerCase):
+    """A page loaded (or reloaded) mid-run gets the segments that closed before it in hello, the
+    same list a page that ran along derives from the state batches (a segment's metrics are final
+    when a batch carries another segment's), and a reset empties it."""
+
+    def test_hello_lists_the_segments_a_page_that_ran_along_has(self):
+        s, ws = self.start_with_ws()
+        self.assertEqual(s.post("/api/sim/resume", {}).status, 200)
+        # 10x: each 5 s segment spans many batches (at "max" one batch holds several segments,
+        # and the page, like this list, sees only the last metrics of each batch).
+        self.assertEqual(s.put("/api/sim/speed", {"speed": 10}).status, 200)
+        derived, last = [], None
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and len(derived) < 4:
+            m = ws.recv_json(timeout=10)
+            if m.get("type") != "state" or "metrics" not in m:
+                continue
+            if last is not None and m["metrics"]["index"] != last["index"]:
+                derived.append(last)
+            last = m["metrics"]
+        self.assertGreaterEqual(len(derived), 4, "four segments closed")
+        self.assertEqual(s.post("/api/sim/pause", {}).status, 200)
+        # Read the stream dry, so that the list below is complete up to the pause.
+        try:
+            while True:
+                m = ws.recv_json(timeout=1.0)
+                if m.get("type") == "state" and "metrics" in m:
+                    if m["metrics"]["index"] != last["index"]:
+                        derived.append(last)
+                    last = m["metrics"]
+        except socket.timeout:
+            pass  # a second with nothing new: the pause has taken
+        late = s.ws()
+        self.addCleanup(late.close_socket)
+        h = hello_of(late)
+        self.assertEqual(h["finished_segments"], derived[-12:])
+        self.assertEqual([m["index"] for m in h["finished_segments"]][:4], [0, 1, 2, 3])
+        self.assertEqual(h["state"]["metrics"]["index"], last["index"], "the running one is not listed")
+        # A reset starts a new run with an empty list.
+        self.assertEqual(s.post("/api/sim/reset", {}).status, 200)
+        again = s.ws()
+        self.addCleanup(again.close_socket)
+        self.assertEqual(hello_of(again)["finished_segments"], [])
 
 
 def main():

@@ -234,8 +234,12 @@ try {
     await page.click("#keep-run");
     const mine = await until(() => ui(() => window.auvtune.kept().at(-1)), 10000);
     assert(mine && mine.stamp.gains?.kp && mine.stamp.segments.length >= 1, `kept: ${JSON.stringify(mine)?.slice(0, 300)}`);
+    const finishedBefore = await page.locator("#segments-table tbody tr").count();
+    assert(finishedBefore >= 1, "finished segments listed before the reload");
     await page.reload();
     await openPage(page);
+    // The finished segments come back too (hello's finished_segments).
+    await page.waitForFunction((n) => document.querySelectorAll("#segments-table tbody tr").length >= n, finishedBefore, { timeout: 10000 });
     const back = await until(() => ui(() => (window.auvtune.kept().length ? window.auvtune.kept() : null)), 10000);
     const same = back?.find((k) => k.label === mine.label);
     assert(same && JSON.stringify(same.stamp) === JSON.stringify(mine.stamp), `after reload: ${JSON.stringify(back)?.slice(0, 300)}`);

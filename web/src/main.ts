@@ -242,6 +242,7 @@ function onHello(m: Hello): void {
   streamRate = serverRate; // a new connection starts at the full rate
   tm.resize(targetRate());
   tm.connected(controller, m.state?.sample?.t ?? 0);
+  tm.restoreFinished(m.finished_segments);
   tm.current.controller = controller;
   view.setConfig(m.config);
   // A resynchronisation: what the server holds replaces what the page showed, except in

@@ -79,6 +79,8 @@ export interface Hello {
   columns?: ColumnInfo[];
   scenarios?: string[];
   state: { sample?: Record<string, number>; metrics?: SegmentMetrics; status?: Status };
+  /** The live run's closed segments, oldest first (at most 12). */
+  finished_segments?: SegmentMetrics[];
 }
 
 export interface Status {

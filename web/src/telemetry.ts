@@ -144,6 +144,14 @@ export class Telemetry {
     if (this.ring.length === 0) this.current = { kind: "connect", controller, t0: t, label: "" };
   }
 
+  /** The segments the live run closed before this page connected (hello's `finished_segments`,
+   * kept by the server by this page's own rule): taken only by a page that holds no samples yet,
+   * so that a reload shows them again; a page that ran along keeps its own list. */
+  restoreFinished(segments: readonly SegmentMetrics[] | undefined): void {
+    if (!segments || this.ring.length > 0 || this.finishedSegments.length > 0) return;
+    this.finishedSegments = segments.slice(-SEGMENT_HISTORY);
+  }
+
   /** The batch columns the server's hello lists (its one table of sample columns): those the
    * page stores are read from each batch. Returns the names it does not know (new columns).
    * The plant's columns come and go with their parts (a plant change, a reset to another

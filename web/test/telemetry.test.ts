@@ -26,6 +26,26 @@ function batch(seq: number, t0: number, n: number, opts: { thetaDeg?: number; ad
 }
 
 describe("Telemetry", () => {
+  it("takes hello's finished segments only while it holds nothing of its own, then goes on by its rule", () => {
+    const seg = (index: number) => ({ index, t_start_s: 5 * index }) as StateBatch["metrics"];
+    const fresh = new Telemetry(1000);
+    fresh.restoreFinished([seg(0), seg(1), seg(2)]);
+    expect(fresh.finishedSegments.map((m) => m.index)).toEqual([0, 1, 2]);
+    // The running segment 3 closes when a batch of segment 4 arrives: appended after them.
+    fresh.ingest(batch(1, 15, 5, { index: 3 }));
+    fresh.ingest(batch(2, 20, 5, { index: 4 }));
+    expect(fresh.finishedSegments.map((m) => m.index)).toEqual([0, 1, 2, 3]);
+    // A page that has its own samples (a reconnect) keeps its list.
+    fresh.restoreFinished([seg(7)]);
+    expect(fresh.finishedSegments.map((m) => m.index)).toEqual([0, 1, 2, 3]);
+    // At most the history's length, the newest kept.
+    const many = new Telemetry(1000);
+    many.restoreFinished(Array.from({ length: 20 }, (_, i) => seg(i)));
+    expect(many.finishedSegments.length).toBe(12);
+    expect(many.finishedSegments[0].index).toBe(8);
+    new Telemetry(1000).restoreFinished(undefined); // an older server's hello: nothing happens
+  });
+
   it("sizes its ring for five minutes at the stream rate", () => {
     expect(capacityFor(1000)).toBeGreaterThanOrEqual(300_000);
     expect(capacityFor(1000)).toBeLessThanOrEqual(400_000);
