@@ -20,7 +20,7 @@ import time
 import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from auvtune_testlib import (HandshakeRefused, ServerProc, WSClient, binary_from_argv,  # noqa: E402
+from auvtune_testlib import (HandshakeRefused, ServerProc, WSClient, binary_from_argv, build_frame,  # noqa: E402
                              http_request, tcp_send_queue)
 
 BIN = None
@@ -171,8 +171,12 @@ class FoxgloveMalformedTests(unittest.TestCase):
         ws.send_text(json.dumps({"op": "getParameters", "parameterNames": ["x" * 100000]}))
         self.assert_status(ws, "too large", "65536")
         self.assert_alive(ws, greeting[1]["channels"])
-        # Past 1 MiB the server closes with 1009 (message too big) and goes on serving.
-        ws.send_text("[" + "0," * 600000 + "0]")
+        # Past 1 MiB the server closes with 1009 (message too big) and goes on serving. It judges
+        # by the frame header's length, so the test sends the header and the first 4 KiB only: a
+        # client writing all 1.2 MB would meet a broken pipe once the server has closed (seen in
+        # CI), and the close frame would go unread.
+        frame = build_frame(WSClient.OP_TEXT, ("[" + "0," * 600000 + "0]").encode(), True, 0, True)
+        ws.send_raw(frame[:4096])
         self.assertEqual(ws.expect_close(10.0), 1009)
         ws.close_socket()
         ws2, _ = self.connect()
