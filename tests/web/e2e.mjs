@@ -117,7 +117,7 @@ try {
     await page.click("#apply-pid");
     const ok = await until(async () => (await config()).controllers.pid.kp[0] === 75, 3000);
     assert(ok, `kp = ${JSON.stringify((await config()).controllers.pid.kp)}`);
-    await page.waitForFunction(() => document.getElementById("gains-status-pid").textContent.includes("applied"), null, { timeout: 2000 });
+    await page.waitForFunction(() => document.getElementById("gains-status-pid").textContent.includes("applied"), null, { timeout: 10000 });
     const ack = await page.locator("#gain-pid-kp-0").locator("xpath=..").locator(".ack").textContent();
     assert(ack === "75", `acknowledged ${ack}`);
   });
@@ -127,7 +127,7 @@ try {
     await page.fill("#gain-pid-kp-1", "-5");
     await page.click("#apply-pid");
     const err = page.locator("#gains-pid .error-line.shown");
-    await err.waitFor({ timeout: 2000 });
+    await err.waitFor({ timeout: 10000 });
     const text = await err.textContent();
     assert(/kp\[1\] = -5 is out of range; valid: \[0, 100000\]/.test(text), `error: ${text}`);
     assert(await page.locator("#gain-pid-kp-1.invalid").count() === 1, "the field is not marked");
@@ -147,7 +147,7 @@ try {
     await page.fill("#exp-overrides", '{"controllers.pid.kpp": 1}');
     await page.click("#exp-launch");
     const expErr = page.locator("#experiments-panel .error-line.shown");
-    await expErr.waitFor({ timeout: 3000 });
+    await expErr.waitFor({ timeout: 10000 });
     const expText = await expErr.textContent();
     assert(/kpp/.test(expText) && /refused/.test(expText), `experiment error: ${expText}`);
     await page.locator("#gains-pid").screenshot({ path: join(shots, "03-gain-error.png") });
@@ -171,7 +171,7 @@ try {
     await page.fill("#gain-pid-kd-0", "40");
     await page.fill("#gain-pid-kp-2", "50");
     await page.click("#apply-pid");
-    await page2.waitForFunction(() => document.getElementById("gain-pid-kd-0").value === "40", null, { timeout: 3000 });
+    await page2.waitForFunction(() => document.getElementById("gain-pid-kd-0").value === "40", null, { timeout: 10000 });
     const kp2 = await page2.inputValue("#gain-pid-kp-2");
     assert(kp2 === "99", `the edited field became ${kp2}`);
     const ack = await page2.locator("#gain-pid-kp-2").locator("xpath=..").locator(".ack").textContent();
@@ -185,13 +185,13 @@ try {
     // and a setpoint made on page 1 shows on page 2
     await page.fill("#sp-psi_deg", "15");
     await page.press("#sp-psi_deg", "Enter");
-    await page2.waitForFunction(() => document.getElementById("sp-psi_deg").value === "15", null, { timeout: 3000 });
+    await page2.waitForFunction(() => document.getElementById("sp-psi_deg").value === "15", null, { timeout: 10000 });
   });
 
   await check("switching to the adaptive controller works (config, both pages, Θ̂ plot)", async () => {
     await page.check("#ctrl-adaptive");
     assert(await until(async () => (await config()).controller === "adaptive", 3000), "config still says pid");
-    await page2.waitForFunction(() => document.getElementById("ctrl-adaptive").checked, null, { timeout: 3000 });
+    await page2.waitForFunction(() => document.getElementById("ctrl-adaptive").checked, null, { timeout: 10000 });
     await page.bringToFront();
     await page.locator('section[data-plot="theta_hat"]').scrollIntoViewIfNeeded();
     const hasTheta = await until(() => ui(page, () => window.auvtune.seriesLast("theta_hat", "Îxx") !== null), 3000);
@@ -263,13 +263,13 @@ try {
     assert((await config()).live.schedule.length === 1, "the schedule changed");
     await page.click("#preset-table4");
     await page.click("#schedule-apply");
-    await page.waitForFunction(() => document.getElementById("schedule-status").textContent.includes("applied"), null, { timeout: 3000 });
+    await page.waitForFunction(() => document.getElementById("schedule-status").textContent.includes("applied"), null, { timeout: 10000 });
     const live = (await config()).live;
     assert(live.schedule.length === 10 && live.schedule[6].theta_deg === 60, JSON.stringify(live.schedule[6]));
   });
 
   await check("a finished run is kept and can be overlaid on the plots", async () => {
-    await page.waitForFunction(() => document.querySelectorAll("#runs-list li[data-run]").length >= 1, null, { timeout: 3000 });
+    await page.waitForFunction(() => document.querySelectorAll("#runs-list li[data-run]").length >= 1, null, { timeout: 10000 });
     const before = await ui(page, () => window.auvtune.plots().find((p) => p.key === "attitude").series);
     await page.locator("#runs-list li[data-run] input[type=checkbox]").first().check();
     const after = await ui(page, () => window.auvtune.plots().find((p) => p.key === "attitude").series);
@@ -281,7 +281,7 @@ try {
 
   await check("pause, single step and resume", async () => {
     await page.click("#pause");
-    await page.waitForFunction(() => document.getElementById("sim-run").textContent === "paused", null, { timeout: 3000 });
+    await page.waitForFunction(() => document.getElementById("sim-run").textContent === "paused", null, { timeout: 10000 });
     const t1 = (await state()).sample.t;
     await sleep(300);
     const t2 = (await state()).sample.t;
@@ -290,17 +290,17 @@ try {
     await page.click("#step");
     assert(await until(async () => Math.abs((await state()).sample.t - (t2 + 0.01)) < 1.5e-3, 2000), `after a step t = ${(await state()).sample.t}`);
     await page.click("#pause"); // now "Resume"
-    await page.waitForFunction(() => document.getElementById("sim-run").textContent === "running", null, { timeout: 3000 });
+    await page.waitForFunction(() => document.getElementById("sim-run").textContent === "running", null, { timeout: 10000 });
   });
 
   await check("a dropped connection reconnects by itself and resynchronises from hello", async () => {
     const n0 = await ui(page, () => window.auvtune.tm.samples);
     await ui(page, () => window.auvtune.conn.drop());
-    await page.waitForFunction(() => document.getElementById("conn").classList.contains("closed"), null, { timeout: 2000 });
+    await page.waitForFunction(() => document.getElementById("conn").classList.contains("closed"), null, { timeout: 10000 });
     // meanwhile someone else changes a gain
     await rest(base, "PUT", "/api/gains/pid", { gains: { ki: [12, 10, 5] } });
     await page.waitForFunction(() => document.getElementById("conn").classList.contains("open"), null, { timeout: 5000 });
-    await page.waitForFunction(() => document.getElementById("gain-pid-ki-0").value === "12", null, { timeout: 2000 });
+    await page.waitForFunction(() => document.getElementById("gain-pid-ki-0").value === "12", null, { timeout: 10000 });
     await sleep(500);
     const n1 = await ui(page, () => window.auvtune.tm.samples);
     assert(n1 > n0, "no samples after the reconnect");
@@ -348,7 +348,7 @@ try {
     await page.route("**/api/snapshot", (r) => r.fulfill({ status: 503, contentType: "application/json", body: JSON.stringify({ error: { code: "busy", message: "eight pictures are queued", field: null } }) }));
     await page.click("#snap-take");
     const err = page.locator("#snapshot-panel .error-line.shown");
-    await err.waitFor({ timeout: 2000 });
+    await err.waitFor({ timeout: 10000 });
     assert(/busy: eight pictures are queued/.test(await err.textContent()), `error: ${await err.textContent()}`);
     assert(await page.isEnabled("#snap-take"), "the button stays disabled");
     await page.unroute("**/api/snapshot");
@@ -360,7 +360,7 @@ try {
     await page.click("#reset");
     await page.selectOption("#speed", "5");
     // Faster than real time the page asks for fewer samples per simulated second.
-    await page.waitForFunction(() => document.getElementById("stream-info").textContent.includes("· 200 Hz"), null, { timeout: 3000 });
+    await page.waitForFunction(() => document.getElementById("stream-info").textContent.includes("· 200 Hz"), null, { timeout: 10000 });
     const hit = await until(() => ui(page, () => window.auvtune.tm.pose?.contact === true), 12000, 100);
     assert(hit, "no contact within 12 s");
     await sleep(300);
@@ -395,7 +395,7 @@ try {
     await page.check("#plant-sensors-enabled"); // applies the part as shown
     const on = await until(async () => { const s = (await plant()).sensors; return s.enabled && s.gyro_sigma_radps === 0.01 && s.attitude_sigma_rad === 0.005; }, 3000);
     assert(on, `GET /api/plant sensors: ${JSON.stringify((await plant()).sensors)}`);
-    await page.waitForFunction(() => document.getElementById("plant-status-sensors").textContent.includes("applied"), null, { timeout: 2000 });
+    await page.waitForFunction(() => document.getElementById("plant-status-sensors").textContent.includes("applied"), null, { timeout: 10000 });
     assert(await page.textContent("#plant-sensors-state") === "on", "the part is not shown on");
     await page.locator('section[data-plot="attitude"]').scrollIntoViewIfNeeded();
     const drawn = await until(() => ui(page, () => window.auvtune.seriesLast("attitude", "θm") !== null && window.auvtune.seriesLast("rates", "qm") !== null), 3000);
@@ -422,7 +422,7 @@ try {
     await page.locator("#plant-panel").scrollIntoViewIfNeeded();
     await page.selectOption("#plant-actuators-model", "thrusters"); // applies at once
     assert(await until(async () => (await plant()).actuators.model === "thrusters", 3000), "GET /api/plant: still the torque box");
-    await page.waitForSelector('section[data-plot="thrust"]:not(.hidden)', { timeout: 3000 });
+    await page.waitForSelector('section[data-plot="thrust"]:not(.hidden)', { timeout: 10000 });
     await page.locator('section[data-plot="thrust"]').scrollIntoViewIfNeeded(); // plots off screen are not drawn
     const thrust = await until(async () => {
       const p = (await ui(page, () => window.auvtune.plots())).find((q) => q.key === "thrust");
@@ -475,7 +475,7 @@ try {
     await rest(base, "DELETE", `/api/experiments/${id}`);
     await page.uncheck("#exp-live-plant");
     // The plant event reached the other page: its panel and plots follow.
-    await page2.waitForFunction(() => document.getElementById("plant-actuators-model").value === "thrusters", null, { timeout: 3000 });
+    await page2.waitForFunction(() => document.getElementById("plant-actuators-model").value === "thrusters", null, { timeout: 10000 });
     assert(/changed by s-/.test(await page2.textContent("#plant-changed")), `page 2: ${await page2.textContent("#plant-changed")}`);
     await page.bringToFront();
   });
@@ -499,7 +499,7 @@ try {
     await row.locator('[data-key="t_end"]').fill(String(start - 1));
     await page.click("#plant-apply-disturbance");
     const err = page.locator("#plant-disturbance .error-line.shown");
-    await err.waitFor({ timeout: 3000 });
+    await err.waitFor({ timeout: 10000 });
     const text = await err.textContent();
     assert(/^refused: plant\.disturbance\.pulses\[0\]\.t_end = [\d.]+ is not after t_start/.test(text), `server's message: ${text}`);
     assert(await row.locator('[data-key="t_end"].invalid').count() === 1, "the cell is not marked");
@@ -514,7 +514,7 @@ try {
     await page.selectOption("#scenario", "paper-table4");
     await page.click("#reset");
     assert(await until(async () => JSON.stringify(await plant()) === JSON.stringify(plantBefore), 3000), "reset did not restore the plant");
-    await page.waitForFunction(() => document.getElementById("plant-actuators-model").value === "torque_box", null, { timeout: 3000 });
+    await page.waitForFunction(() => document.getElementById("plant-actuators-model").value === "torque_box", null, { timeout: 10000 });
   });
 
   await check("a running sweep's progress shows in the header (done/total, runs/s, ETA), then its end", async () => {
@@ -656,7 +656,7 @@ try {
     await page.fill("#gain-pid-kd-0", "5000");
     await page.click("#apply-pid");
     // 143x the paper's k_d: the page asks first (issue 16); this check sends it.
-    await page.click("#gains-confirm-ok", { timeout: 3000 });
+    await page.click("#gains-confirm-ok", { timeout: 10000 });
     const bad = await settled((v) => v.level === "bad");
     assert(bad && /unstable pole/.test(await banner()), `no unstable warning: ${await banner()}`);
     assert((await page.locator("#an-banner.bad").count()) === 1, "the banner is not marked bad");

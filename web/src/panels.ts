@@ -245,8 +245,12 @@ export class SchedulePanel {
     if (!this.liveSchedule) return;
     this.setRows(this.liveSchedule.schedule, this.liveSchedule.smoothing);
     this.edited = false;
-    this.status.textContent = "";
+    // The server's schedule event may come after PUT's answer: the table this page applied
+    // keeps its "applied at" line; another schedule clears it.
+    if (JSON.stringify(this.liveSchedule.schedule) !== this.appliedJson) this.status.textContent = "";
   }
+
+  private appliedJson = "";
 
   setRows(rows: readonly ScheduleRow[], smoothing?: { enabled: boolean; duration: number }): void {
     this.body.replaceChildren();
@@ -321,6 +325,7 @@ export class SchedulePanel {
       if (smoothing.enabled || this.liveSchedule?.smoothing?.enabled) body.smoothing = smoothing.enabled ? smoothing : { enabled: false, duration: this.liveSchedule?.smoothing?.duration ?? 1 };
       const res = await api<{ t: number }>("PUT", "/api/schedule", body);
       this.edited = false; // the table is what runs now
+      this.appliedJson = JSON.stringify(rows);
       this.status.textContent = `applied at t = ${res.t.toFixed(2)} s`;
     } catch (e) {
       const err = e as ApiError;
